@@ -1,0 +1,1 @@
+//! Design of experiments: designs, least squares, ANOVA and desirability.
