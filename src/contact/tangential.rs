@@ -1,0 +1,84 @@
+//! Tangential slot: a spring with history and a Coulomb cap.
+//!
+//! The spring is incremental, F_t ← R·F_t − k_t Δs (YADE Mindlin; Δs = v_t Δt),
+//! rotated into the current tangent plane each step. LIGGGHTS stores the total
+//! displacement instead; the two agree while k_t is constant and differ in the
+//! path-dependence of a varying k_t (Mindlin's no-slip stiffness).
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// The tangential law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentialModel {
+    /// No tangential force.
+    None,
+    /// Mindlin no-slip stiffness k_t = 8G*√(R*δ) (Mindlin 1949; LIGGGHTS
+    /// `edinburgh` for n ≠ 1; YADE 2023.02a `ks`).
+    Mindlin,
+    /// k_t = K_tm · n k1 δ^(n−1): the tangential stiffness factor times the normal
+    /// loading tangent stiffness (EDEM's "tangential stiffness multiplier"; for n = 1
+    /// K_tm = 2/7 gives Thakur 2014's k_t = (2/7)k1).
+    Linear,
+}
+
+/// What bounds the tangential force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLimit {
+    /// μ·|F_n| with the total normal force, damping and adhesion included (LIGGGHTS, YADE).
+    TotalNormal,
+    /// μ·|f_hys + k_adh δ^X − f0| (Thakur et al. 2014 eq. 13): adhesion adds to the load.
+    Thakur,
+}
+
+/// Parameters of the tangential slot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tangential {
+    /// Model.
+    pub model: TangentialModel,
+    /// Static friction coefficient μs.
+    pub friction: f64,
+    /// Tangential stiffness factor K_tm (linear model).
+    pub stiffness_factor: f64,
+    /// Coulomb limit policy.
+    pub friction_limit: FrictionLimit,
+}
+
+impl Default for Tangential {
+    fn default() -> Self {
+        Self { model: TangentialModel::None, friction: 0.0, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal }
+    }
+}
+
+impl Tangential {
+    /// Tangential stiffness [N/m] at overlap δ for shear modulus G*, radius R* and
+    /// the normal loading tangent stiffness `s_n`.
+    pub fn stiffness(&self, g_star: f64, r_star: f64, overlap: f64, s_n: f64) -> f64 {
+        match self.model {
+            TangentialModel::None => 0.0,
+            TangentialModel::Mindlin => 8.0 * g_star * (r_star * overlap).sqrt(),
+            TangentialModel::Linear => self.stiffness_factor * s_n,
+        }
+    }
+
+    /// Advances the spring force: rotate the old force into the plane normal to
+    /// `normal`, add −k_t v_t Δt, then cap at `limit` (Coulomb, sliding keeps the
+    /// direction). Returns (spring force, sliding?).
+    pub fn update_spring(&self, spring: &mut DVec3, normal: DVec3, v_t: DVec3, k_t: f64, dt: f64, limit: f64) -> bool {
+        let magnitude = spring.length();
+        let projected = *spring - normal * spring.dot(normal);
+        let plen = projected.length();
+        // Keep the magnitude through the rotation (YADE `rotate`, LIGGGHTS shear rotation).
+        *spring = if plen > 0.0 { projected * (magnitude / plen) } else { DVec3::ZERO };
+        *spring -= k_t * v_t * dt;
+        let f = spring.length();
+        if f > limit {
+            *spring *= if f > 0.0 { limit / f } else { 0.0 };
+            true
+        } else {
+            false
+        }
+    }
+}
