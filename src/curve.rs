@@ -41,9 +41,18 @@ impl Curve {
     pub fn from_run(run: &PairRun) -> Self {
         let points = run
             .output()
-            .map(|s| CurvePoint { step: s.step, time_s: s.time_s, overlap_m: s.overlap_m, force_n: s.force_n, branch: Some(s.branch) })
+            .map(|s| CurvePoint {
+                step: s.step,
+                time_s: s.time_s,
+                overlap_m: s.overlap_m,
+                force_n: s.force_n,
+                branch: Some(s.branch),
+            })
             .collect();
-        Curve { producer: "rust".into(), points }
+        Curve {
+            producer: "rust".into(),
+            points,
+        }
     }
 
     /// CSV text with full round-trip precision (`{:e}` of f64 is exact).
@@ -53,14 +62,18 @@ impl Curve {
         s.push('\n');
         for p in &self.points {
             let b = p.branch.map(|b| b.as_str()).unwrap_or("");
-            s.push_str(&format!("{},{:e},{:e},{:e},{}\n", p.step, p.time_s, p.overlap_m, p.force_n, b));
+            s.push_str(&format!(
+                "{},{:e},{:e},{:e},{}\n",
+                p.step, p.time_s, p.overlap_m, p.force_n, b
+            ));
         }
         s
     }
 
     /// Parses CSV text; errors name the file and line.
     pub fn from_csv(text: &str, file: &Path, producer: &str) -> Result<Self> {
-        let bad = |line: usize, msg: String| Error::Invalid(format!("{}:{line}: {msg}", file.display()));
+        let bad =
+            |line: usize, msg: String| Error::Invalid(format!("{}:{line}: {msg}", file.display()));
         let mut lines = text.lines().enumerate();
         match lines.next() {
             Some((_, h)) if h.trim() == CSV_HEADER => {}
@@ -76,22 +89,47 @@ impl Curve {
                 return Err(bad(i + 1, format!("expected 5 columns, found {}", f.len())));
             }
             let num = |k: usize, name: &str| -> Result<f64> {
-                let v: f64 = f[k].trim().parse().map_err(|_| bad(i + 1, format!("column {name}: `{}` is not a number", f[k])))?;
-                if v.is_finite() { Ok(v) } else { Err(bad(i + 1, format!("column {name}: non-finite value `{}`", f[k]))) }
+                let v: f64 = f[k].trim().parse().map_err(|_| {
+                    bad(i + 1, format!("column {name}: `{}` is not a number", f[k]))
+                })?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(bad(
+                        i + 1,
+                        format!("column {name}: non-finite value `{}`", f[k]),
+                    ))
+                }
             };
-            let step = f[0].trim().parse().map_err(|_| bad(i + 1, format!("column step: `{}` is not an integer", f[0])))?;
-            let branch = match f[4].trim() {
-                "" => None,
-                b => Some(Branch::parse(b).ok_or_else(|| bad(i + 1, format!("column branch: unknown branch `{b}`")))?),
-            };
-            points.push(CurvePoint { step, time_s: num(1, "time_s")?, overlap_m: num(2, "overlap_m")?, force_n: num(3, "force_n")?, branch });
+            let step = f[0]
+                .trim()
+                .parse()
+                .map_err(|_| bad(i + 1, format!("column step: `{}` is not an integer", f[0])))?;
+            let branch =
+                match f[4].trim() {
+                    "" => None,
+                    b => Some(Branch::parse(b).ok_or_else(|| {
+                        bad(i + 1, format!("column branch: unknown branch `{b}`"))
+                    })?),
+                };
+            points.push(CurvePoint {
+                step,
+                time_s: num(1, "time_s")?,
+                overlap_m: num(2, "overlap_m")?,
+                force_n: num(3, "force_n")?,
+                branch,
+            });
         }
-        Ok(Curve { producer: producer.to_string(), points })
+        Ok(Curve {
+            producer: producer.to_string(),
+            points,
+        })
     }
 
     /// Reads a curve CSV file.
     pub fn read(path: &Path, producer: &str) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid(format!("{}: cannot read: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Invalid(format!("{}: cannot read: {e}", path.display())))?;
         Self::from_csv(&text, path, producer)
     }
 }
@@ -104,7 +142,13 @@ mod tests {
     fn csv_round_trip_is_exact() {
         let c = Curve {
             producer: "rust".into(),
-            points: vec![CurvePoint { step: 3, time_s: 1.5e-7, overlap_m: 1.0 / 3.0 * 1e-5, force_n: -2.0 / 7.0, branch: Some(Branch::Adhesive) }],
+            points: vec![CurvePoint {
+                step: 3,
+                time_s: 1.5e-7,
+                overlap_m: 1.0 / 3.0 * 1e-5,
+                force_n: -2.0 / 7.0,
+                branch: Some(Branch::Adhesive),
+            }],
         };
         let back = Curve::from_csv(&c.to_csv(), Path::new("x.csv"), "rust").unwrap();
         assert_eq!(back, c);
@@ -112,7 +156,12 @@ mod tests {
 
     #[test]
     fn malformed_rows_name_the_line() {
-        let e = Curve::from_csv(&format!("{CSV_HEADER}\n1,0,1e-6,NaN,loading\n"), Path::new("f.csv"), "x").unwrap_err();
+        let e = Curve::from_csv(
+            &format!("{CSV_HEADER}\n1,0,1e-6,NaN,loading\n"),
+            Path::new("f.csv"),
+            "x",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("f.csv:2"), "{e}");
     }
 }

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod case;
+pub mod cli;
 pub mod contact;
 pub mod curve;
 pub mod doe;

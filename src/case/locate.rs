@@ -19,14 +19,23 @@ pub fn line_of(text: &str, path: &str) -> usize {
             }
             continue;
         }
-        let Some((k, _)) = line.split_once('=') else { continue };
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
         let k = k.trim();
-        let full = if current.is_empty() { k.to_string() } else { format!("{current}.{k}") };
+        let full = if current.is_empty() {
+            k.to_string()
+        } else {
+            format!("{current}.{k}")
+        };
         if full == path || (current == table && k == key) {
             return no + 1;
         }
         // Inline tables: `i = { radius_m = ... }` holds `bodies.i.radius_m`.
-        if line.contains('{') && format!("{full}.") == format!("{table}.") && line.contains(&format!("{key} ")) {
+        if line.contains('{')
+            && format!("{full}.") == format!("{table}.")
+            && line.contains(&format!("{key} "))
+        {
             return no + 1;
         }
     }

@@ -12,8 +12,13 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
-use crate::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Hertz, LinearSpring, Luding, Stiffness};
-use crate::contact::{Body, ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, PairParams, Rolling, RollingModel, Tangential, TangentialModel};
+use crate::contact::normal::{
+    Adhesion, ContactRadius, Eepa, EepaVariant, Hertz, LinearSpring, Luding, Stiffness,
+};
+use crate::contact::{
+    Body, ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, PairParams, Rolling,
+    RollingModel, Tangential, TangentialModel,
+};
 use crate::error::CaseError;
 pub use locate::line_of;
 use raw::*;
@@ -89,8 +94,10 @@ pub struct Expect {
     pub segment: Option<usize>,
     /// Branch filter.
     pub branch: Option<String>,
-    /// Other case (file stem) for comparisons.
+    /// Other case (by name) for comparisons.
     pub case: Option<String>,
+    /// Closed-form curve (`verify::closed_form::curve_deviation`) for deviations.
+    pub curve: Option<String>,
     /// Source of the expected value.
     pub source: String,
 }
@@ -139,7 +146,10 @@ impl Case {
 
 /// Reads and validates a case file.
 pub fn load(path: &Path) -> Result<Case, CaseError> {
-    let bytes = std::fs::read(path).map_err(|e| CaseError::Io { file: path.to_path_buf(), message: e.to_string() })?;
+    let bytes = std::fs::read(path).map_err(|e| CaseError::Io {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     let text = String::from_utf8_lossy(&bytes).into_owned();
     parse(&text, path, &hex(&Sha256::digest(&bytes)))
 }
@@ -157,7 +167,10 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub fn parse(text: &str, file: &Path, sha256: &str) -> Result<Case, CaseError> {
     let raw: RawCase = toml::from_str(text).map_err(|e| CaseError::Syntax {
         file: file.to_path_buf(),
-        line: e.span().map(|s| locate::line_of_offset(text, s.start)).unwrap_or(0),
+        line: e
+            .span()
+            .map(|s| locate::line_of_offset(text, s.start))
+            .unwrap_or(0),
         message: e.message().trim().to_string(),
     })?;
     Validator { text, file }.case(raw, sha256)
@@ -171,7 +184,12 @@ struct Validator<'a> {
 type V<T> = Result<T, CaseError>;
 
 impl Validator<'_> {
-    fn err(&self, field: &str, message: impl Into<String>, allowed: impl Into<String>) -> CaseError {
+    fn err(
+        &self,
+        field: &str,
+        message: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> CaseError {
         CaseError::Field {
             file: self.file.to_path_buf(),
             line: line_of(self.text, field),
@@ -182,11 +200,19 @@ impl Validator<'_> {
     }
 
     fn positive(&self, field: &str, v: f64) -> V<f64> {
-        if v.is_finite() && v > 0.0 { Ok(v) } else { Err(self.err(field, format!("{v} is not positive"), "> 0")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("{v} is not positive"), "> 0"))
+        }
     }
 
     fn non_negative(&self, field: &str, v: f64) -> V<f64> {
-        if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(self.err(field, format!("{v} is negative"), ">= 0")) }
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("{v} is negative"), ">= 0"))
+        }
     }
 
     fn required<T>(&self, field: &str, v: Option<T>, allowed: &str) -> V<T> {
@@ -194,10 +220,14 @@ impl Validator<'_> {
     }
 
     fn choice<T: Copy>(&self, field: &str, v: &str, options: &[(&str, T)]) -> V<T> {
-        options.iter().find(|(k, _)| *k == v).map(|(_, t)| *t).ok_or_else(|| {
-            let names: Vec<_> = options.iter().map(|(k, _)| *k).collect();
-            self.err(field, format!("unknown value \"{v}\""), names.join(" | "))
-        })
+        options
+            .iter()
+            .find(|(k, _)| *k == v)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| {
+                let names: Vec<_> = options.iter().map(|(k, _)| *k).collect();
+                self.err(field, format!("unknown value \"{v}\""), names.join(" | "))
+            })
     }
 
     fn case(&self, raw: RawCase, sha256: &str) -> V<Case> {
@@ -205,7 +235,11 @@ impl Validator<'_> {
         let (body_i, name_i) = self.body("bodies.i", &raw.bodies.i, &materials)?;
         let (body_j, name_j) = self.body("bodies.j", &raw.bodies.j, &materials)?;
         if matches!(body_i, Body::Wall { .. }) {
-            return Err(self.err("bodies.i.wall", "body i must be a sphere", "a wall only as body j"));
+            return Err(self.err(
+                "bodies.i.wall",
+                "body i must be a sphere",
+                "a wall only as body j",
+            ));
         }
         let law = ContactLaw {
             normal: self.normal(&raw.law.normal)?,
@@ -216,7 +250,12 @@ impl Validator<'_> {
         let pair = PairParams::mix(&body_i, &body_j);
         let driver = self.driver(&raw.driver)?;
         self.stability(&law, &pair, &driver)?;
-        let expect = raw.expect.iter().enumerate().map(|(i, e)| self.expect(i, e)).collect::<V<_>>()?;
+        let expect = raw
+            .expect
+            .iter()
+            .enumerate()
+            .map(|(i, e)| self.expect(i, e))
+            .collect::<V<_>>()?;
         if raw.case.name.is_empty() {
             return Err(self.err("case.name", "empty", "a non-empty name"));
         }
@@ -240,14 +279,30 @@ impl Validator<'_> {
                 let f = |k: &str| format!("materials.{name}.{k}");
                 let nu = m.poisson_ratio;
                 if !(nu > -1.0 && nu <= 0.5) {
-                    return Err(self.err(&f("poisson_ratio"), format!("{nu} is outside the range"), "-1 < ν <= 0.5"));
+                    return Err(self.err(
+                        &f("poisson_ratio"),
+                        format!("{nu} is outside the range"),
+                        "-1 < ν <= 0.5",
+                    ));
                 }
                 let rho = self.positive(&f("density_kg_m3"), m.density_kg_m3)?;
                 let mat = match (m.youngs_modulus_pa, m.shear_modulus_pa) {
-                    (Some(e), None) => Material { youngs_modulus_pa: self.positive(&f("youngs_modulus_pa"), e)?, poisson_ratio: nu, density_kg_m3: rho },
-                    (None, Some(g)) => Material::from_shear_modulus(self.positive(&f("shear_modulus_pa"), g)?, nu, rho),
+                    (Some(e), None) => Material {
+                        youngs_modulus_pa: self.positive(&f("youngs_modulus_pa"), e)?,
+                        poisson_ratio: nu,
+                        density_kg_m3: rho,
+                    },
+                    (None, Some(g)) => Material::from_shear_modulus(
+                        self.positive(&f("shear_modulus_pa"), g)?,
+                        nu,
+                        rho,
+                    ),
                     _ => {
-                        return Err(self.err(&f("youngs_modulus_pa"), "give exactly one of youngs_modulus_pa and shear_modulus_pa", "one modulus [Pa] > 0"));
+                        return Err(self.err(
+                            &f("youngs_modulus_pa"),
+                            "give exactly one of youngs_modulus_pa and shear_modulus_pa",
+                            "one modulus [Pa] > 0",
+                        ));
                     }
                 };
                 Ok((name.clone(), mat))
@@ -255,16 +310,34 @@ impl Validator<'_> {
             .collect()
     }
 
-    fn body(&self, field: &str, b: &RawBody, mats: &BTreeMap<String, Material>) -> V<(Body, String)> {
+    fn body(
+        &self,
+        field: &str,
+        b: &RawBody,
+        mats: &BTreeMap<String, Material>,
+    ) -> V<(Body, String)> {
         let material = *mats.get(&b.material).ok_or_else(|| {
-            self.err(&format!("{field}.material"), format!("no material \"{}\"", b.material), mats.keys().cloned().collect::<Vec<_>>().join(" | "))
+            self.err(
+                &format!("{field}.material"),
+                format!("no material \"{}\"", b.material),
+                mats.keys().cloned().collect::<Vec<_>>().join(" | "),
+            )
         })?;
         let body = match (b.wall, b.radius_m) {
             (true, None) => Body::Wall { material },
-            (true, Some(_)) => return Err(self.err(&format!("{field}.radius_m"), "a wall has no radius", "omit radius_m for a wall")),
+            (true, Some(_)) => {
+                return Err(self.err(
+                    &format!("{field}.radius_m"),
+                    "a wall has no radius",
+                    "omit radius_m for a wall",
+                ));
+            }
             (false, r) => {
                 let r = self.required(&format!("{field}.radius_m"), r, "radius [m] > 0")?;
-                Body::Sphere { radius_m: self.positive(&format!("{field}.radius_m"), r)?, material }
+                Body::Sphere {
+                    radius_m: self.positive(&format!("{field}.radius_m"), r)?,
+                    material,
+                }
             }
         };
         Ok((body, b.material.clone()))
@@ -288,7 +361,11 @@ impl Validator<'_> {
         ];
         for (key, is) in present {
             if is && !allowed.contains(&key) {
-                return Err(self.err(&format!("law.normal.{key}"), format!("not a parameter of model \"{model}\""), allowed.join(", ")));
+                return Err(self.err(
+                    &format!("law.normal.{key}"),
+                    format!("not a parameter of model \"{model}\""),
+                    allowed.join(", "),
+                ));
             }
         }
         Ok(())
@@ -296,96 +373,240 @@ impl Validator<'_> {
 
     fn normal(&self, n: &RawNormal) -> V<NormalLaw> {
         let f = |k: &str| format!("law.normal.{k}");
-        let stiffness = |v: Option<f64>| -> V<Stiffness> { Ok(match v { Some(k) => Stiffness::Given(self.positive(&f("k1"), k)?), None => Stiffness::FromModulus }) };
+        let stiffness = |v: Option<f64>| -> V<Stiffness> {
+            Ok(match v {
+                Some(k) => Stiffness::Given(self.positive(&f("k1"), k)?),
+                None => Stiffness::FromModulus,
+            })
+        };
         Ok(match n.model.as_str() {
             "eepa" => {
-                self.only(n, "eepa", &["variant", "k1", "lambda_p", "n", "x", "f0_n", "surface_energy_j_m2", "k_adh", "contact_radius"])?;
-                let variant = self.choice(&f("variant"), n.variant.as_deref().unwrap_or("liggghts"), &[("liggghts", EepaVariant::Liggghts), ("thakur", EepaVariant::Thakur)])?;
+                self.only(
+                    n,
+                    "eepa",
+                    &[
+                        "variant",
+                        "k1",
+                        "lambda_p",
+                        "n",
+                        "x",
+                        "f0_n",
+                        "surface_energy_j_m2",
+                        "k_adh",
+                        "contact_radius",
+                    ],
+                )?;
+                let variant = self.choice(
+                    &f("variant"),
+                    n.variant.as_deref().unwrap_or("liggghts"),
+                    &[
+                        ("liggghts", EepaVariant::Liggghts),
+                        ("thakur", EepaVariant::Thakur),
+                    ],
+                )?;
                 let lambda_p = self.required(&f("lambda_p"), n.lambda_p, "0 <= λp < 1")?;
                 if !(0.0..1.0).contains(&lambda_p) {
-                    return Err(self.err(&f("lambda_p"), format!("{lambda_p} is outside the range"), "0 <= λp < 1"));
+                    return Err(self.err(
+                        &f("lambda_p"),
+                        format!("{lambda_p} is outside the range"),
+                        "0 <= λp < 1",
+                    ));
                 }
                 let exponent = |k: &str, v: Option<f64>| -> V<f64> {
                     let v = self.required(&f(k), v, "> 0")?;
                     self.positive(&f(k), v)
                 };
                 let adhesion = match (n.surface_energy_j_m2, n.k_adh) {
-                    (Some(_), Some(_)) => return Err(self.err(&f("k_adh"), "give surface_energy_j_m2 or k_adh, not both", "one adhesion source")),
-                    (Some(g), None) => Adhesion::SurfaceEnergy(self.non_negative(&f("surface_energy_j_m2"), g)?),
+                    (Some(_), Some(_)) => {
+                        return Err(self.err(
+                            &f("k_adh"),
+                            "give surface_energy_j_m2 or k_adh, not both",
+                            "one adhesion source",
+                        ));
+                    }
+                    (Some(g), None) => {
+                        Adhesion::SurfaceEnergy(self.non_negative(&f("surface_energy_j_m2"), g)?)
+                    }
                     (None, Some(k)) => Adhesion::Fixed(self.non_negative(&f("k_adh"), k)?),
                     (None, None) => Adhesion::SurfaceEnergy(0.0),
                 };
-                let contact_radius = self.choice(&f("contact_radius"), n.contact_radius.as_deref().unwrap_or("geometric"), &[("geometric", ContactRadius::Geometric), ("hertz", ContactRadius::Hertz)])?;
+                let contact_radius = self.choice(
+                    &f("contact_radius"),
+                    n.contact_radius.as_deref().unwrap_or("geometric"),
+                    &[
+                        ("geometric", ContactRadius::Geometric),
+                        ("hertz", ContactRadius::Hertz),
+                    ],
+                )?;
                 if variant == EepaVariant::Liggghts && contact_radius != ContactRadius::Geometric {
-                    return Err(self.err(&f("contact_radius"), "the liggghts variant always uses the geometric radius", "geometric (or variant = \"thakur\")"));
+                    return Err(self.err(
+                        &f("contact_radius"),
+                        "the liggghts variant always uses the geometric radius",
+                        "geometric (or variant = \"thakur\")",
+                    ));
                 }
                 let f0_n = n.f0_n.unwrap_or(0.0);
                 if !f0_n.is_finite() {
                     return Err(self.err(&f("f0_n"), "not finite", "a force [N]"));
                 }
-                NormalLaw::Eepa(Eepa { variant, k1: stiffness(n.k1)?, lambda_p, n: exponent("n", n.n)?, x: exponent("x", n.x)?, f0_n, adhesion, contact_radius })
+                NormalLaw::Eepa(Eepa {
+                    variant,
+                    k1: stiffness(n.k1)?,
+                    lambda_p,
+                    n: exponent("n", n.n)?,
+                    x: exponent("x", n.x)?,
+                    f0_n,
+                    adhesion,
+                    contact_radius,
+                })
             }
             "hertz" => {
                 self.only(n, "hertz", &["k1"])?;
-                NormalLaw::Hertz(Hertz { k1: stiffness(n.k1)? })
+                NormalLaw::Hertz(Hertz {
+                    k1: stiffness(n.k1)?,
+                })
             }
             "luding" => {
-                self.only(n, "luding", &["k1", "k2", "lambda_p", "k_adh", "plasticity_depth"])?;
+                self.only(
+                    n,
+                    "luding",
+                    &["k1", "k2", "lambda_p", "k_adh", "plasticity_depth"],
+                )?;
                 let k1 = self.positive(&f("k1"), self.required(&f("k1"), n.k1, "k1 [N/m] > 0")?)?;
                 let k2 = match (n.k2, n.lambda_p) {
                     (Some(k2), None) => k2,
                     (None, Some(l)) if (0.0..1.0).contains(&l) => k1 / (1.0 - l),
-                    (None, Some(l)) => return Err(self.err(&f("lambda_p"), format!("{l} is outside the range"), "0 <= λp < 1")),
-                    _ => return Err(self.err(&f("k2"), "give exactly one of k2 and lambda_p", "k2 > k1 [N/m]")),
+                    (None, Some(l)) => {
+                        return Err(self.err(
+                            &f("lambda_p"),
+                            format!("{l} is outside the range"),
+                            "0 <= λp < 1",
+                        ));
+                    }
+                    _ => {
+                        return Err(self.err(
+                            &f("k2"),
+                            "give exactly one of k2 and lambda_p",
+                            "k2 > k1 [N/m]",
+                        ));
+                    }
                 };
                 if !(k2 > k1) {
-                    return Err(self.err(&f("k2"), format!("{k2} is not above k1 = {k1}"), "k2 > k1 (YADE: \"k1 have to be less as kp\")"));
+                    return Err(self.err(
+                        &f("k2"),
+                        format!("{k2} is not above k1 = {k1}"),
+                        "k2 > k1 (YADE: \"k1 have to be less as kp\")",
+                    ));
                 }
                 let k_adh = self.non_negative(&f("k_adh"), n.k_adh.unwrap_or(0.0))?;
-                let plasticity_depth = n.plasticity_depth.map(|p| self.positive(&f("plasticity_depth"), p)).transpose()?;
-                NormalLaw::Luding(Luding { k1, k2, k_adh, plasticity_depth })
+                let plasticity_depth = n
+                    .plasticity_depth
+                    .map(|p| self.positive(&f("plasticity_depth"), p))
+                    .transpose()?;
+                NormalLaw::Luding(Luding {
+                    k1,
+                    k2,
+                    k_adh,
+                    plasticity_depth,
+                })
             }
             "linear" => {
                 self.only(n, "linear", &["k"])?;
-                NormalLaw::Linear(LinearSpring { k: self.positive(&f("k"), self.required(&f("k"), n.k, "k [N/m] > 0")?)? })
+                NormalLaw::Linear(LinearSpring {
+                    k: self.positive(&f("k"), self.required(&f("k"), n.k, "k [N/m] > 0")?)?,
+                })
             }
-            other => return Err(self.err(&f("model"), format!("unknown model \"{other}\""), "eepa | hertz | luding | linear")),
+            other => {
+                return Err(self.err(
+                    &f("model"),
+                    format!("unknown model \"{other}\""),
+                    "eepa | hertz | luding | linear",
+                ));
+            }
         })
     }
 
     fn damping_law(&self, field: &str, v: Option<&str>) -> V<DampingLaw> {
-        self.choice(field, v.unwrap_or("none"), &[("none", DampingLaw::None), ("linear_k1", DampingLaw::LinearK1), ("hertz_tsuji", DampingLaw::HertzTsuji), ("viscous", DampingLaw::Viscous)])
+        self.choice(
+            field,
+            v.unwrap_or("none"),
+            &[
+                ("none", DampingLaw::None),
+                ("linear_k1", DampingLaw::LinearK1),
+                ("hertz_tsuji", DampingLaw::HertzTsuji),
+                ("viscous", DampingLaw::Viscous),
+            ],
+        )
     }
 
     fn damping(&self, d: Option<&RawDamping>) -> V<Damping> {
-        let Some(d) = d else { return Ok(Damping::default()) };
+        let Some(d) = d else {
+            return Ok(Damping::default());
+        };
         let restitution = d.restitution.unwrap_or(1.0);
         if !(restitution > 0.0 && restitution <= 1.0) {
-            return Err(self.err("law.damping.restitution", format!("{restitution} is outside the range"), "0 < e <= 1"));
+            return Err(self.err(
+                "law.damping.restitution",
+                format!("{restitution} is outside the range"),
+                "0 < e <= 1",
+            ));
         }
         Ok(Damping {
             normal: self.damping_law("law.damping.normal", d.normal.as_deref())?,
             tangential: self.damping_law("law.damping.tangential", d.tangential.as_deref())?,
             restitution,
-            coefficient_ns_m: self.non_negative("law.damping.coefficient_ns_m", d.coefficient_ns_m.unwrap_or(0.0))?,
+            coefficient_ns_m: self.non_negative(
+                "law.damping.coefficient_ns_m",
+                d.coefficient_ns_m.unwrap_or(0.0),
+            )?,
             limit_force: d.limit_force.unwrap_or(true),
         })
     }
 
     fn tangential(&self, t: Option<&RawTangential>) -> V<Tangential> {
-        let Some(t) = t else { return Ok(Tangential::default()) };
+        let Some(t) = t else {
+            return Ok(Tangential::default());
+        };
         Ok(Tangential {
-            model: self.choice("law.tangential.model", &t.model, &[("none", TangentialModel::None), ("mindlin", TangentialModel::Mindlin), ("linear", TangentialModel::Linear)])?,
+            model: self.choice(
+                "law.tangential.model",
+                &t.model,
+                &[
+                    ("none", TangentialModel::None),
+                    ("mindlin", TangentialModel::Mindlin),
+                    ("linear", TangentialModel::Linear),
+                ],
+            )?,
             friction: self.non_negative("law.tangential.friction", t.friction.unwrap_or(0.0))?,
-            stiffness_factor: self.non_negative("law.tangential.stiffness_factor", t.stiffness_factor.unwrap_or(2.0 / 7.0))?,
-            friction_limit: self.choice("law.tangential.friction_limit", t.friction_limit.as_deref().unwrap_or("total_normal"), &[("total_normal", FrictionLimit::TotalNormal), ("thakur", FrictionLimit::Thakur)])?,
+            stiffness_factor: self.non_negative(
+                "law.tangential.stiffness_factor",
+                t.stiffness_factor.unwrap_or(2.0 / 7.0),
+            )?,
+            friction_limit: self.choice(
+                "law.tangential.friction_limit",
+                t.friction_limit.as_deref().unwrap_or("total_normal"),
+                &[
+                    ("total_normal", FrictionLimit::TotalNormal),
+                    ("thakur", FrictionLimit::Thakur),
+                ],
+            )?,
         })
     }
 
     fn rolling(&self, r: Option<&RawRolling>) -> V<Rolling> {
-        let Some(r) = r else { return Ok(Rolling::default()) };
+        let Some(r) = r else {
+            return Ok(Rolling::default());
+        };
         Ok(Rolling {
-            model: self.choice("law.rolling.model", &r.model, &[("none", RollingModel::None), ("cdt", RollingModel::Cdt), ("epsd2", RollingModel::Epsd2)])?,
+            model: self.choice(
+                "law.rolling.model",
+                &r.model,
+                &[
+                    ("none", RollingModel::None),
+                    ("cdt", RollingModel::Cdt),
+                    ("epsd2", RollingModel::Epsd2),
+                ],
+            )?,
             friction: self.non_negative("law.rolling.friction", r.friction.unwrap_or(0.0))?,
         })
     }
@@ -397,18 +618,42 @@ impl Validator<'_> {
         }
         match d.kind.as_str() {
             "path" => {
-                let w = self.required("driver.waypoints_m", d.waypoints_m.clone(), "at least two overlaps [m]")?;
+                let w = self.required(
+                    "driver.waypoints_m",
+                    d.waypoints_m.clone(),
+                    "at least two overlaps [m]",
+                )?;
                 if w.len() < 2 || w.iter().any(|x| !x.is_finite()) {
-                    return Err(self.err("driver.waypoints_m", "needs at least two finite overlaps", "[δ0, δ1, …] in m"));
+                    return Err(self.err(
+                        "driver.waypoints_m",
+                        "needs at least two finite overlaps",
+                        "[δ0, δ1, …] in m",
+                    ));
                 }
                 if w.iter().all(|&x| x <= 0.0) {
-                    return Err(self.err("driver.waypoints_m", "the path never makes contact (no positive overlap)", "at least one waypoint > 0 m"));
+                    return Err(self.err(
+                        "driver.waypoints_m",
+                        "the path never makes contact (no positive overlap)",
+                        "at least one waypoint > 0 m",
+                    ));
                 }
                 if w.windows(2).any(|p| p[0] == p[1]) {
-                    return Err(self.err("driver.waypoints_m", "two equal consecutive waypoints", "each segment moves"));
+                    return Err(self.err(
+                        "driver.waypoints_m",
+                        "two equal consecutive waypoints",
+                        "each segment moves",
+                    ));
                 }
-                let speed = self.positive("driver.speed_m_s", self.required("driver.speed_m_s", d.speed_m_s, "> 0 m/s")?)?;
-                Ok(Driver::Path(PathDriver { waypoints_m: w, speed_m_s: speed, time_step_s: dt, output_every: d.output_every }))
+                let speed = self.positive(
+                    "driver.speed_m_s",
+                    self.required("driver.speed_m_s", d.speed_m_s, "> 0 m/s")?,
+                )?;
+                Ok(Driver::Path(PathDriver {
+                    waypoints_m: w,
+                    speed_m_s: speed,
+                    time_step_s: dt,
+                    output_every: d.output_every,
+                }))
             }
             "impact" => {
                 let v = self.required("driver.normal_speed_m_s", d.normal_speed_m_s, "> 0 m/s")?;
@@ -416,13 +661,18 @@ impl Validator<'_> {
                     normal_speed_m_s: self.positive("driver.normal_speed_m_s", v)?,
                     tangential_speed_m_s: d.tangential_speed_m_s.unwrap_or(0.0),
                     angular_velocity_rad_s: d.angular_velocity_rad_s.unwrap_or(0.0),
-                    initial_gap_m: self.non_negative("driver.initial_gap_m", d.initial_gap_m.unwrap_or(0.0))?,
+                    initial_gap_m: self
+                        .non_negative("driver.initial_gap_m", d.initial_gap_m.unwrap_or(0.0))?,
                     time_step_s: dt,
                     output_every: d.output_every,
                     max_time_s: self.positive("driver.max_time_s", d.max_time_s.unwrap_or(1.0))?,
                 }))
             }
-            other => Err(self.err("driver.kind", format!("unknown driver \"{other}\""), "path | impact")),
+            other => Err(self.err(
+                "driver.kind",
+                format!("unknown driver \"{other}\""),
+                "path | impact",
+            )),
         }
     }
 
@@ -430,11 +680,17 @@ impl Validator<'_> {
     fn stability(&self, law: &ContactLaw, pair: &PairParams, driver: &Driver) -> V<()> {
         let k = law.normal.constants(pair);
         let (dt, max_overlap) = match driver {
-            Driver::Path(p) => (p.time_step_s, p.waypoints_m.iter().cloned().fold(0.0, f64::max)),
+            Driver::Path(p) => (
+                p.time_step_s,
+                p.waypoints_m.iter().cloned().fold(0.0, f64::max),
+            ),
             Driver::Impact(i) => {
                 // Peak overlap of the virgin curve from ½m*v² = k1 δ^(n+1)/(n+1), +50 %.
                 let v2 = i.normal_speed_m_s.powi(2) + i.tangential_speed_m_s.powi(2);
-                (i.time_step_s, 1.5 * ((k.n + 1.0) * pair.m_star * v2 / (2.0 * k.k1)).powf(1.0 / (k.n + 1.0)))
+                (
+                    i.time_step_s,
+                    1.5 * ((k.n + 1.0) * pair.m_star * v2 / (2.0 * k.k1)).powf(1.0 / (k.n + 1.0)),
+                )
             }
         };
         let limit = stable_time_step(law, pair, max_overlap);
@@ -453,10 +709,23 @@ impl Validator<'_> {
         let expected = match (e.value, &e.closed_form) {
             (Some(v), None) => Expected::Value(v),
             (None, Some(c)) => Expected::ClosedForm(c.clone()),
-            _ => return Err(self.err(&field, format!("check \"{}\" needs exactly one of value and closed_form", e.quantity), "value = … or closed_form = \"…\"")),
+            _ => {
+                return Err(self.err(
+                    &field,
+                    format!(
+                        "check \"{}\" needs exactly one of value and closed_form",
+                        e.quantity
+                    ),
+                    "value = … or closed_form = \"…\"",
+                ));
+            }
         };
         if e.rel_tol.is_none() && e.abs_tol.is_none() {
-            return Err(self.err(&field, format!("check \"{}\" has no tolerance", e.quantity), "rel_tol and/or abs_tol"));
+            return Err(self.err(
+                &field,
+                format!("check \"{}\" has no tolerance", e.quantity),
+                "rel_tol and/or abs_tol",
+            ));
         }
         Ok(Expect {
             quantity: e.quantity.clone(),
@@ -467,6 +736,7 @@ impl Validator<'_> {
             segment: e.segment,
             branch: e.branch.clone(),
             case: e.case.clone(),
+            curve: e.curve.clone(),
             source: e.source.clone(),
         })
     }
@@ -478,8 +748,14 @@ impl Validator<'_> {
 /// largest overlap), times [`TIME_STEP_SAFETY`].
 pub fn stable_time_step(law: &ContactLaw, pair: &PairParams, max_overlap: f64) -> f64 {
     let k = law.normal.constants(pair);
-    let stiff = law.normal.stiffest_tangent(&k, max_overlap.max(1e-12)).max(1e-300);
-    let gamma = law.damping.normal.coefficient(&law.damping, pair.m_star, k.k1, stiff);
+    let stiff = law
+        .normal
+        .stiffest_tangent(&k, max_overlap.max(1e-12))
+        .max(1e-300);
+    let gamma = law
+        .damping
+        .normal
+        .coefficient(&law.damping, pair.m_star, k.k1, stiff);
     let omega = (stiff / pair.m_star).sqrt();
     let zeta = gamma / (2.0 * (pair.m_star * stiff).sqrt());
     TIME_STEP_SAFETY * 2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)

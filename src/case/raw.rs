@@ -139,5 +139,6 @@ pub struct RawExpect {
     pub segment: Option<usize>,
     pub branch: Option<String>,
     pub case: Option<String>,
+    pub curve: Option<String>,
     pub source: String,
 }

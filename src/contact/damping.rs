@@ -68,7 +68,9 @@ impl DampingLaw {
                 let r = PI / d.restitution.ln();
                 (4.0 * m_star * k1 / (1.0 + r * r)).sqrt()
             }
-            DampingLaw::HertzTsuji => 2.0 * (5.0f64 / 6.0).sqrt() * beta(d.restitution).abs() * (s * m_star).sqrt(),
+            DampingLaw::HertzTsuji => {
+                2.0 * (5.0f64 / 6.0).sqrt() * beta(d.restitution).abs() * (s * m_star).sqrt()
+            }
             DampingLaw::Viscous => d.coefficient_ns_m,
         }
     }
@@ -81,7 +83,10 @@ mod tests {
     #[test]
     fn linear_k1_gives_critical_damping_ratio_of_a_linear_oscillator() {
         // For a linear spring k, γ/(2√(mk)) = −ln e/√(π² + ln² e) (textbook result).
-        let d = Damping { restitution: 0.5, ..Default::default() };
+        let d = Damping {
+            restitution: 0.5,
+            ..Default::default()
+        };
         let g = DampingLaw::LinearK1.coefficient(&d, 2.0, 800.0, 0.0);
         let zeta = g / (2.0 * (2.0f64 * 800.0).sqrt());
         let l = 0.5f64.ln();

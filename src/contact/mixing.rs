@@ -135,15 +135,26 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn glass() -> Material {
-        Material { youngs_modulus_pa: 4.8e10, poisson_ratio: 0.2, density_kg_m3: 2800.0 }
+        Material {
+            youngs_modulus_pa: 4.8e10,
+            poisson_ratio: 0.2,
+            density_kg_m3: 2800.0,
+        }
     }
 
     #[test]
     fn equal_spheres_halve_radius_mass_and_modulus() {
-        let b = Body::Sphere { radius_m: 0.01, material: glass() };
+        let b = Body::Sphere {
+            radius_m: 0.01,
+            material: glass(),
+        };
         let p = PairParams::mix(&b, &b);
         assert_relative_eq!(p.r_star, 0.005);
-        assert_relative_eq!(p.e_star, 4.8e10 / (2.0 * (1.0 - 0.04)), max_relative = 1e-15);
+        assert_relative_eq!(
+            p.e_star,
+            4.8e10 / (2.0 * (1.0 - 0.04)),
+            max_relative = 1e-15
+        );
         let m = 2800.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6;
         assert_relative_eq!(p.m_star, m / 2.0, max_relative = 1e-15);
         // G = E/(2(1+ν)) = 2e10; G* = G/(2(2−ν)) for identical bodies.
@@ -152,7 +163,10 @@ mod tests {
 
     #[test]
     fn wall_is_infinite_radius_and_mass() {
-        let s = Body::Sphere { radius_m: 0.1, material: glass() };
+        let s = Body::Sphere {
+            radius_m: 0.1,
+            material: glass(),
+        };
         let w = Body::Wall { material: glass() };
         let p = PairParams::mix(&s, &w);
         assert!(p.is_wall());

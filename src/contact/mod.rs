@@ -78,7 +78,10 @@ pub struct LawConstants {
 impl ContactLaw {
     /// Mixes the pair and derives the law constants.
     pub fn constants(&self, pair: PairParams) -> LawConstants {
-        LawConstants { pair, normal: self.normal.constants(&pair) }
+        LawConstants {
+            pair,
+            normal: self.normal.constants(&pair),
+        }
     }
 }
 
@@ -94,14 +97,27 @@ fn friction_load(policy: FrictionLimit, total: f64, r: &NormalResponse, overlap:
 
 /// Evaluates the contact law. Pure apart from the contact `state`; no I/O.
 /// When `overlap ≤ 0` the surfaces are apart: the history is reset and no force acts.
-pub fn evaluate(law: &ContactLaw, k: &LawConstants, kin: &Kinematics, state: &mut ContactState, dt: f64) -> ContactForce {
+pub fn evaluate(
+    law: &ContactLaw,
+    k: &LawConstants,
+    kin: &Kinematics,
+    state: &mut ContactState,
+    dt: f64,
+) -> ContactForce {
     if kin.overlap <= 0.0 {
         state.reset();
-        return ContactForce { branch: Some(Branch::Separated), ..Default::default() };
+        return ContactForce {
+            branch: Some(Branch::Separated),
+            ..Default::default()
+        };
     }
-    let r = law.normal.respond(&k.normal, &k.pair, kin.overlap, &mut state.normal);
+    let r = law
+        .normal
+        .respond(&k.normal, &k.pair, kin.overlap, &mut state.normal);
     let d = &law.damping;
-    let gamma_n = d.normal.coefficient(d, k.pair.m_star, k.normal.k1, r.tangent_stiffness);
+    let gamma_n = d
+        .normal
+        .coefficient(d, k.pair.m_star, k.normal.k1, r.tangent_stiffness);
     let damping = gamma_n * kin.overlap_rate;
     let mut normal = r.force + damping;
     if d.limit_force && normal < 0.0 && r.k_adh == 0.0 && r.f0 == 0.0 {
@@ -111,9 +127,21 @@ pub fn evaluate(law: &ContactLaw, k: &LawConstants, kin: &Kinematics, state: &mu
     let mut tangential = DVec3::ZERO;
     let mut sliding = false;
     if t.model != TangentialModel::None {
-        let k_t = t.stiffness(k.pair.g_star, k.pair.r_star, kin.overlap, r.tangent_stiffness);
+        let k_t = t.stiffness(
+            k.pair.g_star,
+            k.pair.r_star,
+            kin.overlap,
+            r.tangent_stiffness,
+        );
         let limit = t.friction * friction_load(t.friction_limit, normal, &r, kin.overlap);
-        sliding = t.update_spring(&mut state.shear_force, kin.normal, kin.tangential_velocity, k_t, dt, limit);
+        sliding = t.update_spring(
+            &mut state.shear_force,
+            kin.normal,
+            kin.tangential_velocity,
+            k_t,
+            dt,
+            limit,
+        );
         tangential = state.shear_force;
         if !sliding {
             let gamma_t = d.tangential.coefficient(d, k.pair.m_star, k.normal.k1, k_t);
@@ -132,5 +160,13 @@ pub fn evaluate(law: &ContactLaw, k: &LawConstants, kin: &Kinematics, state: &mu
         k.pair.r_star,
         dt,
     );
-    ContactForce { normal, hysteretic: r.force, damping, tangential, rolling_torque, branch: Some(r.branch), sliding }
+    ContactForce {
+        normal,
+        hysteretic: r.force,
+        damping,
+        tangential,
+        rolling_torque,
+        branch: Some(r.branch),
+        sliding,
+    }
 }

@@ -28,14 +28,26 @@ pub struct Rolling {
 
 impl Default for Rolling {
     fn default() -> Self {
-        Self { model: RollingModel::None, friction: 0.0 }
+        Self {
+            model: RollingModel::None,
+            friction: 0.0,
+        }
     }
 }
 
 impl Rolling {
     /// Rolling torque on body i [N·m] for the relative angular velocity
     /// ω_rel = ω_i − ω_j, normal load |F_n|, normal stiffness k_n, radius R*.
-    pub fn torque(&self, spring: &mut DVec3, omega_rel: DVec3, normal: DVec3, load: f64, k_n: f64, r_star: f64, dt: f64) -> DVec3 {
+    pub fn torque(
+        &self,
+        spring: &mut DVec3,
+        omega_rel: DVec3,
+        normal: DVec3,
+        load: f64,
+        k_n: f64,
+        r_star: f64,
+        dt: f64,
+    ) -> DVec3 {
         let limit = self.friction * r_star * load.abs();
         // Only the rolling part (perpendicular to the normal) is resisted.
         let w = omega_rel - normal * omega_rel.dot(normal);

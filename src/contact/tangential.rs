@@ -48,7 +48,12 @@ pub struct Tangential {
 
 impl Default for Tangential {
     fn default() -> Self {
-        Self { model: TangentialModel::None, friction: 0.0, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal }
+        Self {
+            model: TangentialModel::None,
+            friction: 0.0,
+            stiffness_factor: 0.0,
+            friction_limit: FrictionLimit::TotalNormal,
+        }
     }
 }
 
@@ -66,12 +71,24 @@ impl Tangential {
     /// Advances the spring force: rotate the old force into the plane normal to
     /// `normal`, add −k_t v_t Δt, then cap at `limit` (Coulomb, sliding keeps the
     /// direction). Returns (spring force, sliding?).
-    pub fn update_spring(&self, spring: &mut DVec3, normal: DVec3, v_t: DVec3, k_t: f64, dt: f64, limit: f64) -> bool {
+    pub fn update_spring(
+        &self,
+        spring: &mut DVec3,
+        normal: DVec3,
+        v_t: DVec3,
+        k_t: f64,
+        dt: f64,
+        limit: f64,
+    ) -> bool {
         let magnitude = spring.length();
         let projected = *spring - normal * spring.dot(normal);
         let plen = projected.length();
         // Keep the magnitude through the rotation (YADE `rotate`, LIGGGHTS shear rotation).
-        *spring = if plen > 0.0 { projected * (magnitude / plen) } else { DVec3::ZERO };
+        *spring = if plen > 0.0 {
+            projected * (magnitude / plen)
+        } else {
+            DVec3::ZERO
+        };
         *spring -= k_t * v_t * dt;
         let f = spring.length();
         if f > limit {

@@ -5,9 +5,9 @@
 
 use glam::DVec3;
 
-use super::{path::sample as make_sample, ImpactOutcome, PairRun};
+use super::{ImpactOutcome, PairRun, path::sample as make_sample};
 use crate::case::{Case, ImpactDriver};
-use crate::contact::{evaluate, Body, ContactForce, ContactState, Kinematics};
+use crate::contact::{Body, ContactForce, ContactState, Kinematics, evaluate};
 
 struct Rigid {
     x: DVec3,
@@ -21,8 +21,22 @@ struct Rigid {
 impl Rigid {
     fn new(body: &Body, x: DVec3, v: DVec3, w: DVec3) -> Self {
         match (body.mass_kg(), body.radius_m()) {
-            (Some(m), Some(r)) => Rigid { x, v, w, inv_m: 1.0 / m, inv_i: 1.0 / (0.4 * m * r * r), radius: r },
-            _ => Rigid { x, v, w, inv_m: 0.0, inv_i: 0.0, radius: f64::INFINITY },
+            (Some(m), Some(r)) => Rigid {
+                x,
+                v,
+                w,
+                inv_m: 1.0 / m,
+                inv_i: 1.0 / (0.4 * m * r * r),
+                radius: r,
+            },
+            _ => Rigid {
+                x,
+                v,
+                w,
+                inv_m: 0.0,
+                inv_i: 0.0,
+                radius: f64::INFINITY,
+            },
         }
     }
 
@@ -41,17 +55,31 @@ fn kinematics(i: &Rigid, j: &Rigid, wall: bool) -> Kinematics {
     };
     // Contact-point velocities, lever arms to the contact point.
     let vi = i.v + i.w.cross(normal * i.radius);
-    let vj = if wall { j.v } else { j.v + j.w.cross(-normal * j.radius) };
+    let vj = if wall {
+        j.v
+    } else {
+        j.v + j.w.cross(-normal * j.radius)
+    };
     let vc = vi - vj;
     let rate = vc.dot(normal);
-    Kinematics { overlap, overlap_rate: rate, normal, tangential_velocity: vc - normal * rate, relative_angular_velocity: i.w - j.w }
+    Kinematics {
+        overlap,
+        overlap_rate: rate,
+        normal,
+        tangential_velocity: vc - normal * rate,
+        relative_angular_velocity: i.w - j.w,
+    }
 }
 
 /// Forces and torques (on i, on j) of one contact force.
 fn loads(f: &ContactForce, kin: &Kinematics, ri: f64, rj: f64) -> [(DVec3, DVec3); 2] {
     let fi = -f.normal * kin.normal + f.tangential;
     let ti = (kin.normal * ri).cross(f.tangential) + f.rolling_torque;
-    let tj = if rj.is_finite() { (kin.normal * rj).cross(f.tangential) - f.rolling_torque } else { DVec3::ZERO };
+    let tj = if rj.is_finite() {
+        (kin.normal * rj).cross(f.tangential) - f.rolling_torque
+    } else {
+        DVec3::ZERO
+    };
     [(fi, ti), (-fi, tj)]
 }
 
@@ -61,9 +89,18 @@ pub fn run(case: &Case, d: &ImpactDriver) -> PairRun {
     let k = law.constants(case.pair());
     let wall = matches!(case.body_j, Body::Wall { .. });
     let ri = case.body_i.radius_m().unwrap_or(0.0);
-    let xj = DVec3::new(ri + case.body_j.radius_m().unwrap_or(0.0) + d.initial_gap_m, 0.0, 0.0);
+    let xj = DVec3::new(
+        ri + case.body_j.radius_m().unwrap_or(0.0) + d.initial_gap_m,
+        0.0,
+        0.0,
+    );
     let v0 = DVec3::new(d.normal_speed_m_s, d.tangential_speed_m_s, 0.0);
-    let mut i = Rigid::new(&case.body_i, DVec3::ZERO, v0, DVec3::new(0.0, 0.0, d.angular_velocity_rad_s));
+    let mut i = Rigid::new(
+        &case.body_i,
+        DVec3::ZERO,
+        v0,
+        DVec3::new(0.0, 0.0, d.angular_velocity_rad_s),
+    );
     let mut j = Rigid::new(&case.body_j, xj, DVec3::ZERO, DVec3::ZERO);
     let dt = d.time_step_s;
     let mut state = ContactState::default();
@@ -105,5 +142,10 @@ pub fn run(case: &Case, d: &ImpactDriver) -> PairRun {
     out.rebound_tangential_velocity_m_s = rel.y;
     out.rebound_angular_velocity_rad_s = i.w.z;
     out.rebound_angle_deg = rel.y.atan2(-rel.x).to_degrees();
-    PairRun { case: case.name.clone(), samples, output_every: d.output_every, impact: Some(out) }
+    PairRun {
+        case: case.name.clone(),
+        samples,
+        output_every: d.output_every,
+        impact: Some(out),
+    }
 }

@@ -69,7 +69,9 @@ pub struct PairRun {
 impl PairRun {
     /// The samples written to files: every `output_every` steps.
     pub fn output(&self) -> impl Iterator<Item = &Sample> {
-        self.samples.iter().filter(move |s| s.step % self.output_every == 0)
+        self.samples
+            .iter()
+            .filter(move |s| s.step % self.output_every == 0)
     }
 }
 

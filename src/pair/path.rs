@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use super::{PairRun, Sample};
 use crate::case::{Case, PathDriver};
-use crate::contact::{evaluate, ContactState, Kinematics};
+use crate::contact::{ContactState, Kinematics, evaluate};
 
 /// Runs the path, recording every step.
 pub fn run(case: &Case, p: &PathDriver) -> PairRun {
@@ -18,7 +18,12 @@ pub fn run(case: &Case, p: &PathDriver) -> PairRun {
     let mut step = 0u64;
     let mut overlap = p.waypoints_m[0];
     let eval = |overlap: f64, rate: f64, state: &mut ContactState| {
-        let kin = Kinematics { overlap, overlap_rate: rate, normal: DVec3::X, ..Default::default() };
+        let kin = Kinematics {
+            overlap,
+            overlap_rate: rate,
+            normal: DVec3::X,
+            ..Default::default()
+        };
         evaluate(law, &k, &kin, state, dt)
     };
     let first = eval(overlap, 0.0, &mut state);
@@ -39,10 +44,22 @@ pub fn run(case: &Case, p: &PathDriver) -> PairRun {
             samples.push(sample(step, step as f64 * dt, overlap, &f, segment, &state));
         }
     }
-    PairRun { case: case.name.clone(), samples, output_every: p.output_every, impact: None }
+    PairRun {
+        case: case.name.clone(),
+        samples,
+        output_every: p.output_every,
+        impact: None,
+    }
 }
 
-pub(super) fn sample(step: u64, time_s: f64, overlap: f64, f: &crate::contact::ContactForce, segment: usize, s: &ContactState) -> Sample {
+pub(super) fn sample(
+    step: u64,
+    time_s: f64,
+    overlap: f64,
+    f: &crate::contact::ContactForce,
+    segment: usize,
+    s: &ContactState,
+) -> Sample {
     Sample {
         step,
         time_s,
@@ -55,5 +72,3 @@ pub(super) fn sample(step: u64, time_s: f64, overlap: f64, f: &crate::contact::C
         tangential_force_n: f.tangential.length(),
     }
 }
-
-

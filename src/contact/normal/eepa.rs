@@ -100,7 +100,9 @@ impl EepaVariant {
         match (self, choice, pair.radius_j) {
             (EepaVariant::Liggghts, _, None) => 0.0,
             (_, ContactRadius::Hertz, _) => (pair.r_star * dp).sqrt(),
-            (_, ContactRadius::Geometric, Some(rj)) => sphere_intersection_radius(pair.radius_i, rj, dp),
+            (_, ContactRadius::Geometric, Some(rj)) => {
+                sphere_intersection_radius(pair.radius_i, rj, dp)
+            }
             (_, ContactRadius::Geometric, None) => {
                 (2.0 * pair.radius_i * dp - dp * dp).max(0.0).sqrt()
             }
@@ -114,7 +116,14 @@ impl EepaVariant {
     /// δ_min = (δpⁿ − f_min/k2)^(1/n); k_adh = f_min/δ_min^X; f0 ignored.
     /// Thakur/Morrissey: total f_min = −1.5πΔγa, δ_min = [δpⁿ + (f_min − f0)/k2]^(1/n),
     /// k_adh = (f0 − f_min)/δ_min^X; no cap.
-    pub fn k_adh_from_surface_energy(self, e: &Eepa, k: &NormalConstants, a: f64, dp: f64, dgamma: f64) -> Option<f64> {
+    pub fn k_adh_from_surface_energy(
+        self,
+        e: &Eepa,
+        k: &NormalConstants,
+        a: f64,
+        dp: f64,
+        dgamma: f64,
+    ) -> Option<f64> {
         let dpn = dp.powf(k.n);
         let f_min = 1.5 * std::f64::consts::PI * dgamma * a;
         match self {
@@ -124,7 +133,11 @@ impl EepaVariant {
                 } else {
                     (f_min, (dpn - f_min / k.k2).powf(1.0 / k.n))
                 };
-                Some(if d_min > 0.0 { f_min / d_min.powf(e.x) } else { 0.0 })
+                Some(if d_min > 0.0 {
+                    f_min / d_min.powf(e.x)
+                } else {
+                    0.0
+                })
             }
             EepaVariant::Thakur => {
                 let depth = e.f0_n + f_min; // f0 − f_min(total), f_min(total) = −magnitude
@@ -160,7 +173,11 @@ impl Eepa {
             Stiffness::FromModulus => self.variant.k1_from_modulus(self.n, pair),
         };
         // LIGGGHTS: k2 = UnloadingStiffness·k1 with UnloadingStiffness = 1/(1 − λp).
-        NormalConstants { k1, k2: k1 / (1.0 - self.lambda_p), n: self.n }
+        NormalConstants {
+            k1,
+            k2: k1 / (1.0 - self.lambda_p),
+            n: self.n,
+        }
     }
 
     /// δp/δmax on the virgin curve, λp^(1/n) (note §1.2).
@@ -169,9 +186,17 @@ impl Eepa {
     }
 
     /// Force at overlap δ > 0, updating the history.
-    pub fn respond(&self, k: &NormalConstants, pair: &PairParams, overlap: f64, h: &mut NormalHistory) -> NormalResponse {
+    pub fn respond(
+        &self,
+        k: &NormalConstants,
+        pair: &PairParams,
+        overlap: f64,
+        h: &mut NormalHistory,
+    ) -> NormalResponse {
         let (f_hys, branch, k_adh) = match (self.variant, self.adhesion) {
-            (EepaVariant::Liggghts, Adhesion::Fixed(k_adh)) => self.fixed_kc_liggghts(k, overlap, h, k_adh),
+            (EepaVariant::Liggghts, Adhesion::Fixed(k_adh)) => {
+                self.fixed_kc_liggghts(k, overlap, h, k_adh)
+            }
             _ => self.plastic_overlap_law(k, pair, overlap, h),
         };
         h.k_adh = k_adh;
@@ -187,10 +212,18 @@ impl Eepa {
 
     /// The law driven by the plastic overlap δp (LIGGGHTS default `fixKc off`,
     /// and both adhesion sources of the Thakur variant). Returns (f_hys, branch, k_adh).
-    fn plastic_overlap_law(&self, k: &NormalConstants, pair: &PairParams, d: f64, h: &mut NormalHistory) -> (f64, Branch, f64) {
+    fn plastic_overlap_law(
+        &self,
+        k: &NormalConstants,
+        pair: &PairParams,
+        d: f64,
+        h: &mut NormalHistory,
+    ) -> (f64, Branch, f64) {
         // Step 1 (note §1.4): δp ← max(δp, λp^(1/n) δ).
         h.plastic_overlap = h.plastic_overlap.max(self.plastic_ratio() * d);
-        let mut a = self.variant.contact_radius(self.contact_radius, pair, h.plastic_overlap);
+        let mut a = self
+            .variant
+            .contact_radius(self.contact_radius, pair, h.plastic_overlap);
         let mut result = (0.0, Branch::Loading, 0.0);
         for _ in 0..MAX_RELOAD_ITERATIONS {
             match self.select_branch(k, d, h, a) {
@@ -200,7 +233,11 @@ impl Eepa {
                 }
                 Pass::Lowered => {
                     if self.variant.radius_follows_lowered_plastic_overlap() {
-                        a = self.variant.contact_radius(self.contact_radius, pair, h.plastic_overlap);
+                        a = self.variant.contact_radius(
+                            self.contact_radius,
+                            pair,
+                            h.plastic_overlap,
+                        );
                     }
                     result = self.unloading_value(k, d, h);
                 }
@@ -214,7 +251,12 @@ impl Eepa {
         result
     }
 
-    fn unloading_value(&self, k: &NormalConstants, d: f64, h: &NormalHistory) -> (f64, Branch, f64) {
+    fn unloading_value(
+        &self,
+        k: &NormalConstants,
+        d: f64,
+        h: &NormalHistory,
+    ) -> (f64, Branch, f64) {
         let f = k.k2 * (d.powf(k.n) - h.plastic_overlap.powf(k.n));
         (f, Branch::k2_branch(d, h.prev_overlap), h.k_adh)
     }
@@ -229,7 +271,10 @@ impl Eepa {
         }
         let k_adh = match self.adhesion {
             Adhesion::Fixed(k_adh) => Some(k_adh),
-            Adhesion::SurfaceEnergy(dg) => self.variant.k_adh_from_surface_energy(self, k, a, h.plastic_overlap, dg),
+            Adhesion::SurfaceEnergy(dg) => {
+                self.variant
+                    .k_adh_from_surface_energy(self, k, a, h.plastic_overlap, dg)
+            }
         };
         let Some(k_adh) = k_adh else {
             return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), 0.0);
@@ -251,7 +296,13 @@ impl Eepa {
 
     /// LIGGGHTS `fixKc on`: constant k_adh, history holds δmax, and on the adhesive
     /// branch δmax = ((k2 + k_adh)/(k2 − k1)) δ (exact only for n = X = 1; note §1.5).
-    fn fixed_kc_liggghts(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory, k_adh: f64) -> (f64, Branch, f64) {
+    fn fixed_kc_liggghts(
+        &self,
+        k: &NormalConstants,
+        d: f64,
+        h: &mut NormalHistory,
+        k_adh: f64,
+    ) -> (f64, Branch, f64) {
         h.max_overlap = h.max_overlap.max(d);
         let dn = d.powf(k.n);
         let dmn = h.max_overlap.powf(k.n);
@@ -276,8 +327,15 @@ mod tests {
 
     /// The LIGGGHTS-verified fixture of the literature note §1.9.
     fn fixture(variant: EepaVariant) -> (Eepa, PairParams) {
-        let mat = Material { youngs_modulus_pa: 1e7, poisson_ratio: 0.3, density_kg_m3: 2600.0 };
-        let b = Body::Sphere { radius_m: 1e-3, material: mat };
+        let mat = Material {
+            youngs_modulus_pa: 1e7,
+            poisson_ratio: 0.3,
+            density_kg_m3: 2600.0,
+        };
+        let b = Body::Sphere {
+            radius_m: 1e-3,
+            material: mat,
+        };
         let e = Eepa {
             variant,
             k1: Stiffness::FromModulus,

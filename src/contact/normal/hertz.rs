@@ -27,7 +27,11 @@ impl Hertz {
     /// Elastic force; the branch only records the direction of motion.
     pub fn respond(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory) -> NormalResponse {
         h.max_overlap = h.max_overlap.max(d);
-        let branch = if d >= h.max_overlap { Branch::Loading } else { Branch::k2_branch(d, h.prev_overlap) };
+        let branch = if d >= h.max_overlap {
+            Branch::Loading
+        } else {
+            Branch::k2_branch(d, h.prev_overlap)
+        };
         NormalResponse {
             force: k.k1 * d.powf(1.5),
             f0: 0.0,

@@ -31,7 +31,11 @@ pub struct Luding {
 impl Luding {
     /// k1, kp, n = 1.
     pub fn constants(&self) -> NormalConstants {
-        NormalConstants { k1: self.k1, k2: self.k2, n: 1.0 }
+        NormalConstants {
+            k1: self.k1,
+            k2: self.k2,
+            n: 1.0,
+        }
     }
 
     /// (k2 of this step, δp cap, δ_lim) in YADE native mode; (kp, ∞, ∞) when overridden.
@@ -45,12 +49,22 @@ impl Luding {
         };
         let d_lim = self.k2 / (self.k2 - self.k1) * phi * a_star;
         let ratio = h.max_overlap / d_lim;
-        let k2 = if !(ratio < 1.0) { self.k2 } else { self.k1 + (self.k2 - self.k1) * ratio };
+        let k2 = if !(ratio < 1.0) {
+            self.k2
+        } else {
+            self.k1 + (self.k2 - self.k1) * ratio
+        };
         (k2, phi * a_star, d_lim)
     }
 
     /// Force at overlap δ > 0 (yade note §1a, steps 1–3).
-    pub fn respond(&self, k: &NormalConstants, pair: &PairParams, d: f64, h: &mut NormalHistory) -> NormalResponse {
+    pub fn respond(
+        &self,
+        k: &NormalConstants,
+        pair: &PairParams,
+        d: f64,
+        h: &mut NormalHistory,
+    ) -> NormalResponse {
         let (k2, dp_cap, d_lim) = self.native_limits(pair, h);
         let resp = |force, branch| NormalResponse {
             force,

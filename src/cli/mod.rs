@@ -1,0 +1,50 @@
+//! The `xcheck` command line: thin adapters from clap arguments to the library.
+
+mod pair;
+mod verify;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::Result;
+
+/// dem-xcheck: verification harness for DEM contact laws (EEPA) against closed
+/// forms, published values, LIGGGHTS 3.8 and YADE 2023.02a. All values SI.
+#[derive(Debug, Parser)]
+#[command(name = "xcheck", version, about, long_about = None)]
+pub struct Cli {
+    /// Subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one two-particle case: writes DIR/<case>.csv and DIR/<case>.svg.
+    Pair(pair::PairArgs),
+    /// Run the whole verification suite; exit 0 if every check passes, 1 if one fails, 2 on bad input.
+    Verify(verify::VerifyArgs),
+    /// List the case catalogue, one line each.
+    Cases(verify::CasesArgs),
+}
+
+/// Default case catalogue: `fixtures/cases` of the working directory, else of the source tree.
+pub fn default_cases_dir() -> PathBuf {
+    let local = PathBuf::from("fixtures/cases");
+    if local.is_dir() {
+        local
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/cases")
+    }
+}
+
+/// Runs a parsed command; returns the exit code.
+pub fn run(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Pair(a) => pair::run(&a),
+        Command::Verify(a) => verify::run(&a),
+        Command::Cases(a) => verify::cases(&a),
+    }
+}
