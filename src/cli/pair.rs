@@ -32,7 +32,7 @@ pub fn write_case_outputs(
         &out.join(format!("{}.csv", c.name)),
         curve.to_csv().as_bytes(),
     )?;
-    let svg = force_overlap_chart(&format!("{} ({})", c.name, c.description), &curve).to_svg();
+    let svg = force_overlap_chart(&c.name, &curve).to_svg();
     write_atomic(&out.join(format!("{}.svg", c.name)), svg.as_bytes())?;
     Ok(curve)
 }

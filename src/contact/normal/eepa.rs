@@ -243,12 +243,33 @@ impl Eepa {
                 }
             }
         }
+        let previous_max = h.max_overlap;
         if self.plastic_ratio() > 0.0 {
             h.max_overlap = h.plastic_overlap / self.plastic_ratio();
         } else {
             h.max_overlap = h.max_overlap.max(d);
         }
+        result.1 = self.branch_label(result.1, d, previous_max, h);
         result
+    }
+
+    /// Reviewer-facing branch label. The force is untouched: on the virgin curve
+    /// LIGGGHTS sometimes takes the k2 path through round-off (note §1.4 step 4),
+    /// and with λp = 0 every point passes the loading test; both are labelled by
+    /// whether δ is a new maximum.
+    fn branch_label(&self, b: Branch, d: f64, previous_max: f64, h: &NormalHistory) -> Branch {
+        match b {
+            Branch::Adhesive | Branch::Separated => b,
+            _ if self.lambda_p == 0.0 => {
+                if d >= previous_max {
+                    Branch::Loading
+                } else {
+                    Branch::k2_branch(d, h.prev_overlap)
+                }
+            }
+            _ if self.plastic_ratio() * d >= h.plastic_overlap * (1.0 - 1e-12) => Branch::Loading,
+            _ => b,
+        }
     }
 
     fn unloading_value(

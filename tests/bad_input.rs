@@ -1,0 +1,66 @@
+//! Bad input is data: `fixtures/bad/*.toml` holds inputs separated by `+++`, each
+//! followed by a `#^` line with the text its error must contain. Each is loaded
+//! through the library and through `xcheck pair`: exit code 2, no panic, no output.
+
+use std::path::Path;
+use std::process::Command;
+
+fn blocks() -> Vec<(String, String)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/bad");
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+        for block in text.split("\n+++\n").skip(1) {
+            let (input, expect) = block
+                .rsplit_once("\n#^ ")
+                .expect("each block ends with a #^ line");
+            out.push((input.to_string() + "\n", expect.trim().to_string()));
+        }
+    }
+    assert!(
+        out.len() >= 15,
+        "the bad-input catalogue lost entries: {}",
+        out.len()
+    );
+    out
+}
+
+#[test]
+fn every_bad_case_names_file_field_and_range() {
+    for (input, expect) in blocks() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &input).unwrap();
+        let err = dem_xcheck::case::load(&file)
+            .expect_err(&expect)
+            .to_string();
+        let shown = err
+            .replace(&dir.path().display().to_string(), "")
+            .replace("/bad.toml", "bad.toml");
+        assert!(shown.contains(&expect), "expected `{expect}` in `{shown}`");
+    }
+}
+
+#[test]
+fn cli_exits_2_and_writes_nothing_on_bad_input() {
+    for (input, expect) in blocks() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &input).unwrap();
+        let out = dir.path().join("out");
+        let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
+            .arg("pair")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(2), "{expect}");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            stderr.starts_with("error: ") && !stderr.contains("panicked"),
+            "{stderr}"
+        );
+        assert!(!out.exists(), "a failed run left output for `{expect}`");
+    }
+}
