@@ -10,7 +10,9 @@ use dem_xcheck::doe::model::ModelKind;
 use std::path::PathBuf;
 
 fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/doe").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/doe")
+        .join(name)
 }
 
 fn fit_file(name: &str, factors: &[&str], model: ModelKind, snap: bool) -> FitReport {
@@ -30,7 +32,10 @@ fn fit_file(name: &str, factors: &[&str], model: ModelKind, snap: bool) -> FitRe
 }
 
 fn close(what: &str, got: f64, want: f64, tol: f64) {
-    assert!((got - want).abs() <= tol, "{what}: got {got:.6}, published {want}, tolerance {tol}");
+    assert!(
+        (got - want).abs() <= tol,
+        "{what}: got {got:.6}, published {want}, tolerance {tol}"
+    );
 }
 
 #[test]
@@ -38,7 +43,12 @@ fn montgomery_example_6_1_two_squared_factorial() {
     // Montgomery Example 6.1 / Table 6.3: SS_A = 208.33, SS_B = 75.00,
     // SS_AB = 8.33, SS_E = 31.34 on 8 df, SS_T = 323.00 on 11 df,
     // F_A = 53.15, F_B = 19.13, F_AB = 2.13.
-    let r = fit_file("montgomery_ex6_1_2x2.csv", &["A", "B"], ModelKind::Interaction, true);
+    let r = fit_file(
+        "montgomery_ex6_1_2x2.csv",
+        &["A", "B"],
+        ModelKind::Interaction,
+        true,
+    );
     let ss: Vec<f64> = r.term_rows.iter().map(|t| t.ss).collect();
     close("SS_A", ss[0], 208.33, 0.005);
     close("SS_B", ss[1], 75.00, 0.005);
@@ -66,7 +76,12 @@ fn montgomery_example_6_1_two_squared_factorial() {
 fn montgomery_example_6_6_curvature_from_centre_points() {
     // Montgomery Example 6.6: SS_A = 2.4025, SS_B = 0.4225, SS_AB = 0.0025,
     // SS_curvature = 0.0027, pure error 0.1720 on 4 df.
-    let r = fit_file("montgomery_ex6_6_centre.csv", &["A", "B"], ModelKind::Interaction, true);
+    let r = fit_file(
+        "montgomery_ex6_6_centre.csv",
+        &["A", "B"],
+        ModelKind::Interaction,
+        true,
+    );
     close("SS_A", r.term_rows[0].ss, 2.4025, 5e-5);
     close("SS_B", r.term_rows[1].ss, 0.4225, 5e-5);
     close("SS_AB", r.term_rows[2].ss, 0.0025, 5e-5);
@@ -84,7 +99,12 @@ fn montgomery_example_11_2_central_composite() {
     // Montgomery Example 11.2 (Table 11.6 data; Design-Expert output in the
     // book): ŷ = 79.94 + 0.995 x1 + 0.515 x2 − 1.376 x1² − 1.001 x2² + 0.250 x1x2.
     // The book's axial points are ±1.414 as printed: fit without snapping.
-    let r = fit_file("montgomery_ex11_2_ccd.csv", &["x1", "x2"], ModelKind::Quadratic, false);
+    let r = fit_file(
+        "montgomery_ex11_2_ccd.csv",
+        &["x1", "x2"],
+        ModelKind::Quadratic,
+        false,
+    );
     let want = [79.94, 0.995, 0.515, 0.250, -1.376, -1.001];
     for (j, w) in want.iter().enumerate() {
         close(&format!("β{j}"), r.coefficients[j], *w, 0.0005 + 1e-9);
@@ -105,20 +125,50 @@ fn montgomery_example_11_2_central_composite() {
     // The corrected total depends on the data only: 28.74.
     close("SS_T", r.total.ss, 28.74, 0.005);
     // Snapping to √2 changes the coefficients only slightly (the book's α is 1.414).
-    let s = fit_file("montgomery_ex11_2_ccd.csv", &["x1", "x2"], ModelKind::Quadratic, true);
+    let s = fit_file(
+        "montgomery_ex11_2_ccd.csv",
+        &["x1", "x2"],
+        ModelKind::Quadratic,
+        true,
+    );
     close("β1 (√2)", s.coefficients[1], 0.995, 0.002);
 }
 
 #[test]
 fn distribution_quantiles_against_tables() {
     // Standard F and t tables (Montgomery Appendix III/IV; scipy.stats agrees).
-    close("F(0.95; 1, 3)", f_quantile(0.95, 1.0, 3.0).unwrap(), 10.128, 5e-4);
-    close("F(0.95; 5, 7)", f_quantile(0.95, 5.0, 7.0).unwrap(), 3.972, 5e-4);
-    close("F(0.99; 2, 10)", f_quantile(0.99, 2.0, 10.0).unwrap(), 7.559, 5e-4);
+    close(
+        "F(0.95; 1, 3)",
+        f_quantile(0.95, 1.0, 3.0).unwrap(),
+        10.128,
+        5e-4,
+    );
+    close(
+        "F(0.95; 5, 7)",
+        f_quantile(0.95, 5.0, 7.0).unwrap(),
+        3.972,
+        5e-4,
+    );
+    close(
+        "F(0.99; 2, 10)",
+        f_quantile(0.99, 2.0, 10.0).unwrap(),
+        7.559,
+        5e-4,
+    );
     close("t(0.975; 7)", t_quantile(0.975, 7.0).unwrap(), 2.3646, 5e-5);
-    close("t(0.975; 10)", t_quantile(0.975, 10.0).unwrap(), 2.2281, 5e-5);
+    close(
+        "t(0.975; 10)",
+        t_quantile(0.975, 10.0).unwrap(),
+        2.2281,
+        5e-5,
+    );
     close("t(0.95; 4)", t_quantile(0.95, 4.0).unwrap(), 2.1318, 5e-5);
-    close("P(F(1,3) > 10.128)", f_sf(10.128, 1.0, 3.0).unwrap(), 0.05, 5e-5);
+    close(
+        "P(F(1,3) > 10.128)",
+        f_sf(10.128, 1.0, 3.0).unwrap(),
+        0.05,
+        5e-5,
+    );
 }
 
 fn bad_fit(text: &str, factors: &[&str], response: &str) -> DoeError {
@@ -143,16 +193,37 @@ fn bad_fit(text: &str, factors: &[&str], response: &str) -> DoeError {
 fn bad_input_is_a_typed_error_naming_file_line_and_column() {
     let e = bad_fit("A,y\n1,2\n-1,x3\n", &["A"], "y");
     match &e {
-        DoeError::NonNumeric { line, col, column, value, .. } => {
-            assert_eq!((*line, *col, column.as_str(), value.as_str()), (3, 2, "y", "x3"));
+        DoeError::NonNumeric {
+            line,
+            col,
+            column,
+            value,
+            ..
+        } => {
+            assert_eq!(
+                (*line, *col, column.as_str(), value.as_str()),
+                (3, 2, "y", "x3")
+            );
         }
         other => panic!("{other:?}"),
     }
     assert!(e.to_string().contains("d.csv:3:2"), "{e}");
-    assert!(matches!(bad_fit("A,y\n1,2\n", &["B"], "y"), DoeError::MissingColumn { ref column, .. } if column == "B"));
+    assert!(
+        matches!(bad_fit("A,y\n1,2\n", &["B"], "y"), DoeError::MissingColumn { ref column, .. } if column == "B")
+    );
     // A and B identical: singular.
     let e = bad_fit("A,B,y\n1,1,2\n-1,-1,3\n1,1,4\n-1,-1,5\n", &["A", "B"], "y");
-    assert!(matches!(e, DoeError::SingularDesign { params: 3, rank: 2, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            DoeError::SingularDesign {
+                params: 3,
+                rank: 2,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     // Wrong factor name in a coding.
     let e = fit(&FitRequest {
         design: fixture("montgomery_ex6_1_2x2.csv"),
@@ -171,12 +242,17 @@ fn bad_input_is_a_typed_error_naming_file_line_and_column() {
 
 #[test]
 fn check_coding_flags_the_seed_paper_table4() {
-    let table = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/seed-paper/table4_ccd_coding.csv");
+    let table =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/seed-paper/table4_ccd_coding.csv");
     let cols = dem_xcheck::doe::coding::check_level_table_file(&table).unwrap();
     // Table 4: the ±1 rows give Δγ = 12 ± 4, λp = 0.45 ± 0.125; the ±1.414 rows
     // (20/4 and 0.7/0.2) are at coded ±2 on those lines, not ±1.414.
-    assert!((cols[0].coding.centre - 12.0).abs() < 1e-12 && (cols[0].coding.step - 4.0).abs() < 1e-12);
-    assert!((cols[1].coding.centre - 0.45).abs() < 1e-12 && (cols[1].coding.step - 0.125).abs() < 1e-12);
+    assert!(
+        (cols[0].coding.centre - 12.0).abs() < 1e-12 && (cols[0].coding.step - 4.0).abs() < 1e-12
+    );
+    assert!(
+        (cols[1].coding.centre - 0.45).abs() < 1e-12 && (cols[1].coding.step - 0.125).abs() < 1e-12
+    );
     for c in &cols {
         assert_eq!(c.mismatches.len(), 2);
         for m in &c.mismatches {

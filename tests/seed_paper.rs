@@ -18,7 +18,9 @@ const CCD_FACTORS: [&str; 2] = ["x1_dgamma_coded", "x2_lambda_p_coded"];
 const CODING: [&str; 2] = ["x1_dgamma_coded=12:4", "x2_lambda_p_coded=0.45:0.125"];
 
 fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/seed-paper").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/seed-paper")
+        .join(name)
 }
 
 /// Rows of a CSV as strings (header, rows).
@@ -98,7 +100,11 @@ fn row<'a>(r: &'a FitReport, source: &str) -> &'a AnovaRow {
 }
 
 /// Compare every printed cell of a paper ANOVA table.
-fn compare_table(paper_csv: &str, name_map: &dyn Fn(&str) -> String, fitter: &dyn Fn(&str) -> FitOutcome) {
+fn compare_table(
+    paper_csv: &str,
+    name_map: &dyn Fn(&str) -> String,
+    fitter: &dyn Fn(&str) -> FitOutcome,
+) {
     let rows = read_rows(paper_csv);
     let mut checked = 0;
     for resp in ["AOR", "strain"] {
@@ -178,7 +184,13 @@ fn table3_residual_is_the_three_unprinted_columns_and_curvature_is_reported() {
     // The printed columns M1..M8 are the first 8 generator columns.
     for (i, r) in design.iter().take(12).enumerate() {
         for j in 0..8 {
-            assert_eq!(r[1 + j].parse::<f64>().unwrap(), pb[i][j], "run {} M{}", i + 1, j + 1);
+            assert_eq!(
+                r[1 + j].parse::<f64>().unwrap(),
+                pb[i][j],
+                "run {} M{}",
+                i + 1,
+                j + 1
+            );
         }
     }
     for (resp, col) in [("AOR_deg", 9), ("axial_strain_pct", 10)] {
@@ -188,7 +200,12 @@ fn table3_residual_is_the_three_unprinted_columns_and_curvature_is_reported() {
         let ss_m9_m11: f64 = (8..11).map(ss_col).sum();
         let o = pb_fit(resp);
         let r = &o.report;
-        assert!((r.residual.ss - ss_m9_m11).abs() < 1e-9, "{resp}: residual {} vs M9–M11 {}", r.residual.ss, ss_m9_m11);
+        assert!(
+            (r.residual.ss - ss_m9_m11).abs() < 1e-9,
+            "{resp}: residual {} vs M9–M11 {}",
+            r.residual.ss,
+            ss_m9_m11
+        );
         assert_eq!(r.residual.df, 3);
         // Model = the 7 factors plus the dummy M8.
         let m8 = ss_col(7);
@@ -200,7 +217,12 @@ fn table3_residual_is_the_three_unprinted_columns_and_curvature_is_reported() {
         let yc = y[12];
         let ss_curv = 12.0 * 1.0 * (yf - yc).powi(2) / 13.0;
         let c = r.curvature.as_ref().expect("curvature row");
-        assert!((c.ss - ss_curv).abs() < 1e-9, "{resp}: curvature {} vs {}", c.ss, ss_curv);
+        assert!(
+            (c.ss - ss_curv).abs() < 1e-9,
+            "{resp}: curvature {} vs {}",
+            c.ss,
+            ss_curv
+        );
         assert_eq!(c.df, 1);
         // Model + curvature + residual = corrected total (12 df).
         assert!((r.model.ss + c.ss + r.residual.ss - r.total.ss).abs() < 1e-9);
@@ -251,11 +273,27 @@ fn eq2_coefficients_and_r2() {
         let red = ccd_fit(resp, true, Some(0.05));
         let names = ["intercept", "x1", "x2", "x1x2", "x1^2", "x2^2"];
         for (i, n) in names.iter().enumerate() {
-            let src = if *n == "intercept" { "intercept".to_string() } else { ccd_name(n) };
-            let j = red.report.terms.iter().position(|t| t.name(&red.report.var_names) == src);
+            let src = if *n == "intercept" {
+                "intercept".to_string()
+            } else {
+                ccd_name(n)
+            };
+            let j = red
+                .report
+                .terms
+                .iter()
+                .position(|t| t.name(&red.report.var_names) == src);
             match j {
-                Some(j) => assert_printed(&format!("{resp} {n}"), red.report.coefficients[j], &r[1 + i]),
-                None => assert_eq!(r[1 + i], "0", "{resp}: term {n} dropped but the paper keeps it"),
+                Some(j) => assert_printed(
+                    &format!("{resp} {n}"),
+                    red.report.coefficients[j],
+                    &r[1 + i],
+                ),
+                None => assert_eq!(
+                    r[1 + i],
+                    "0",
+                    "{resp}: term {n} dropped but the paper keeps it"
+                ),
             }
         }
     }
@@ -276,7 +314,11 @@ fn ccd_statistics_the_paper_does_not_print() {
     let s2 = 2f64.sqrt();
     let coded = |v: &str| {
         let v: f64 = v.parse().unwrap();
-        if (v.abs() - 1.414).abs() < 1e-9 { s2.copysign(v) } else { v }
+        if (v.abs() - 1.414).abs() < 1e-9 {
+            s2.copysign(v)
+        } else {
+            v
+        }
     };
     for (resp, col) in [("AOR_deg", 3), ("axial_strain_pct", 4)] {
         let o = ccd_fit(resp, true, None);
@@ -292,7 +334,10 @@ fn ccd_statistics_the_paper_does_not_print() {
         assert!((lof.ss - (r.residual.ss - pe)).abs() < 1e-9 && lof.df == 3);
         assert!((lof.f.unwrap() - (lof.ss / 3.0) / (pe / 4.0)).abs() < 1e-9);
         // PRESS by leaving each run out and refitting.
-        let rows: Vec<[f64; 6]> = design.iter().map(|r| quad_row(coded(&r[1]), coded(&r[2]))).collect();
+        let rows: Vec<[f64; 6]> = design
+            .iter()
+            .map(|r| quad_row(coded(&r[1]), coded(&r[2])))
+            .collect();
         let mut press = 0.0;
         for i in 0..13 {
             let keep: Vec<usize> = (0..13).filter(|&j| j != i).collect();
@@ -302,8 +347,14 @@ fn ccd_statistics_the_paper_does_not_print() {
             let pred: f64 = (0..6).map(|k| rows[i][k] * b[k]).sum();
             press += (y[i] - pred).powi(2);
         }
-        assert!((r.press.unwrap() - press).abs() < 1e-8 * press, "{resp} PRESS");
-        let sst: f64 = y.iter().map(|v| (v - y.iter().sum::<f64>() / 13.0).powi(2)).sum();
+        assert!(
+            (r.press.unwrap() - press).abs() < 1e-8 * press,
+            "{resp} PRESS"
+        );
+        let sst: f64 = y
+            .iter()
+            .map(|v| (v - y.iter().sum::<f64>() / 13.0).powi(2))
+            .sum();
         assert!((r.pred_r2.unwrap() - (1.0 - press / sst)).abs() < 1e-10);
         // Adequate precision (Design-Expert): (max ŷ − min ŷ)/sqrt(p σ̂²/n).
         let x = DMatrix::from_fn(13, 6, |a, b| rows[a][b]);
@@ -311,7 +362,10 @@ fn ccd_statistics_the_paper_does_not_print() {
         let fitted = &x * &b;
         let sse: f64 = (0..13).map(|i| (y[i] - fitted[i]).powi(2)).sum();
         let ap = (fitted.max() - fitted.min()) / (6.0 * (sse / 7.0) / 13.0).sqrt();
-        assert!((r.adeq_precision.unwrap() - ap).abs() < 1e-8, "{resp} adeq precision");
+        assert!(
+            (r.adeq_precision.unwrap() - ap).abs() < 1e-8,
+            "{resp} adeq precision"
+        );
         // The paper: "the accuracy of central composite test is greater than 4".
         assert!(ap > 4.0);
     }
@@ -359,7 +413,8 @@ fn optimum_is_among_the_exact_solutions_and_the_others_are_reported() {
     let s2 = 2f64.sqrt();
     for printed in [true, false] {
         let models = paper_models(printed);
-        let (sols, degenerate) = exact_target_solutions(&models, &[(0, t_aor), (1, t_strain)]).unwrap();
+        let (sols, degenerate) =
+            exact_target_solutions(&models, &[(0, t_aor), (1, t_strain)]).unwrap();
         assert!(!degenerate);
         // Each solution really solves both equations.
         for s in &sols {
@@ -367,23 +422,47 @@ fn optimum_is_among_the_exact_solutions_and_the_others_are_reported() {
             assert!((models[1].predict(s) - t_strain).abs() < 1e-8);
         }
         assert_eq!(sols.len(), 4, "printed={printed}: {sols:?}");
-        let nat: Vec<(f64, f64)> = sols.iter().map(|s| (12.0 + 4.0 * s[0], 0.45 + 0.125 * s[1])).collect();
+        let nat: Vec<(f64, f64)> = sols
+            .iter()
+            .map(|s| (12.0 + 4.0 * s[0], 0.45 + 0.125 * s[1]))
+            .collect();
         // Δγ = 7.32 J/m², λp = 0.543 is not an exact solution of the printed
         // Eq. 2 (Design-Expert stops at D slightly below 1): the nearest exact
         // solution is Δγ = 7.300 / 7.305 J/m², λp = 0.5439 / 0.5440 (printed /
         // refitted coefficients). Accept one solution within 0.02 J/m² and 0.002,
         // i.e. within 0.005 and 0.016 coded units.
-        let hit: Vec<usize> = (0..4).filter(|&i| (nat[i].0 - dg).abs() <= 0.021 && (nat[i].1 - lp).abs() <= 0.0015).collect();
+        let hit: Vec<usize> = (0..4)
+            .filter(|&i| (nat[i].0 - dg).abs() <= 0.021 && (nat[i].1 - lp).abs() <= 0.0015)
+            .collect();
         assert_eq!(hit.len(), 1, "printed={printed}: {nat:?}");
         // The paper's printed point is nearly on target: within 0.3° and 0.3 %.
         let xp = [(dg - 12.0) / 4.0, (lp - 0.45) / 0.125];
-        assert!((models[0].predict(&xp) - t_aor).abs() < 0.3, "{}", models[0].predict(&xp));
-        assert!((models[1].predict(&xp) - t_strain).abs() < 0.3, "{}", models[1].predict(&xp));
+        assert!(
+            (models[0].predict(&xp) - t_aor).abs() < 0.3,
+            "{}",
+            models[0].predict(&xp)
+        );
+        assert!(
+            (models[1].predict(&xp) - t_strain).abs() < 0.3,
+            "{}",
+            models[1].predict(&xp)
+        );
         // Which lie inside the rotatable circle (r = √2) and the axial square.
-        let in_circle: Vec<usize> = (0..4).filter(|&i| sols[i][0].hypot(sols[i][1]) <= s2).collect();
-        let in_square: Vec<usize> = (0..4).filter(|&i| sols[i][0].abs().max(sols[i][1].abs()) <= s2).collect();
-        assert_eq!(in_circle, hit, "only the paper's optimum lies inside the circle");
-        assert_eq!(in_square.len(), 2, "two solutions lie inside the axial square");
+        let in_circle: Vec<usize> = (0..4)
+            .filter(|&i| sols[i][0].hypot(sols[i][1]) <= s2)
+            .collect();
+        let in_square: Vec<usize> = (0..4)
+            .filter(|&i| sols[i][0].abs().max(sols[i][1].abs()) <= s2)
+            .collect();
+        assert_eq!(
+            in_circle, hit,
+            "only the paper's optimum lies inside the circle"
+        );
+        assert_eq!(
+            in_square.len(),
+            2,
+            "two solutions lie inside the axial square"
+        );
     }
 }
 
@@ -391,21 +470,45 @@ fn optimum_is_among_the_exact_solutions_and_the_others_are_reported() {
 fn desirability_search_finds_every_optimum() {
     let (t_aor, t_strain, dg, lp, r1, r2) = paper_targets();
     assert_eq!((r1, r2), (3, 4));
-    let targets = [("AOR_deg".to_string(), t_aor), ("axial_strain_pct".to_string(), t_strain)];
+    let targets = [
+        ("AOR_deg".to_string(), t_aor),
+        ("axial_strain_pct".to_string(), t_strain),
+    ];
     // Circle: the single D = 1 point is the paper's optimum.
-    let o = optimize_models(paper_models(false), &targets, &[r1, r2], RegionKind::Circle, 0.95).unwrap();
+    let o = optimize_models(
+        paper_models(false),
+        &targets,
+        &[r1, r2],
+        RegionKind::Circle,
+        0.95,
+    )
+    .unwrap();
     assert_eq!(o.optima.len(), 1);
     let p = &o.optima[0];
     assert!((p.d - 1.0).abs() < 1e-9);
-    assert!((p.natural[0].unwrap() - dg).abs() < 0.02 && (p.natural[1].unwrap() - lp).abs() < 0.002);
+    assert!(
+        (p.natural[0].unwrap() - dg).abs() < 0.02 && (p.natural[1].unwrap() - lp).abs() < 0.002
+    );
     assert_eq!(o.exact.len(), 4);
     assert_eq!(o.exact.iter().filter(|p| p.inside_circle).count(), 1);
     // Axial square: D = 1 at two points, both must be returned.
-    let o = optimize_models(paper_models(false), &targets, &[r1, r2], RegionKind::Box, 0.95).unwrap();
+    let o = optimize_models(
+        paper_models(false),
+        &targets,
+        &[r1, r2],
+        RegionKind::Box,
+        0.95,
+    )
+    .unwrap();
     assert_eq!(o.optima.len(), 2, "{:?}", o.optima);
     for p in &o.optima {
         assert!((p.d - 1.0).abs() < 1e-9);
-        assert!(o.exact.iter().any(|e| (e.coded[0] - p.coded[0]).abs() < 1e-6 && (e.coded[1] - p.coded[1]).abs() < 1e-6));
+        assert!(
+            o.exact
+                .iter()
+                .any(|e| (e.coded[0] - p.coded[0]).abs() < 1e-6
+                    && (e.coded[1] - p.coded[1]).abs() < 1e-6)
+        );
         // 95 % prediction intervals contain the target and are centred on it.
         for (name, y, lo, hi) in &p.predictions {
             assert!(lo < y && y < hi, "{name}");
@@ -422,10 +525,17 @@ fn prediction_interval_by_hand_at_the_optimum() {
     let s2 = 2f64.sqrt();
     let coded = |v: &str| {
         let v: f64 = v.parse().unwrap();
-        if (v.abs() - 1.414).abs() < 1e-9 { s2.copysign(v) } else { v }
+        if (v.abs() - 1.414).abs() < 1e-9 {
+            s2.copysign(v)
+        } else {
+            v
+        }
     };
     let row = |x1: f64, x2: f64| [1.0, x1, x2, x1 * x1, x2 * x2];
-    let rows: Vec<[f64; 5]> = design.iter().map(|r| row(coded(&r[1]), coded(&r[2]))).collect();
+    let rows: Vec<[f64; 5]> = design
+        .iter()
+        .map(|r| row(coded(&r[1]), coded(&r[2])))
+        .collect();
     let y: Vec<f64> = design.iter().map(|r| r[3].parse().unwrap()).collect();
     let x = DMatrix::from_fn(13, 5, |a, b| rows[a][b]);
     let inv = (x.transpose() * &x).try_inverse().unwrap();
@@ -438,5 +548,103 @@ fn prediction_interval_by_hand_at_the_optimum() {
     let half = t * (sse / 8.0 * (1.0 + q)).sqrt();
     let m = &paper_models(false)[0];
     let (lo, hi) = m.prediction_interval(&[-1.17, 0.744], 0.95).unwrap();
-    assert!(((hi - lo) / 2.0 - half).abs() < 1e-5, "{} vs {half}", (hi - lo) / 2.0);
+    assert!(
+        ((hi - lo) / 2.0 - half).abs() < 1e-5,
+        "{} vs {half}",
+        (hi - lo) / 2.0
+    );
+}
+
+#[test]
+fn fit_json_carries_the_coding_to_optimize() {
+    use dem_xcheck::doe::anova::SsType;
+    use dem_xcheck::doe::cli::{DoeCommand, optimize, run};
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for resp in ["AOR_deg", "axial_strain_pct"] {
+        let json = dir.path().join(format!("{resp}.json"));
+        let cmd = DoeCommand::Fit {
+            design: fixture("table5_ccd_design.csv"),
+            factors: CCD_FACTORS.iter().map(|s| s.to_string()).collect(),
+            response: resp.into(),
+            model: ModelKind::Quadratic,
+            dummy: vec![],
+            coding: CODING.iter().map(|s| s.to_string()).collect(),
+            no_alpha_snap: false,
+            reduce: Some(0.05),
+            ss: SsType::Partial,
+            no_curvature: false,
+            json: Some(json.clone()),
+        };
+        assert_eq!(run(&cmd).unwrap(), 0);
+        files.push(json);
+    }
+    let (t_aor, t_strain, dg, lp, r1, r2) = paper_targets();
+    let o = optimize(
+        &files,
+        &[
+            format!("AOR_deg={t_aor}"),
+            format!("axial_strain_pct={t_strain}"),
+        ],
+        &[r1, r2],
+        RegionKind::Circle,
+        0.95,
+    )
+    .unwrap();
+    assert!((o.alpha - 2f64.sqrt()).abs() < 1e-15);
+    assert_eq!(o.optima.len(), 1);
+    let n = &o.optima[0].natural;
+    assert!(
+        (n[0].unwrap() - dg).abs() < 0.02 && (n[1].unwrap() - lp).abs() < 0.002,
+        "{n:?}"
+    );
+    // A target outside the observed response range is bad input.
+    assert!(
+        optimize(
+            &files,
+            &["AOR_deg=99".into()],
+            &[3],
+            RegionKind::Circle,
+            0.95
+        )
+        .is_err()
+    );
+    // A broken JSON file names line and column.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\n  \"response\": 3\n}").unwrap();
+    let e = optimize(&[bad], &[], &[], RegionKind::Circle, 0.95).unwrap_err();
+    assert!(e.to_string().contains("bad.json:2:"), "{e}");
+}
+
+#[test]
+fn pb_design_command_rebuilds_table2() {
+    use dem_xcheck::doe::cli::{DesignKind, DoeCommand, run};
+    use dem_xcheck::doe::design::CcdAlpha;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pb.csv");
+    let cmd = DoeCommand::Design {
+        kind: DesignKind::Pb,
+        factors: 8,
+        centre: 1,
+        alpha: CcdAlpha::Rotatable,
+        coding: vec!["x4=12:8".into()],
+        out: out.clone(),
+    };
+    assert_eq!(run(&cmd).unwrap(), 0);
+    let mut r = csv::Reader::from_path(&out).unwrap();
+    let rows: Vec<Vec<String>> = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    let table2 = read_rows("table2_pb_design.csv");
+    assert_eq!(rows.len(), 13);
+    for (a, b) in rows.iter().zip(&table2) {
+        // columns run, x1..x8 (then D1..D3 and x4_natural) vs run, M1..M8.
+        for j in 1..=8 {
+            assert_eq!(a[j].parse::<f64>().unwrap(), b[j].parse::<f64>().unwrap());
+        }
+    }
+    // Table 1: surface energy 4 / 20 J/m² at ∓1, 12 at the centre.
+    let nat: Vec<f64> = rows.iter().map(|r| r[12].parse().unwrap()).collect();
+    assert_eq!((nat[0], nat[1], nat[12]), (20.0, 4.0, 12.0));
 }

@@ -222,7 +222,10 @@ pub fn anova(input: &FitInput, terms: &[Term], opts: AnovaOptions) -> Result<Fit
     let n = input.y.len();
     let ctx = format!("{} (response {})", input.context, input.response);
     if terms.is_empty() || !terms[0].is_intercept() {
-        return Err(DoeError::bad_arg("model", "the first term must be the intercept"));
+        return Err(DoeError::bad_arg(
+            "model",
+            "the first term must be the intercept",
+        ));
     }
     let has_square = terms
         .iter()
@@ -296,14 +299,21 @@ pub fn anova(input: &FitInput, terms: &[Term], opts: AnovaOptions) -> Result<Fit
     let (lack_of_fit, pure) = if df_pe > 0 && df_e > df_pe {
         let pe = (ss_pe / df_pe as f64, df_pe);
         (
-            Some(AnovaRow::new("Lack of Fit", full.sse - ss_pe, df_e - df_pe, Some(pe))),
+            Some(AnovaRow::new(
+                "Lack of Fit",
+                full.sse - ss_pe,
+                df_e - df_pe,
+                Some(pe),
+            )),
             Some(AnovaRow::new("Pure Error", ss_pe, df_pe, None)),
         )
     } else if df_pe > 0 {
         notes.push("all residual degrees of freedom are pure error: no lack-of-fit test".into());
         (None, Some(AnovaRow::new("Pure Error", ss_pe, df_pe, None)))
     } else {
-        notes.push("no replicated runs: no pure-error degrees of freedom, no lack-of-fit test".into());
+        notes.push(
+            "no replicated runs: no pure-error degrees of freedom, no lack-of-fit test".into(),
+        );
         (None, None)
     };
     let total = AnovaRow::new("Cor Total", sst, n - 1, None);
@@ -325,7 +335,9 @@ pub fn anova(input: &FitInput, terms: &[Term], opts: AnovaOptions) -> Result<Fit
     let (ymin, ymax) = full
         .fitted
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let adeq = if mse > 0.0 {
         Some((ymax - ymin) / (p as f64 * mse / n as f64).sqrt())
     } else {
@@ -457,7 +469,9 @@ impl FitModel {
         let (y_min, y_max) = input
             .y
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
         FitModel {
             response: rep.response.clone(),
             factors: rep.var_names[..k].to_vec(),

@@ -3,11 +3,18 @@
 //! [`run`] glues them together and prints.
 
 use super::DoeError;
-use super::anova::{AnovaOptions, AnovaRow, FitInput, FitModel, FitReport, SsType, anova, reduce_hierarchical};
+use super::anova::{
+    AnovaOptions, AnovaRow, FitInput, FitModel, FitReport, SsType, anova, reduce_hierarchical,
+};
 use super::coding::{ColumnCoding, check_level_table_file, snap_rotatable_alpha};
 use super::data::CsvTable;
-use super::design::{CcdAlpha, Coding, Design, box_behnken, central_composite, plackett_burman, rotatable_alpha, write_csv_file};
-use super::desirability::{Goal, Region, ResponseGoal, exact_target_solutions, optimize as optimize_d};
+use super::design::{
+    CcdAlpha, Coding, Design, box_behnken, central_composite, plackett_burman, rotatable_alpha,
+    write_csv_file,
+};
+use super::desirability::{
+    Goal, Region, ResponseGoal, exact_target_solutions, optimize as optimize_d,
+};
 use super::model::{ModelKind, Term, model_terms, to_natural_polynomial};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -120,7 +127,10 @@ pub enum DoeCommand {
 }
 
 /// Parse `NAME=CENTRE:STEP` codings against the factor names.
-pub fn parse_codings(specs: &[String], factors: &[String]) -> Result<Vec<Option<Coding>>, DoeError> {
+pub fn parse_codings(
+    specs: &[String],
+    factors: &[String],
+) -> Result<Vec<Option<Coding>>, DoeError> {
     let mut out = vec![None; factors.len()];
     for s in specs {
         let bad = || DoeError::bad_arg(format!("--coding {s}"), "expected NAME=CENTRE:STEP");
@@ -193,7 +203,9 @@ pub fn load_input(
         cols.push(t.numeric_column(name)?);
     }
     let y = t.numeric_column(response)?;
-    let runs = (0..y.len()).map(|i| cols.iter().map(|c| c[i]).collect()).collect();
+    let runs = (0..y.len())
+        .map(|i| cols.iter().map(|c| c[i]).collect())
+        .collect();
     Ok(FitInput {
         context: path.display().to_string(),
         var_names: factors.iter().chain(dummy).cloned().collect(),
@@ -243,7 +255,11 @@ fn fmt_p(p: Option<f64>) -> String {
 }
 
 fn row_line(out: &mut String, r: &AnovaRow) {
-    let ms = if r.df > 0 { format!("{:.4}", r.ms) } else { String::new() };
+    let ms = if r.df > 0 {
+        format!("{:.4}", r.ms)
+    } else {
+        String::new()
+    };
     let f = r.f.map(|f| format!("{f:.4}")).unwrap_or_default();
     let _ = writeln!(
         out,
@@ -261,7 +277,11 @@ fn equation(names: &[String], pairs: &[(Term, f64)]) -> String {
     let mut s = String::new();
     for (i, (t, c)) in pairs.iter().enumerate() {
         let sign = if *c < 0.0 { "-" } else { "+" };
-        let body = if t.is_intercept() { String::new() } else { format!(" {}", t.name(names)) };
+        let body = if t.is_intercept() {
+            String::new()
+        } else {
+            format!(" {}", t.name(names))
+        };
         if i == 0 {
             let _ = write!(s, "{c:.6}{body}");
         } else {
@@ -276,7 +296,11 @@ pub fn format_fit(o: &FitOutcome) -> String {
     let r = &o.report;
     let mut s = String::new();
     let _ = writeln!(s, "ANOVA for {} ({} runs)", r.response, r.n_runs);
-    let _ = writeln!(s, "{:<24} {:>14} {:>4} {:>14} {:>10} {:>9}", "Source", "SS", "df", "MS", "F", "P");
+    let _ = writeln!(
+        s,
+        "{:<24} {:>14} {:>4} {:>14} {:>10} {:>9}",
+        "Source", "SS", "df", "MS", "F", "P"
+    );
     row_line(&mut s, &r.model);
     for t in &r.term_rows {
         row_line(&mut s, t);
@@ -312,7 +336,11 @@ pub fn format_fit(o: &FitOutcome) -> String {
     }
     if !o.dropped.is_empty() {
         let d: Vec<String> = o.dropped.iter().map(|t| t.name(&r.var_names)).collect();
-        let _ = writeln!(s, "dropped by backward elimination (hierarchy kept): {}", d.join(", "));
+        let _ = writeln!(
+            s,
+            "dropped by backward elimination (hierarchy kept): {}",
+            d.join(", ")
+        );
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "Coefficients (coded units):");
@@ -325,11 +353,20 @@ pub fn format_fit(o: &FitOutcome) -> String {
             r.std_errors[j]
         );
     }
-    let pairs: Vec<(Term, f64)> = r.terms.iter().cloned().zip(r.coefficients.iter().cloned()).collect();
+    let pairs: Vec<(Term, f64)> = r
+        .terms
+        .iter()
+        .cloned()
+        .zip(r.coefficients.iter().cloned())
+        .collect();
     let _ = writeln!(s, "{} = {}", r.response, equation(&r.var_names, &pairs));
     let m = &o.model;
     if m.coding.iter().all(|c| c.is_some()) {
-        let c: Vec<f64> = m.coding.iter().map(|c| c.map_or(0.0, |c| c.centre)).collect();
+        let c: Vec<f64> = m
+            .coding
+            .iter()
+            .map(|c| c.map_or(0.0, |c| c.centre))
+            .collect();
         let st: Vec<f64> = m.coding.iter().map(|c| c.map_or(1.0, |c| c.step)).collect();
         let nat = to_natural_polynomial(&m.terms, &m.coefficients, &c, &st);
         let names: Vec<String> = m.factors.iter().map(|f| format!("{f}[natural]")).collect();
@@ -383,12 +420,32 @@ pub fn read_fit_model(path: &Path) -> Result<FitModel, DoeError> {
         path: path.to_path_buf(),
         source,
     })?;
-    serde_json::from_str(&text).map_err(|e| DoeError::Json {
+    let m: FitModel = serde_json::from_str(&text).map_err(|e| DoeError::Json {
         path: path.to_path_buf(),
         line: e.line(),
         col: e.column(),
         message: e.to_string(),
-    })
+    })?;
+    let k = m.factors.len();
+    let p = m.terms.len();
+    let consistent = k > 0
+        && p > 0
+        && m.coefficients.len() == p
+        && m.xtx_inv.len() == p
+        && m.xtx_inv.iter().all(|r| r.len() == p)
+        && m.terms.iter().all(|t| t.powers.len() == k)
+        && m.coding.len() == k
+        && m.mse.is_finite()
+        && m.coefficients.iter().all(|c| c.is_finite());
+    if !consistent {
+        return Err(DoeError::Json {
+            path: path.to_path_buf(),
+            line: 0,
+            col: 0,
+            message: "inconsistent fit file: terms, coefficients, xtx_inv, factors and coding lengths disagree".into(),
+        });
+    }
+    Ok(m)
 }
 
 /// Write a fit JSON file.
@@ -406,7 +463,13 @@ pub fn write_fit_model(m: &FitModel, path: &Path) -> Result<(), DoeError> {
 }
 
 /// Build one point's report.
-pub fn point_report(models: &[FitModel], goals: &[ResponseGoal], alpha: f64, x: &[f64], confidence: f64) -> PointReport {
+pub fn point_report(
+    models: &[FitModel],
+    goals: &[ResponseGoal],
+    alpha: f64,
+    x: &[f64],
+    confidence: f64,
+) -> PointReport {
     let m0 = &models[0];
     PointReport {
         coded: x.to_vec(),
@@ -422,7 +485,9 @@ pub fn point_report(models: &[FitModel], goals: &[ResponseGoal], alpha: f64, x: 
             .iter()
             .map(|m| {
                 let y = m.predict(x);
-                let (lo, hi) = m.prediction_interval(x, confidence).unwrap_or((f64::NAN, f64::NAN));
+                let (lo, hi) = m
+                    .prediction_interval(x, confidence)
+                    .unwrap_or((f64::NAN, f64::NAN));
                 (m.response.clone(), y, lo, hi)
             })
             .collect(),
@@ -446,12 +511,18 @@ pub fn optimize_models(
         if &m.factors != f0 {
             return Err(DoeError::bad_arg(
                 "FIT.json",
-                format!("fit files disagree on the factors: {:?} vs {:?}", f0, m.factors),
+                format!(
+                    "fit files disagree on the factors: {:?} vs {:?}",
+                    f0, m.factors
+                ),
             ));
         }
     }
     if !(importance.is_empty() || importance.len() == targets.len()) {
-        return Err(DoeError::bad_arg("--importance", "give one importance per --target"));
+        return Err(DoeError::bad_arg(
+            "--importance",
+            "give one importance per --target",
+        ));
     }
     if !(0.0 < confidence && confidence < 1.0) {
         return Err(DoeError::bad_arg("--confidence", "must lie in (0, 1)"));
@@ -461,28 +532,47 @@ pub fn optimize_models(
         let mi = models
             .iter()
             .position(|m| &m.response == name)
-            .ok_or_else(|| DoeError::bad_arg(
-                format!("--target {name}={t}"),
-                format!(
-                    "no fit file for response `{name}` (have: {})",
-                    models.iter().map(|m| m.response.as_str()).collect::<Vec<_>>().join(", ")
-                ),
-            ))?;
+            .ok_or_else(|| {
+                DoeError::bad_arg(
+                    format!("--target {name}={t}"),
+                    format!(
+                        "no fit file for response `{name}` (have: {})",
+                        models
+                            .iter()
+                            .map(|m| m.response.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
         let r = importance.get(i).copied().unwrap_or(3);
         if !(1..=5).contains(&r) {
-            return Err(DoeError::bad_arg("--importance", format!("{r}: importance is 1..5")));
+            return Err(DoeError::bad_arg(
+                "--importance",
+                format!("{r}: importance is 1..5"),
+            ));
         }
         let m = &models[mi];
         let goal = Goal::target(m.y_min, *t, m.y_max).map_err(|_| {
             DoeError::bad_arg(
                 format!("--target {name}={t}"),
-                format!("target must lie inside the observed range [{}, {}]", m.y_min, m.y_max),
+                format!(
+                    "target must lie inside the observed range [{}, {}]",
+                    m.y_min, m.y_max
+                ),
             )
         })?;
-        goals.push(ResponseGoal { model: mi, goal, importance: r });
+        goals.push(ResponseGoal {
+            model: mi,
+            goal,
+            importance: r,
+        });
     }
     if goals.is_empty() {
-        return Err(DoeError::bad_arg("--target", "give at least one RESPONSE=VALUE target"));
+        return Err(DoeError::bad_arg(
+            "--target",
+            "give at least one RESPONSE=VALUE target",
+        ));
     }
     let alpha = models.iter().map(|m| m.axial).fold(0.0, f64::max);
     let reg = match region {
@@ -506,7 +596,9 @@ pub fn optimize_models(
             pts.iter()
                 .map(|x| point_report(&models, &goals, alpha, x, confidence))
                 .collect(),
-            degenerate.then(|| "the two target curves share a component: infinitely many solutions".to_string()),
+            degenerate.then(|| {
+                "the two target curves share a component: infinitely many solutions".to_string()
+            }),
         ),
         Err(e) => (vec![], Some(format!("no exact solutions computed: {e}"))),
     };
@@ -523,8 +615,17 @@ pub fn optimize_models(
 }
 
 /// `xcheck doe optimize` from files and command-line strings.
-pub fn optimize(fits: &[PathBuf], targets: &[String], importance: &[u8], region: RegionKind, confidence: f64) -> Result<OptimizeOutcome, DoeError> {
-    let models = fits.iter().map(|p| read_fit_model(p)).collect::<Result<Vec<_>, _>>()?;
+pub fn optimize(
+    fits: &[PathBuf],
+    targets: &[String],
+    importance: &[u8],
+    region: RegionKind,
+    confidence: f64,
+) -> Result<OptimizeOutcome, DoeError> {
+    let models = fits
+        .iter()
+        .map(|p| read_fit_model(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut tg = Vec::new();
     for t in targets {
         let bad = || DoeError::bad_arg(format!("--target {t}"), "expected RESPONSE=VALUE");
@@ -540,7 +641,11 @@ pub fn optimize(fits: &[PathBuf], targets: &[String], importance: &[u8], region:
 
 fn point_lines(s: &mut String, o: &OptimizeOutcome, p: &PointReport, i: usize) {
     let f = &o.models[0].factors;
-    let coded: Vec<String> = f.iter().zip(&p.coded).map(|(n, v)| format!("{n} = {v:.4}")).collect();
+    let coded: Vec<String> = f
+        .iter()
+        .zip(&p.coded)
+        .map(|(n, v)| format!("{n} = {v:.4}"))
+        .collect();
     let _ = writeln!(s, "  #{i}: coded {}", coded.join(", "));
     let nat: Vec<String> = f
         .iter()
@@ -559,21 +664,32 @@ fn point_lines(s: &mut String, o: &OptimizeOutcome, p: &PointReport, i: usize) {
         if p.inside_square { "yes" } else { "no" }
     );
     for (n, y, lo, hi) in &p.predictions {
-        let _ = writeln!(s, "      {n} = {y:.4}  ({:.0}% PI {lo:.4} .. {hi:.4})", 100.0 * o.confidence);
+        let _ = writeln!(
+            s,
+            "      {n} = {y:.4}  ({:.0}% PI {lo:.4} .. {hi:.4})",
+            100.0 * o.confidence
+        );
     }
 }
 
 /// Text of an optimisation.
 pub fn format_optimize(o: &OptimizeOutcome) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "Desirability optima (every optimum with D within 1e-6 of the best):");
+    let _ = writeln!(
+        s,
+        "Desirability optima (every optimum with D within 1e-6 of the best):"
+    );
     if o.optima.is_empty() {
         let _ = writeln!(s, "  none: D = 0 everywhere in the region");
     }
     for (i, p) in o.optima.iter().enumerate() {
         point_lines(&mut s, o, p, i + 1);
     }
-    let _ = writeln!(s, "Exact solutions of all responses = targets ({}):", o.exact.len());
+    let _ = writeln!(
+        s,
+        "Exact solutions of all responses = targets ({}):",
+        o.exact.len()
+    );
     for (i, p) in o.exact.iter().enumerate() {
         point_lines(&mut s, o, p, i + 1);
     }
@@ -581,7 +697,11 @@ pub fn format_optimize(o: &OptimizeOutcome) -> String {
         let _ = writeln!(s, "  note: {n}");
     }
     let inside = o.exact.iter().filter(|p| p.inside_circle).count();
-    let _ = writeln!(s, "{inside} of {} exact solutions lie inside the rotatable circle", o.exact.len());
+    let _ = writeln!(
+        s,
+        "{inside} of {} exact solutions lie inside the rotatable circle",
+        o.exact.len()
+    );
     s
 }
 
@@ -611,12 +731,25 @@ pub fn format_check_coding(path: &Path, cols: &[ColumnCoding]) -> (String, bool)
             );
         }
     }
-    let _ = writeln!(s, "{}", if ok { "level table is linear" } else { "level table is NOT linear (inconsistent coding)" });
+    let _ = writeln!(
+        s,
+        "{}",
+        if ok {
+            "level table is linear"
+        } else {
+            "level table is NOT linear (inconsistent coding)"
+        }
+    );
     (s, ok)
 }
 
 /// `xcheck doe design`: build the design.
-pub fn make_design(kind: DesignKind, k: usize, centre: usize, alpha: CcdAlpha) -> Result<Design, DoeError> {
+pub fn make_design(
+    kind: DesignKind,
+    k: usize,
+    centre: usize,
+    alpha: CcdAlpha,
+) -> Result<Design, DoeError> {
     match kind {
         DesignKind::Pb => plackett_burman(k, centre),
         DesignKind::Ccd => central_composite(k, centre, alpha),
@@ -650,7 +783,10 @@ pub fn run(cmd: &DoeCommand) -> Result<i32, DoeError> {
                 coding: coding.clone(),
                 alpha_snap: !no_alpha_snap,
                 reduce: *reduce,
-                options: AnovaOptions { ss_type: *ss, curvature: !no_curvature },
+                options: AnovaOptions {
+                    ss_type: *ss,
+                    curvature: !no_curvature,
+                },
             };
             let o = fit(&req)?;
             if o.snapped > 0 {
@@ -668,7 +804,13 @@ pub fn run(cmd: &DoeCommand) -> Result<i32, DoeError> {
             }
             Ok(0)
         }
-        DoeCommand::Optimize { fits, targets, importance, region, confidence } => {
+        DoeCommand::Optimize {
+            fits,
+            targets,
+            importance,
+            region,
+            confidence,
+        } => {
             let o = optimize(fits, targets, importance, *region, *confidence)?;
             print!("{}", format_optimize(&o));
             Ok(0)
@@ -679,13 +821,25 @@ pub fn run(cmd: &DoeCommand) -> Result<i32, DoeError> {
             print!("{s}");
             Ok(if ok { 0 } else { 1 })
         }
-        DoeCommand::Design { kind, factors, centre, alpha, coding, out } => {
+        DoeCommand::Design {
+            kind,
+            factors,
+            centre,
+            alpha,
+            coding,
+            out,
+        } => {
             let d = make_design(*kind, *factors, *centre, *alpha)?;
             let cod = parse_codings(coding, &d.names[..d.n_factors])?;
             let mut all = cod;
             all.resize(d.names.len(), None);
             write_csv_file(&d, &all, out)?;
-            println!("wrote {} runs × {} columns to {}", d.runs.len(), d.names.len(), out.display());
+            println!(
+                "wrote {} runs × {} columns to {}",
+                d.runs.len(),
+                d.names.len(),
+                out.display()
+            );
             Ok(0)
         }
     }

@@ -56,7 +56,9 @@ pub fn check_level_table(table: &CsvTable, rel_tol: f64) -> Result<Vec<ColumnCod
     let mut out = Vec::new();
     for name in &table.headers[1..] {
         let nat = table.numeric_column(name)?;
-        let mut idx: Vec<usize> = (0..coded.len()).filter(|&i| coded[i].abs() <= 1.0).collect();
+        let mut idx: Vec<usize> = (0..coded.len())
+            .filter(|&i| coded[i].abs() <= 1.0)
+            .collect();
         if idx.len() < 2 {
             idx = (0..coded.len()).collect();
         }

@@ -69,7 +69,9 @@ pub fn plackett_burman(k: usize, centre: usize) -> Result<Design, DoeError> {
     let n = [8usize, 12, 16, 20, 24]
         .into_iter()
         .find(|&n| n > k)
-        .ok_or_else(|| DoeError::bad_arg("factors", format!("{k} factors: at most 23 supported")))?;
+        .ok_or_else(|| {
+            DoeError::bad_arg("factors", format!("{k} factors: at most 23 supported"))
+        })?;
     let mut runs = plackett_burman_matrix(n)?;
     let m = n - 1;
     runs.extend(std::iter::repeat_n(vec![0.0; m], centre));
@@ -114,7 +116,10 @@ pub fn full_factorial(k: usize) -> Vec<Vec<f64>> {
 /// then `centre` centre points (Montgomery §11.4.2).
 pub fn central_composite(k: usize, centre: usize, alpha: CcdAlpha) -> Result<Design, DoeError> {
     if !(2..=8).contains(&k) {
-        return Err(DoeError::bad_arg("factors", "CCD: 2 to 8 factors supported"));
+        return Err(DoeError::bad_arg(
+            "factors",
+            "CCD: 2 to 8 factors supported",
+        ));
     }
     let ar = rotatable_alpha(k);
     let (fscale, a) = match alpha {
@@ -146,7 +151,10 @@ pub fn central_composite(k: usize, centre: usize, alpha: CcdAlpha) -> Result<Des
 /// 1–3: 12, 24, 40 runs), then `centre` centre points.
 pub fn box_behnken(k: usize, centre: usize) -> Result<Design, DoeError> {
     if !(3..=5).contains(&k) {
-        return Err(DoeError::bad_arg("factors", "Box–Behnken: 3 to 5 factors supported"));
+        return Err(DoeError::bad_arg(
+            "factors",
+            "Box–Behnken: 3 to 5 factors supported",
+        ));
     }
     let mut runs = Vec::new();
     for i in 0..k {
@@ -227,7 +235,11 @@ pub fn write_csv(
 }
 
 /// Write a design CSV to a file.
-pub fn write_csv_file(design: &Design, codings: &[Option<Coding>], path: &Path) -> Result<(), DoeError> {
+pub fn write_csv_file(
+    design: &Design,
+    codings: &[Option<Coding>],
+    path: &Path,
+) -> Result<(), DoeError> {
     let io = |source| DoeError::Io {
         path: path.to_path_buf(),
         source,
@@ -273,6 +285,8 @@ mod tests {
     }
 
     #[test]
+    // The published table values are the point of the test, not the constants.
+    #[allow(clippy::approx_constant)]
     fn ccd_alpha_values() {
         // Montgomery Table 11.x: 1.414, 1.682, 2.000 for k = 2, 3, 4.
         assert!((rotatable_alpha(2) - 1.4142).abs() < 5e-5);

@@ -78,7 +78,11 @@ pub fn overall(d: &[f64], importance: &[u8]) -> f64 {
         return 0.0;
     }
     let w: f64 = importance.iter().map(|&r| r as f64).sum();
-    let s: f64 = d.iter().zip(importance).map(|(&v, &r)| r as f64 * v.ln()).sum();
+    let s: f64 = d
+        .iter()
+        .zip(importance)
+        .map(|(&v, &r)| r as f64 * v.ln())
+        .sum();
     (s / w).exp()
 }
 
@@ -101,13 +105,17 @@ impl Region {
     /// True when x lies in the region (with 1e-9 slack).
     pub fn contains(&self, x: &[f64]) -> bool {
         match *self {
-            Region::Circle { radius } => x.iter().map(|v| v * v).sum::<f64>().sqrt() <= radius + 1e-9,
+            Region::Circle { radius } => {
+                x.iter().map(|v| v * v).sum::<f64>().sqrt() <= radius + 1e-9
+            }
             Region::Box { half } => x.iter().all(|v| v.abs() <= half + 1e-9),
         }
     }
     fn excess(&self, x: &[f64]) -> f64 {
         match *self {
-            Region::Circle { radius } => (x.iter().map(|v| v * v).sum::<f64>().sqrt() - radius).max(0.0),
+            Region::Circle { radius } => {
+                (x.iter().map(|v| v * v).sum::<f64>().sqrt() - radius).max(0.0)
+            }
             Region::Box { half } => x.iter().map(|v| (v.abs() - half).max(0.0)).sum(),
         }
     }
@@ -142,7 +150,12 @@ pub fn desirability_at(models: &[FitModel], goals: &[ResponseGoal], x: &[f64]) -
 
 /// Nelder–Mead maximisation of `f` from `x0` (Nelder & Mead 1965; standard
 /// coefficients 1, 2, ½, ½). Deterministic.
-pub fn nelder_mead_max(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], size: f64, iters: usize) -> (Vec<f64>, f64) {
+pub fn nelder_mead_max(
+    f: &dyn Fn(&[f64]) -> f64,
+    x0: &[f64],
+    size: f64,
+    iters: usize,
+) -> (Vec<f64>, f64) {
     let n = x0.len();
     let mut s: Vec<Vec<f64>> = vec![x0.to_vec()];
     for i in 0..n {
@@ -157,12 +170,19 @@ pub fn nelder_mead_max(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], size: f64, iters: 
         s = idx.iter().map(|&i| s[i].clone()).collect();
         v = idx.iter().map(|&i| v[i]).collect();
         let spread = (1..=n)
-            .map(|i| s[i].iter().zip(&s[0]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max))
+            .map(|i| {
+                s[i].iter()
+                    .zip(&s[0])
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
             .fold(0.0, f64::max);
         if spread < 1e-12 {
             break;
         }
-        let c: Vec<f64> = (0..n).map(|j| s[..n].iter().map(|p| p[j]).sum::<f64>() / n as f64).collect();
+        let c: Vec<f64> = (0..n)
+            .map(|j| s[..n].iter().map(|p| p[j]).sum::<f64>() / n as f64)
+            .collect();
         let along = |t: f64| -> Vec<f64> { (0..n).map(|j| c[j] + t * (s[n][j] - c[j])).collect() };
         let xr = along(-1.0);
         let fr = f(&xr);
@@ -194,13 +214,17 @@ pub fn nelder_mead_max(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], size: f64, iters: 
                 v[n] = fc;
             } else {
                 for i in 1..=n {
-                    s[i] = (0..n).map(|j| s[0][j] + 0.5 * (s[i][j] - s[0][j])).collect();
+                    s[i] = (0..n)
+                        .map(|j| s[0][j] + 0.5 * (s[i][j] - s[0][j]))
+                        .collect();
                     v[i] = f(&s[i]);
                 }
             }
         }
     }
-    let b = (0..=n).max_by(|&a, &b| v[a].total_cmp(&v[b]).then(b.cmp(&a))).unwrap_or(0);
+    let b = (0..=n)
+        .max_by(|&a, &b| v[a].total_cmp(&v[b]).then(b.cmp(&a)))
+        .unwrap_or(0);
     (s[b].clone(), v[b])
 }
 
@@ -218,7 +242,8 @@ fn polish_targets(models: &[FitModel], goals: &[ResponseGoal], x0: &[f64]) -> Op
     if tg.len() != k {
         return None;
     }
-    let r = |x: &[f64]| DVector::from_iterator(k, tg.iter().map(|&(m, t)| models[m].predict(x) - t));
+    let r =
+        |x: &[f64]| DVector::from_iterator(k, tg.iter().map(|&(m, t)| models[m].predict(x) - t));
     let mut x = x0.to_vec();
     for _ in 0..50 {
         let f0 = r(&x);
@@ -257,7 +282,12 @@ pub struct Optimum {
 /// region, restarted once from its end point, polished by Newton on the
 /// targets when possible; returns EVERY distinct optimum (coded distance
 /// > 1e-4) whose D is within `tol` of the best, best first.
-pub fn optimize(models: &[FitModel], goals: &[ResponseGoal], region: Region, tol: f64) -> Vec<Optimum> {
+pub fn optimize(
+    models: &[FitModel],
+    goals: &[ResponseGoal],
+    region: Region,
+    tol: f64,
+) -> Vec<Optimum> {
     let k = models.first().map(|m| m.factors.len()).unwrap_or(0);
     if k == 0 || goals.is_empty() {
         return vec![];
@@ -270,14 +300,14 @@ pub fn optimize(models: &[FitModel], goals: &[ResponseGoal], region: Region, tol
             desirability_at(models, goals, x)
         }
     };
-    let per = match k {
+    let per: usize = match k {
         1 | 2 => 9,
         3 => 5,
         _ => 3,
     };
     let a = region.scale();
     let mut found: Vec<Optimum> = Vec::new();
-    let total = (per as usize).pow(k as u32);
+    let total = per.pow(k as u32);
     for s in 0..total {
         let mut x0 = Vec::with_capacity(k);
         let mut q = s;
@@ -310,10 +340,13 @@ pub fn optimize(models: &[FitModel], goals: &[ResponseGoal], region: Region, tol
     };
     let mut out: Vec<Optimum> = Vec::new();
     for o in found.into_iter().filter(|o| o.d >= best - tol) {
-        if !out
-            .iter()
-            .any(|p| p.x.iter().zip(&o.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) < 1e-4)
-        {
+        if !out.iter().any(|p| {
+            p.x.iter()
+                .zip(&o.x)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+                < 1e-4
+        }) {
             out.push(o);
         }
     }
@@ -335,7 +368,10 @@ pub fn exact_target_solutions(
         ));
     }
     if models.iter().any(|m| m.terms.iter().any(|t| t.order() > 2)) {
-        return Err(DoeError::bad_arg("model", "exact solutions need models of degree ≤ 2"));
+        return Err(DoeError::bad_arg(
+            "model",
+            "exact solutions need models of degree ≤ 2",
+        ));
     }
     let p: Vec<Poly2> = targets
         .iter()
@@ -343,7 +379,10 @@ pub fn exact_target_solutions(
         .collect();
     let scan = 4.0 * models.iter().map(|m| m.axial).fold(1.0, f64::max);
     let s = solve_quadratic_pair(&p[0], &p[1], scan);
-    Ok((s.points.into_iter().map(|(x, y)| vec![x, y]).collect(), s.degenerate))
+    Ok((
+        s.points.into_iter().map(|(x, y)| vec![x, y]).collect(),
+        s.degenerate,
+    ))
 }
 
 #[cfg(test)]
@@ -358,9 +397,30 @@ mod tests {
         assert_eq!(g.desirability(37.5), 0.25);
         assert_eq!(g.desirability(41.0), 0.0);
         assert!(Goal::target(20.0, 45.0, 40.0).is_err());
-        assert_eq!(Goal::Minimize { low: 0.0, high: 4.0 }.desirability(1.0), 0.75);
-        assert_eq!(Goal::Maximize { low: 0.0, high: 4.0 }.desirability(1.0), 0.25);
-        assert_eq!(Goal::Maximize { low: 0.0, high: 4.0 }.desirability(5.0), 1.0);
+        assert_eq!(
+            Goal::Minimize {
+                low: 0.0,
+                high: 4.0
+            }
+            .desirability(1.0),
+            0.75
+        );
+        assert_eq!(
+            Goal::Maximize {
+                low: 0.0,
+                high: 4.0
+            }
+            .desirability(1.0),
+            0.25
+        );
+        assert_eq!(
+            Goal::Maximize {
+                low: 0.0,
+                high: 4.0
+            }
+            .desirability(5.0),
+            1.0
+        );
     }
 
     #[test]
@@ -376,6 +436,9 @@ mod tests {
     fn nelder_mead_finds_a_peak() {
         let f = |x: &[f64]| -(x[0] - 0.3).abs() - 2.0 * (x[1] + 0.2).abs();
         let (x, v) = nelder_mead_max(&f, &[1.0, 1.0], 0.2, 5000);
-        assert!((x[0] - 0.3).abs() < 1e-8 && (x[1] + 0.2).abs() < 1e-8, "{x:?} {v}");
+        assert!(
+            (x[0] - 0.3).abs() < 1e-8 && (x[1] + 0.2).abs() < 1e-8,
+            "{x:?} {v}"
+        );
     }
 }

@@ -70,7 +70,11 @@ pub fn ols(x: &DMatrix<f64>, y: &[f64], context: &str) -> Result<OlsFit, DoeErro
     let residuals: Vec<f64> = (0..n).map(|i| y[i] - fitted[i]).collect();
     let sse: f64 = residuals.iter().map(|e| e * e).sum();
     let df_resid = n - p;
-    let mse = if df_resid > 0 { sse / df_resid as f64 } else { f64::NAN };
+    let mse = if df_resid > 0 {
+        sse / df_resid as f64
+    } else {
+        f64::NAN
+    };
     let std_errors = (0..p).map(|j| (mse * xtx_inv[(j, j)]).sqrt()).collect();
     let leverage = (0..n)
         .map(|i| (0..p).map(|j| u[(i, j)] * u[(i, j)]).sum())

@@ -84,7 +84,9 @@ pub enum DoeError {
         known: String,
     },
     /// The design matrix does not have full column rank.
-    #[error("{context}: singular design: the model has {params} parameters but the design matrix has rank {rank}")]
+    #[error(
+        "{context}: singular design: the model has {params} parameters but the design matrix has rank {rank}"
+    )]
     SingularDesign {
         /// Where (file, response).
         context: String,

@@ -119,7 +119,12 @@ pub fn predict(terms: &[Term], coef: &[f64], x: &[f64]) -> f64 {
 /// polynomial in natural units z (exact expansion of each monomial).
 /// Returns (term, coefficient) pairs in a deterministic order, zero
 /// coefficients dropped.
-pub fn to_natural_polynomial(terms: &[Term], coef: &[f64], centre: &[f64], step: &[f64]) -> Vec<(Term, f64)> {
+pub fn to_natural_polynomial(
+    terms: &[Term],
+    coef: &[f64],
+    centre: &[f64],
+    step: &[f64],
+) -> Vec<(Term, f64)> {
     use std::collections::BTreeMap;
     let n = centre.len();
     let mut out: BTreeMap<Vec<u8>, f64> = BTreeMap::new();

@@ -102,7 +102,13 @@ fn det(m: &[Vec<UPoly>]) -> UPoly {
         }
         let minor: Vec<Vec<UPoly>> = m[1..]
             .iter()
-            .map(|row| row.iter().enumerate().filter(|(j, _)| *j != c).map(|(_, v)| v.clone()).collect())
+            .map(|row| {
+                row.iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != c)
+                    .map(|(_, v)| v.clone())
+                    .collect()
+            })
             .collect();
         let term = pmul(&m[0][c], &det(&minor));
         acc = padd(&acc, &term, if c % 2 == 0 { 1.0 } else { -1.0 });
@@ -238,7 +244,11 @@ pub fn solve_quadratic_pair(f: &Poly2, g: &Poly2, scan: f64) -> Solutions {
             // y from whichever equation has degree ≥ 1 in y at this x.
             let mut ys = Vec::new();
             for e in [f, g] {
-                let (a, b, c) = (peval(&e.coeff_y(2), x), peval(&e.coeff_y(1), x), peval(&e.coeff_y(0), x));
+                let (a, b, c) = (
+                    peval(&e.coeff_y(2), x),
+                    peval(&e.coeff_y(1), x),
+                    peval(&e.coeff_y(0), x),
+                );
                 if a.abs() > 1e-12 {
                     let disc = b * b - 4.0 * a * c;
                     let sd = disc.max(0.0).sqrt();
@@ -289,16 +299,24 @@ mod tests {
     #[test]
     fn circle_and_line_and_two_circles() {
         // x² + y² − 1 = 0 and y − x = 0: (±1/√2, ±1/√2).
-        let f = Poly2 { monomials: vec![(2, 0, 1.0), (0, 2, 1.0), (0, 0, -1.0)] };
-        let g = Poly2 { monomials: vec![(0, 1, 1.0), (1, 0, -1.0)] };
+        let f = Poly2 {
+            monomials: vec![(2, 0, 1.0), (0, 2, 1.0), (0, 0, -1.0)],
+        };
+        let g = Poly2 {
+            monomials: vec![(0, 1, 1.0), (1, 0, -1.0)],
+        };
         let s = solve_quadratic_pair(&f, &g, 3.0);
         assert_eq!(s.points.len(), 2);
         let h = 0.5f64.sqrt();
         assert!((s.points[0].0 + h).abs() < 1e-12 && (s.points[1].1 - h).abs() < 1e-12);
         // Ellipse x²/4 + y² = 1 and hyperbola x y = 0.5: x⁴ − 4x² + 1 = 0,
         // four points with x = ±√(2 ± √3).
-        let f = Poly2 { monomials: vec![(2, 0, 0.25), (0, 2, 1.0), (0, 0, -1.0)] };
-        let g = Poly2 { monomials: vec![(1, 1, 1.0), (0, 0, -0.5)] };
+        let f = Poly2 {
+            monomials: vec![(2, 0, 0.25), (0, 2, 1.0), (0, 0, -1.0)],
+        };
+        let g = Poly2 {
+            monomials: vec![(1, 1, 1.0), (0, 0, -0.5)],
+        };
         let s = solve_quadratic_pair(&f, &g, 0.5);
         assert_eq!(s.points.len(), 4, "{:?}", s.points);
         let mut xs: Vec<f64> = s.points.iter().map(|p| p.0).collect();
@@ -310,7 +328,10 @@ mod tests {
     #[test]
     fn roots_of_quartic() {
         // (x−1)(x−2)(x+3)(x²+1) has real roots −3, 1, 2.
-        let p = pmul(&pmul(&pmul(&vec![-1.0, 1.0], &vec![-2.0, 1.0]), &vec![3.0, 1.0]), &vec![1.0, 0.0, 1.0]);
+        let p = pmul(
+            &pmul(&pmul(&vec![-1.0, 1.0], &vec![-2.0, 1.0]), &vec![3.0, 1.0]),
+            &vec![1.0, 0.0, 1.0],
+        );
         let r = real_roots(&p);
         assert_eq!(r.len(), 3);
         assert!((r[0] + 3.0).abs() < 1e-12 && (r[2] - 2.0).abs() < 1e-12);
