@@ -212,6 +212,10 @@ fn table3_residual_is_the_three_unprinted_columns_and_curvature_is_reported() {
         let m8_row = r.term_rows.iter().find(|t| t.source == "M8").unwrap();
         assert!((m8_row.ss - m8).abs() < 1e-9);
         assert_eq!(r.model.df, 8);
+        // Orthogonal design: sequential and partial SS agree term by term.
+        for (a, b) in r.ss_sequential.iter().zip(&r.ss_partial) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()));
+        }
         // Curvature: SS = n_F n_C (ȳ_F − ȳ_C)²/(n_F + n_C) (Montgomery eq. 6.30), 1 df.
         let yf = y[..12].iter().sum::<f64>() / 12.0;
         let yc = y[12];

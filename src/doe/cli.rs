@@ -302,8 +302,14 @@ pub fn format_fit(o: &FitOutcome) -> String {
         "Source", "SS", "df", "MS", "F", "P"
     );
     row_line(&mut s, &r.model);
-    for t in &r.term_rows {
-        row_line(&mut s, t);
+    for (j, t) in r.term_rows.iter().enumerate() {
+        if r.terms[j + 1].powers[r.n_factors..].iter().any(|&p| p > 0) {
+            let mut d = t.clone();
+            d.source = format!("{} (dummy)", t.source);
+            row_line(&mut s, &d);
+        } else {
+            row_line(&mut s, t);
+        }
     }
     if let Some(c) = &r.curvature {
         row_line(&mut s, c);
@@ -853,5 +859,125 @@ pub fn run_and_report(cmd: &DoeCommand) -> i32 {
             eprintln!("error: {e}");
             2
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{CommandFactory, Parser};
+
+    #[derive(Parser, Debug)]
+    struct Harness {
+        #[command(subcommand)]
+        cmd: DoeCommand,
+    }
+
+    #[test]
+    fn clap_definitions_are_valid_and_parse_the_documented_forms() {
+        Harness::command().debug_assert();
+        let h = Harness::try_parse_from([
+            "doe",
+            "fit",
+            "d.csv",
+            "--factors",
+            "A,B",
+            "--response",
+            "AOR_deg",
+            "--model",
+            "linear",
+            "--dummy",
+            "M8",
+            "--coding",
+            "A=12:4,B=0.45:0.125",
+            "--no-alpha-snap",
+            "--json",
+            "f.json",
+        ])
+        .unwrap();
+        match h.cmd {
+            DoeCommand::Fit {
+                factors,
+                coding,
+                no_alpha_snap,
+                model,
+                dummy,
+                ..
+            } => {
+                assert_eq!(factors, ["A", "B"]);
+                assert_eq!(coding.len(), 2);
+                assert!(no_alpha_snap);
+                assert_eq!(model, ModelKind::Linear);
+                assert_eq!(dummy, ["M8"]);
+            }
+            other => panic!("{other:?}"),
+        }
+        let h = Harness::try_parse_from([
+            "doe",
+            "optimize",
+            "a.json",
+            "b.json",
+            "--target",
+            "AOR_deg=37.74",
+            "--target",
+            "axial_strain_pct=28.12",
+            "--importance",
+            "3,4",
+            "--region",
+            "box",
+        ])
+        .unwrap();
+        match h.cmd {
+            DoeCommand::Optimize {
+                fits,
+                targets,
+                importance,
+                region,
+                ..
+            } => {
+                assert_eq!(fits.len(), 2);
+                assert_eq!(targets.len(), 2);
+                assert_eq!(importance, [3, 4]);
+                assert_eq!(region, RegionKind::Box);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(Harness::try_parse_from(["doe", "check-coding", "t.csv"]).is_ok());
+        assert!(
+            Harness::try_parse_from([
+                "doe",
+                "design",
+                "ccd",
+                "--factors",
+                "3",
+                "--centre",
+                "6",
+                "--alpha",
+                "face",
+                "--out",
+                "o.csv"
+            ])
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn codings_parse_and_reject() {
+        let f = vec!["A".to_string(), "B".to_string()];
+        let c = parse_codings(&["B=0.45:0.125".into()], &f).unwrap();
+        assert_eq!(c[0], None);
+        assert_eq!(
+            c[1],
+            Some(Coding {
+                centre: 0.45,
+                step: 0.125
+            })
+        );
+        assert!(parse_codings(&["B=0.45".into()], &f).is_err());
+        assert!(parse_codings(&["B=0.45:0".into()], &f).is_err());
+        assert!(matches!(
+            parse_codings(&["Z=1:1".into()], &f),
+            Err(DoeError::UnknownFactor { .. })
+        ));
     }
 }
