@@ -857,7 +857,7 @@ pub fn run_and_report(cmd: &DoeCommand) -> i32 {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
-            2
+            e.exit_code()
         }
     }
 }

@@ -126,6 +126,11 @@ pub enum DoeError {
 }
 
 impl DoeError {
+    /// Process exit code for this error: 2 (bad input) for every variant.
+    pub fn exit_code(&self) -> i32 {
+        2
+    }
+
     /// Shorthand for [`DoeError::BadArgument`].
     pub fn bad_arg(arg: impl Into<String>, message: impl Into<String>) -> Self {
         DoeError::BadArgument {

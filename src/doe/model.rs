@@ -187,4 +187,21 @@ mod tests {
             assert!((direct - via).abs() < 1e-9, "{direct} vs {via}");
         }
     }
+
+    proptest::proptest! {
+        #[test]
+        fn natural_expansion_is_exact(
+            b in proptest::collection::vec(-50.0f64..50.0, 6),
+            c in proptest::collection::vec(-20.0f64..20.0, 2),
+            st in proptest::collection::vec(0.1f64..10.0, 2),
+            z in proptest::collection::vec(-30.0f64..30.0, 2),
+        ) {
+            let t = model_terms(2, 0, ModelKind::Quadratic);
+            let nat = to_natural_polynomial(&t, &b, &c, &st);
+            let x = [(z[0] - c[0]) / st[0], (z[1] - c[1]) / st[1]];
+            let direct = predict(&t, &b, &x);
+            let via: f64 = nat.iter().map(|(t, c)| c * t.eval(&z)).sum();
+            proptest::prop_assert!((direct - via).abs() <= 1e-5 * (1.0 + direct.abs()));
+        }
+    }
 }

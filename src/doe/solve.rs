@@ -336,4 +336,16 @@ mod tests {
         assert_eq!(r.len(), 3);
         assert!((r[0] + 3.0).abs() < 1e-12 && (r[2] - 2.0).abs() < 1e-12);
     }
+
+    #[test]
+    fn shared_component_is_reported_as_degenerate() {
+        // f = (x − y)(x + 1), g = (x − y)(y − 2): common line x = y.
+        let f = Poly2 {
+            monomials: vec![(2, 0, 1.0), (1, 1, -1.0), (1, 0, 1.0), (0, 1, -1.0)],
+        };
+        let g = Poly2 {
+            monomials: vec![(1, 1, 1.0), (1, 0, -2.0), (0, 2, -1.0), (0, 1, 2.0)],
+        };
+        assert!(solve_quadratic_pair(&f, &g, 3.0).degenerate);
+    }
 }
