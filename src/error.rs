@@ -57,6 +57,9 @@ pub enum Error {
     /// An external engine failed (exit code 2).
     #[error("{0}")]
     Engine(String),
+    /// A design-of-experiments input error (exit code 2).
+    #[error(transparent)]
+    Doe(#[from] crate::doe::DoeError),
     /// Any other invalid request (exit code 2).
     #[error("{0}")]
     Invalid(String),

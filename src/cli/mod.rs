@@ -28,6 +28,9 @@ pub enum Command {
     Verify(verify::VerifyArgs),
     /// List the case catalogue, one line each.
     Cases(verify::CasesArgs),
+    /// Design of experiments: designs, fits with ANOVA, desirability optimisation.
+    #[command(subcommand)]
+    Doe(crate::doe::cli::DoeCommand),
 }
 
 /// Default case catalogue: `fixtures/cases` of the working directory, else of the source tree.
@@ -46,5 +49,6 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Pair(a) => pair::run(&a),
         Command::Verify(a) => verify::run(&a),
         Command::Cases(a) => verify::cases(&a),
+        Command::Doe(c) => Ok(crate::doe::cli::run(&c)?),
     }
 }
