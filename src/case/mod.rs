@@ -491,7 +491,7 @@ impl Validator<'_> {
                         ));
                     }
                 };
-                if !(k2 > k1) {
+                if k2.is_nan() || k2 <= k1 {
                     return Err(self.err(
                         &f("k2"),
                         format!("{k2} is not above k1 = {k1}"),

@@ -38,6 +38,7 @@ impl Default for Rolling {
 impl Rolling {
     /// Rolling torque on body i [N·m] for the relative angular velocity
     /// ω_rel = ω_i − ω_j, normal load |F_n|, normal stiffness k_n, radius R*.
+    #[allow(clippy::too_many_arguments)]
     pub fn torque(
         &self,
         spring: &mut DVec3,

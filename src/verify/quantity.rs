@@ -10,7 +10,7 @@ type Q = Result<f64, String>;
 
 /// Samples of a segment, starting at its turning point (the last sample of the
 /// previous segment); all samples when `segment` is `None`.
-fn segment<'a>(run: &'a PairRun, seg: Option<usize>) -> Vec<&'a Sample> {
+fn segment(run: &PairRun, seg: Option<usize>) -> Vec<&Sample> {
     let Some(k) = seg else {
         return run.samples.iter().collect();
     };

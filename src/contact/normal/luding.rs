@@ -49,7 +49,7 @@ impl Luding {
         };
         let d_lim = self.k2 / (self.k2 - self.k1) * phi * a_star;
         let ratio = h.max_overlap / d_lim;
-        let k2 = if !(ratio < 1.0) {
+        let k2 = if ratio.is_nan() || ratio >= 1.0 {
             self.k2
         } else {
             self.k1 + (self.k2 - self.k1) * ratio
