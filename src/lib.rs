@@ -9,6 +9,7 @@
 //! the CLI and file boundaries (`units`).
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod case;
 pub mod cli;
 pub mod contact;

@@ -28,6 +28,8 @@ pub enum Command {
     Verify(verify::VerifyArgs),
     /// List the case catalogue, one line each.
     Cases(verify::CasesArgs),
+    /// Calibration campaign: screening, response surface, desirability, verification.
+    Calibrate(crate::calibrate::cli::CalibrateArgs),
     /// Design of experiments: designs, fits with ANOVA, desirability optimisation.
     #[command(subcommand)]
     Doe(crate::doe::cli::DoeCommand),
@@ -49,6 +51,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Pair(a) => pair::run(&a),
         Command::Verify(a) => verify::run(&a),
         Command::Cases(a) => verify::cases(&a),
+        Command::Calibrate(a) => crate::calibrate::cli::run(&a),
         Command::Doe(c) => Ok(crate::doe::cli::run(&c)?),
     }
 }
