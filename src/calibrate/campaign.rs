@@ -340,25 +340,45 @@ impl Campaign<'_> {
         }
     }
 
+    /// Fits one response of a stage with a polynomial model.
+    fn fit_response(
+        stage: &str,
+        names: &[String],
+        jobs: &[Job],
+        results: &[JobResult],
+        response: &str,
+        kind: ModelKind,
+    ) -> Result<(FitInput, FitReport)> {
+        let runs = distinct_points(jobs);
+        let input = Self::fit_input(
+            stage,
+            names,
+            &runs,
+            &Self::point_means(results, runs.len(), response),
+            response,
+        );
+        let rep = anova(
+            &input,
+            &model_terms(names.len(), 0, kind),
+            AnovaOptions::default(),
+        )
+        .map_err(invalid)?;
+        Ok((input, rep))
+    }
+
     /// Ranks factors by their smallest main-effect P over the responses.
     fn screen(&self, results: &[JobResult], jobs: &[Job]) -> Result<Vec<(usize, f64)>> {
         let names: Vec<String> = self.plan.factors.iter().map(|f| f.name.clone()).collect();
-        let runs = distinct_points(jobs);
         let mut best = vec![f64::INFINITY; names.len()];
         for t in &self.plan.targets {
-            let input = Self::fit_input(
+            let (_, rep) = Self::fit_response(
                 "screening",
                 &names,
-                &runs,
-                &Self::point_means(results, runs.len(), &t.response),
+                jobs,
+                results,
                 &t.response,
-            );
-            let rep = anova(
-                &input,
-                &model_terms(names.len(), 0, ModelKind::Linear),
-                AnovaOptions::default(),
-            )
-            .map_err(invalid)?;
+                ModelKind::Linear,
+            )?;
             for (i, n) in names.iter().enumerate() {
                 if let Some(p) = rep
                     .term_rows
@@ -385,7 +405,6 @@ impl Campaign<'_> {
             .iter()
             .map(|&i| self.plan.factors[i].name.clone())
             .collect();
-        let runs = distinct_points(jobs);
         let coding: Vec<Option<Coding>> = kept
             .iter()
             .map(|&i| {
@@ -397,19 +416,14 @@ impl Campaign<'_> {
             .targets
             .iter()
             .map(|t| {
-                let input = Self::fit_input(
+                let (input, rep) = Self::fit_response(
                     "rsm",
                     &names,
-                    &runs,
-                    &Self::point_means(results, runs.len(), &t.response),
+                    jobs,
+                    results,
                     &t.response,
-                );
-                let rep = anova(
-                    &input,
-                    &model_terms(names.len(), 0, ModelKind::Quadratic),
-                    AnovaOptions::default(),
-                )
-                .map_err(invalid)?;
+                    ModelKind::Quadratic,
+                )?;
                 Ok((FitModel::from_report(&rep, &input, coding.clone()), rep))
             })
             .collect()
