@@ -170,3 +170,129 @@ pub fn evaluate(
         sliding,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Luding, Stiffness};
+    use super::*;
+
+    fn soil_pair() -> PairParams {
+        let m = Material::from_shear_modulus(1.3e6, 0.38, 1251.0);
+        let b = Body::Sphere {
+            radius_m: 2.5e-3,
+            material: m,
+        };
+        PairParams::mix(&b, &b)
+    }
+
+    fn eepa_law(limit: FrictionLimit) -> ContactLaw {
+        ContactLaw {
+            normal: NormalLaw::Eepa(Eepa {
+                variant: EepaVariant::Thakur,
+                k1: Stiffness::Given(1.0e5),
+                lambda_p: 0.5,
+                n: 1.5,
+                x: 1.5,
+                f0_n: 0.0,
+                adhesion: Adhesion::Fixed(4.0e4),
+                contact_radius: ContactRadius::Geometric,
+            }),
+            damping: Damping::default(),
+            tangential: Tangential {
+                model: TangentialModel::Mindlin,
+                friction: 0.5,
+                stiffness_factor: 0.0,
+                friction_limit: limit,
+            },
+            rolling: Rolling {
+                model: RollingModel::Cdt,
+                friction: 0.3,
+            },
+        }
+    }
+
+    /// Drives a contact to δ = 100 µm, back to 40 µm (adhesive branch for these
+    /// parameters), then slides it fast: the spring force is capped at μ·load.
+    fn sliding_on_adhesive_branch(limit: FrictionLimit) -> (ContactForce, f64) {
+        let law = eepa_law(limit);
+        let k = law.constants(soil_pair());
+        let mut st = ContactState::default();
+        let dt = 1e-6;
+        let mut f = ContactForce::default();
+        let path: Vec<f64> = (1..=100)
+            .map(|i| i as f64 * 1e-6)
+            .chain((40..100).rev().map(|i| i as f64 * 1e-6))
+            .collect();
+        for (n, d) in path.iter().enumerate() {
+            let last = n + 1 == path.len();
+            let kin = Kinematics {
+                overlap: *d,
+                normal: DVec3::X,
+                tangential_velocity: if last {
+                    DVec3::new(0.0, 10.0, 0.0)
+                } else {
+                    DVec3::ZERO
+                },
+                relative_angular_velocity: DVec3::new(0.0, 0.0, 2.0),
+                ..Default::default()
+            };
+            f = evaluate(&law, &k, &kin, &mut st, dt);
+        }
+        (f, 40e-6)
+    }
+
+    #[test]
+    fn coulomb_limit_by_policy() {
+        // Adhesive branch: f = −k_adh δ^X; total_normal limits with μ|f|, thakur with
+        // μ|f_hys + k_adh δ^X| = 0 here (Thakur et al. 2014 eq. 13).
+        let (f, d) = sliding_on_adhesive_branch(FrictionLimit::TotalNormal);
+        assert_eq!(f.branch, Some(Branch::Adhesive));
+        let fa = -4.0e4 * d.powf(1.5);
+        assert!((f.normal - fa).abs() < 1e-15 * fa.abs(), "{}", f.normal);
+        assert!(f.sliding && (f.tangential.length() - 0.5 * fa.abs()).abs() < 1e-12 * fa.abs());
+        let (g, _) = sliding_on_adhesive_branch(FrictionLimit::Thakur);
+        assert!(g.sliding && g.tangential.length() < 1e-12);
+    }
+
+    #[test]
+    fn cdt_rolling_torque_is_mu_r_r_star_load() {
+        let (f, _) = sliding_on_adhesive_branch(FrictionLimit::TotalNormal);
+        // τ = μr R* |F_n|, opposing ω_rel = +z.
+        let expected = 0.3 * 1.25e-3 * f.normal.abs();
+        assert!((f.rolling_torque.z + expected).abs() < 1e-12 * expected);
+        assert_eq!(f.rolling_torque.x, 0.0);
+    }
+
+    #[test]
+    fn luding_native_mode_interpolates_k2_with_one_step_lag() {
+        // YADE native: k2 = k1 + (kp − k1) δmax/δ_lim with δ_lim = kp/(kp − k1)·φf·a*
+        // (yade note §1a). k1 = 1e4, kp = 2e4, φf = 0.01, a* = R = 1 mm → δ_lim = 20 µm.
+        let m = Material {
+            youngs_modulus_pa: 7e10,
+            poisson_ratio: 0.25,
+            density_kg_m3: 2500.0,
+        };
+        let b = Body::Sphere {
+            radius_m: 1e-3,
+            material: m,
+        };
+        let pair = PairParams::mix(&b, &b);
+        let law = NormalLaw::Luding(Luding {
+            k1: 1e4,
+            k2: 2e4,
+            k_adh: 0.0,
+            plasticity_depth: Some(0.01),
+        });
+        let k = law.constants(&pair);
+        let mut h = NormalHistory::default();
+        for i in 1..=10 {
+            law.respond(&k, &pair, i as f64 * 1e-6, &mut h);
+        }
+        // First unloading step from δmax = 10 µm: k2 = 1e4 + 1e4·0.5 = 1.5e4;
+        // δp was set with the k2 of the last loading step (δmax = 9 µm → k2 = 1.45e4).
+        let dp = (1.0 - 1e4 / 1.45e4) * 10e-6;
+        let r = law.respond(&k, &pair, 8e-6, &mut h);
+        assert_eq!(r.branch, Branch::Unloading);
+        assert!((r.force - 1.5e4 * (8e-6 - dp)).abs() < 1e-15, "{}", r.force);
+    }
+}
