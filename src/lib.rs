@@ -19,5 +19,6 @@ pub mod error;
 pub mod io;
 pub mod pair;
 pub mod report;
+pub mod tillage;
 pub mod units;
 pub mod verify;
