@@ -119,8 +119,8 @@ pub fn region_displacement(
     let n = inside.len() as f64;
     let mut d = [0.0; 3];
     for &i in &inside {
-        for k in 0..3 {
-            d[k] += (after[i].x[k] - before[i].x[k]) / n;
+        for (k, dk) in d.iter_mut().enumerate() {
+            *dk += (after[i].x[k] - before[i].x[k]) / n;
         }
     }
     Some(d)
