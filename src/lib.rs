@@ -15,6 +15,7 @@ pub mod contact;
 pub mod curve;
 pub mod doe;
 pub mod error;
+pub mod gap;
 pub mod io;
 pub mod pair;
 pub mod report;

@@ -1,0 +1,222 @@
+//! Candidate effects: model extensions with bounded parameters, as plug-ins.
+//!
+//! **Adding an effect is one file**: write `effects/<name>.rs` with a unit
+//! struct implementing [`Effect`] and a `pub static EFFECT`, then list the module
+//! in the `effects!` invocation below (one word). Nothing else changes: the
+//! catalogue file, the diagnosis, the bench and the report pick it up by name.
+//!
+//! An effect acts through hooks, one per kind of model, each defaulting to "does
+//! not apply": [`Effect::apply_pair`] transforms a two-particle [`Case`] (plus an
+//! optional force post-map, [`PairPost`]); [`Effect::apply_law`] transforms a
+//! [`ContactLaw`], which is what a bulk simulator will call on its law. A hook
+//! returns whether it changed anything, so the diagnosis can say "not applicable".
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::case::Case;
+use crate::contact::ContactLaw;
+use crate::error::{Error, Result};
+
+/// A bounded parameter of an effect (SI).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamSpec {
+    /// Name.
+    pub name: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Unit.
+    pub unit: String,
+}
+
+/// Where an effect acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scope {
+    /// Contact level: identifiable from two-particle curves.
+    Contact,
+    /// Bulk level: needs a bulk simulator (angle of repose, compression, tillage).
+    Bulk,
+}
+
+/// Post-processing of a two-particle run that an effect may request (for
+/// choices that are not a switch of the law, documented per effect).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PairPost {
+    /// Constant force added wherever the surfaces overlap [N].
+    pub force_offset_n: f64,
+}
+
+/// A candidate effect.
+pub trait Effect: Send + Sync {
+    /// Catalogue name.
+    fn name(&self) -> &'static str;
+    /// One-line description.
+    fn summary(&self) -> &'static str;
+    /// Source of the physics (paper, code, note section).
+    fn source(&self) -> &'static str;
+    /// Where it acts.
+    fn scope(&self) -> Scope;
+    /// Parameters with default bounds (empty for a switch).
+    fn params(&self) -> Vec<ParamSpec> {
+        Vec::new()
+    }
+    /// Application order when effects are combined (lower first).
+    fn order(&self) -> u32 {
+        50
+    }
+    /// Applies to a two-particle case; `false` = not applicable, case unchanged.
+    fn apply_pair(&self, _case: &mut Case, _post: &mut PairPost, _p: &[f64]) -> bool {
+        false
+    }
+    /// Applies to a contact law (bulk simulators); `false` = not applicable.
+    fn apply_law(&self, _law: &mut ContactLaw, _p: &[f64]) -> bool {
+        false
+    }
+}
+
+/// A static effect.
+pub type EffectRef = &'static dyn Effect;
+
+/// An effect switched on with parameter values.
+#[derive(Clone)]
+pub struct Active {
+    /// The effect.
+    pub effect: EffectRef,
+    /// Parameter values (same order as `params`).
+    pub params: Vec<f64>,
+}
+
+impl std::fmt::Debug for Active {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{:?}", self.effect.name(), self.params)
+    }
+}
+
+macro_rules! effects {
+    ($($m:ident),* $(,)?) => {
+        $(pub mod $m;)*
+        /// Every registered effect, in registry order.
+        pub fn registry() -> Vec<EffectRef> {
+            vec![$(&$m::EFFECT),*]
+        }
+    };
+}
+
+effects!(
+    contact_radius,
+    wall_adhesion,
+    f0_additive,
+    damping_form,
+    pull_off_cap,
+    rolling_resistance,
+);
+
+/// The effect of a name.
+pub fn by_name(name: &str) -> Option<EffectRef> {
+    registry().into_iter().find(|e| e.name() == name)
+}
+
+/// A catalogue entry: an effect with (possibly narrowed) bounds.
+#[derive(Clone)]
+pub struct Candidate {
+    /// The effect.
+    pub effect: EffectRef,
+    /// Parameter bounds.
+    pub params: Vec<ParamSpec>,
+}
+
+impl std::fmt::Debug for Candidate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.effect.name())
+    }
+}
+
+impl Candidate {
+    /// A candidate with the effect's default bounds.
+    pub fn new(effect: EffectRef) -> Self {
+        Self {
+            effect,
+            params: effect.params(),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCatalogue {
+    effect: Vec<RawEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEntry {
+    name: String,
+    #[serde(default)]
+    bounds: std::collections::BTreeMap<String, [f64; 2]>,
+}
+
+/// Reads an effects catalogue (`[[effect]] name = "…"`, optional
+/// `bounds = { param = [lo, hi] }`).
+pub fn load_catalogue(path: &Path) -> Result<Vec<Candidate>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::Invalid(format!("{}: cannot read: {e}", path.display())))?;
+    parse_catalogue(&text, path)
+}
+
+/// Parses an effects catalogue; errors name the file and line.
+pub fn parse_catalogue(text: &str, path: &Path) -> Result<Vec<Candidate>> {
+    let raw: RawCatalogue = toml::from_str(text).map_err(|e| crate::error::CaseError::Syntax {
+        file: path.to_path_buf(),
+        line: e
+            .span()
+            .map(|s| text[..s.start].matches('\n').count() + 1)
+            .unwrap_or(0),
+        message: e.message().trim().to_string(),
+    })?;
+    let mut out = Vec::new();
+    for (i, r) in raw.effect.iter().enumerate() {
+        let quoted = format!("\"{}\"", r.name);
+        let line = text.lines().position(|l| l.contains(&quoted)).map_or(0, |n| n + 1);
+        let effect = by_name(&r.name).ok_or_else(|| {
+            Error::Invalid(format!(
+                "{}:{line}: effect[{i}]: unknown effect `{}` (known: {})",
+                path.display(),
+                r.name,
+                registry().iter().map(|e| e.name()).collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        let mut c = Candidate::new(effect);
+        for (p, [lo, hi]) in &r.bounds {
+            let Some(spec) = c.params.iter_mut().find(|s| &s.name == p) else {
+                return Err(Error::Invalid(format!(
+                    "{}:{line}: effect `{}` has no parameter `{p}`",
+                    path.display(),
+                    r.name
+                )));
+            };
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::Invalid(format!(
+                    "{}:{line}: effect `{}`: bounds of `{p}` must be finite with lo < hi",
+                    path.display(),
+                    r.name
+                )));
+            }
+            spec.lo = *lo;
+            spec.hi = *hi;
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
+
+/// The EEPA normal law of a case, if it is one.
+pub(crate) fn eepa_mut(law: &mut ContactLaw) -> Option<&mut crate::contact::normal::Eepa> {
+    match &mut law.normal {
+        crate::contact::NormalLaw::Eepa(e) => Some(e),
+        _ => None,
+    }
+}

@@ -1,0 +1,56 @@
+//! Wall adhesion: the surface energy acting at a wall is a fraction w of the
+//! particle–particle Δγ. LIGGGHTS 3.8.0 sets the wall radius to 0, so a = 0 and
+//! there is no Δγ adhesion at walls (literature note §1.9, defect 1): w = 0.
+//! Exact as a case transform: Δγ_wall = w·Δγ on particle–wall cases.
+
+use super::{Effect, PairPost, ParamSpec, Scope};
+use crate::case::Case;
+use crate::contact::Body;
+use crate::contact::normal::Adhesion;
+
+/// The effect.
+pub struct WallAdhesion;
+
+/// Registry instance.
+pub static EFFECT: WallAdhesion = WallAdhesion;
+
+impl Effect for WallAdhesion {
+    fn name(&self) -> &'static str {
+        "wall_adhesion"
+    }
+    fn summary(&self) -> &'static str {
+        "surface energy at walls Δγ_wall = w·Δγ (LIGGGHTS: w = 0, no EEPA wall adhesion)"
+    }
+    fn source(&self) -> &'static str {
+        "literature note §1.9 defect 1 and §3.5 (wall friction/boundary adhesion); LIGGGHTS 3.8.0 normal_model_edinburgh.h"
+    }
+    fn scope(&self) -> Scope {
+        Scope::Contact
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec {
+            name: "fraction".into(),
+            lo: 0.0,
+            hi: 1.0,
+            unit: "1".into(),
+        }]
+    }
+    fn order(&self) -> u32 {
+        20
+    }
+    fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
+        if !matches!(case.body_j, Body::Wall { .. }) {
+            return false;
+        }
+        match super::eepa_mut(&mut case.law) {
+            Some(e) => match e.adhesion {
+                Adhesion::SurfaceEnergy(g) if g > 0.0 => {
+                    e.adhesion = Adhesion::SurfaceEnergy(g * p[0].clamp(0.0, 1.0));
+                    true
+                }
+                _ => false,
+            },
+            None => false,
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! Sim-to-real gap diagnosis (issue 8): where the gap lies, which unmodelled
+//! effect explains it, and how far it shrinks on held-out data.
+//!
+//! The method follows Kennedy & O'Hagan (2001, JRSS-B 63:425) in spirit: the
+//! measured value is z(x) = η(x, θ) + δ(x) + ε with δ(x) the discrepancy over the
+//! control inputs x (speed, overlap, …); "where" is the standardised discrepancy
+//! per observation and its trend in x, "which effect" is the model extension that
+//! makes δ(x) shrink on held-out x (literature note §3.2, §3.5).
+//!
+//! Data flow (see `docs/gap.md`):
+//!
+//! ```text
+//! measured.csv ──measured::load──► MeasuredSet ─┐
+//! model.toml ──model::load──► Model (dyn Simulator) ─┼─► diagnose::diagnose ─► Diagnosis ─► report
+//! effects.toml ──effects::load_catalogue──► [dyn Effect] ┘
+//! bench::run: twin experiments through the same path, confusion matrix
+//! ```
+//!
+//! - [`measured`]: the data format (scalar CSV + curve files), validated with
+//!   file/line/column errors;
+//! - [`model`]: the [`model::Simulator`] trait and its native two-particle and
+//!   recorded implementations (the bulk/tillage solver plugs in here);
+//! - [`effects`]: candidate effects as plug-ins, one file each;
+//! - [`residuals`]: standardised residuals, trends, curve segments;
+//! - [`diagnose`]: hold-out splits, fitting, ranking, verdict;
+//! - [`report`]: `diagnosis.json`, `diagnosis.md`, SVG plots;
+//! - [`bench`]: twin experiments with withheld effects;
+//! - [`cli`]: `xcheck gap diagnose | bench`.
+
+pub mod bench;
+pub mod cli;
+pub mod diagnose;
+pub mod effects;
+pub mod measured;
+pub mod model;
+pub mod report;
+pub mod residuals;
+pub mod rng;
+
+/// Threshold τ on the RMS of standardised residuals below which the data are
+/// consistent with the model ("no gap"): 2, i.e. two standard deviations on
+/// average (a 2σ rule; for Gaussian residuals E[z²] = 1).
+pub const GAP_THRESHOLD: f64 = 2.0;
