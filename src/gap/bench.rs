@@ -1,1 +1,469 @@
-//! placeholder
+//! Twin experiments with withheld effects (issue 8, "checked on withheld effects").
+//!
+//! Each bench case builds "measured" data from a richer model, the bench model
+//! with one effect switched on (or none: a control; or an effect outside the
+//! catalogue), at a magnitude drawn at random (seeded), plus Gaussian noise at the
+//! level of the seed paper's replicates ([`PAPER_REPLICATE_CV`] × RMS force of
+//! the curve, three seeds). The data are written in the data format and read back
+//! with [`measured::load`], then diagnosed with the model that lacks the effect.
+//!
+//! Magnitudes: an effect with parameters draws them (`wall_adhesion`: w); a switch
+//! has no magnitude of its own, so the bench draws the model parameter that sets
+//! the size of its signature (Δγ for `contact_radius` and `pull_off_cap`, f0 for
+//! `f0_additive`, e for `damping_form`), applied to the model and the twin alike.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::diagnose::{self, Holdout, Options, Verdict};
+use super::effects::{Active, Candidate, Effect, EffectRef, PairPost, ParamSpec, Scope};
+use super::measured::{self, Condition, MeasuredSet, Observation, Replicate};
+use super::model::{PairSimulator, Query, Simulator};
+use super::rng::SplitMix64;
+use crate::case::Case;
+use crate::contact::normal::{Adhesion, Stiffness};
+use crate::error::Result;
+
+/// Pooled coefficient of variation of the seed paper's verification replicates
+/// (`verification_runs.csv`: AOR 38.1/37.66/37.88°, strain 27.84/28.39/28.04 %;
+/// CV 0.581 % and 0.991 %, pooled √((0.581² + 0.991²)/2) = 0.812 %), recomputed in
+/// `tests/gap_residuals.rs`.
+pub const PAPER_REPLICATE_CV: f64 = 0.008_12;
+
+/// Replicates per measured curve.
+pub const REPLICATES: u64 = 3;
+
+/// The bench model's tests (thakur variant, `fixtures/gap/contact/cases/`).
+pub fn bench_tests() -> BTreeMap<String, Case> {
+    let parse = |name: &str, text: &str| {
+        let path = Path::new("fixtures/gap/contact/cases").join(name);
+        crate::case::parse(text, &path, &crate::case::sha256_hex(text.as_bytes())).expect("shipped bench case is valid")
+    };
+    BTreeMap::from([
+        ("pp".to_string(), parse("pp_thakur.toml", include_str!("../../fixtures/gap/contact/cases/pp_thakur.toml"))),
+        ("wall".to_string(), parse("wall_thakur.toml", include_str!("../../fixtures/gap/contact/cases/wall_thakur.toml"))),
+        ("sticky".to_string(), parse("sticky_thakur.toml", include_str!("../../fixtures/gap/contact/cases/sticky_thakur.toml"))),
+    ])
+}
+
+/// Peak overlaps of the bench conditions [m]; the largest is held out.
+pub const MAX_OVERLAPS_M: [f64; 3] = [4e-5, 7e-5, 1e-4];
+
+/// The bench hold-out: the largest peak overlap (extrapolation, as 14 km/h is for the paper).
+pub fn bench_holdout() -> Holdout {
+    Holdout::Condition {
+        name: "max_overlap_m".into(),
+        values: vec![MAX_OVERLAPS_M[2]],
+    }
+}
+
+/// Out-of-catalogue effect: loading stiffness k1 scaled by s.
+pub struct StiffnessScale;
+/// Instance.
+pub static STIFFNESS_SCALE: StiffnessScale = StiffnessScale;
+impl Effect for StiffnessScale {
+    fn name(&self) -> &'static str {
+        "stiffness_scale"
+    }
+    fn summary(&self) -> &'static str {
+        "k1 × s (bench only: not in the catalogue)"
+    }
+    fn source(&self) -> &'static str {
+        "bench"
+    }
+    fn scope(&self) -> Scope {
+        Scope::Contact
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec { name: "s".into(), lo: 1.1, hi: 1.3, unit: "1".into() }]
+    }
+    fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
+        let k1 = case.law.normal.constants(&case.pair()).k1;
+        match super::effects::eepa_mut(&mut case.law) {
+            Some(e) => {
+                e.k1 = Stiffness::Given(k1 * p[0]);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// Out-of-catalogue effect: plasticity ratio λp raised by Δ.
+pub struct PlasticityShift;
+/// Instance.
+pub static PLASTICITY_SHIFT: PlasticityShift = PlasticityShift;
+impl Effect for PlasticityShift {
+    fn name(&self) -> &'static str {
+        "plasticity_shift"
+    }
+    fn summary(&self) -> &'static str {
+        "λp + Δ (bench only: not in the catalogue)"
+    }
+    fn source(&self) -> &'static str {
+        "bench"
+    }
+    fn scope(&self) -> Scope {
+        Scope::Contact
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec { name: "delta".into(), lo: 0.08, hi: 0.15, unit: "1".into() }]
+    }
+    fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
+        match super::effects::eepa_mut(&mut case.law) {
+            Some(e) => {
+                e.lambda_p = (e.lambda_p + p[0]).min(0.95);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// What a bench case hides.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Truth {
+    /// A catalogue effect.
+    Effect(String),
+    /// Nothing: the answer must be "no gap".
+    Control,
+    /// An effect outside the catalogue: the answer must be "unexplained".
+    OutOfCatalogue(String),
+}
+
+impl Truth {
+    /// Row label of the confusion matrix.
+    pub fn label(&self) -> String {
+        match self {
+            Truth::Effect(e) => e.clone(),
+            Truth::Control => "control".into(),
+            Truth::OutOfCatalogue(_) => "out-of-catalogue".into(),
+        }
+    }
+    /// The right answer.
+    pub fn expected(&self) -> String {
+        match self {
+            Truth::Effect(e) => e.clone(),
+            Truth::Control => "no gap".into(),
+            Truth::OutOfCatalogue(_) => "unexplained".into(),
+        }
+    }
+}
+
+/// One bench case's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchResult {
+    /// Case id.
+    pub id: String,
+    /// Hidden truth.
+    pub truth: Truth,
+    /// Drawn magnitude: (what, value).
+    pub magnitude: (String, f64),
+    /// Diagnosed answer (first effect, `no gap` or `unexplained`).
+    pub answer: String,
+    /// Whether it is right.
+    pub correct: bool,
+    /// Akaike weight of the answer (effects only).
+    pub confidence: Option<f64>,
+    /// Held-out shrink [%].
+    pub shrink_pct: f64,
+    /// Held-out RMS z before / after.
+    pub heldout_rms: [f64; 2],
+    /// One-line verdict.
+    pub verdict_line: String,
+    /// Simulations run by the diagnosis.
+    pub simulations: u64,
+}
+
+/// The bench summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Seed.
+    pub seed: u64,
+    /// Cases.
+    pub results: Vec<BenchResult>,
+    /// Row labels.
+    pub rows: Vec<String>,
+    /// Column labels.
+    pub columns: Vec<String>,
+    /// Counts, rows × columns.
+    pub matrix: Vec<Vec<usize>>,
+    /// Fraction of effect cases with the right effect first.
+    pub right_first: f64,
+    /// Whether every control answered "no gap".
+    pub controls_ok: bool,
+    /// Whether every out-of-catalogue case answered "unexplained".
+    pub out_of_catalogue_ok: bool,
+    /// Mean held-out shrink over the correctly diagnosed effect cases [%].
+    pub mean_shrink_pct: f64,
+    /// Simulations (twins and diagnoses).
+    pub simulations: u64,
+    /// Wall time [s].
+    pub wall_time_s: f64,
+}
+
+/// The catalogue of the contact bench: every contact-scope effect of the registry.
+pub fn contact_catalogue() -> Vec<Candidate> {
+    super::effects::registry()
+        .into_iter()
+        .filter(|e| e.scope() == Scope::Contact)
+        .map(Candidate::new)
+        .collect()
+}
+
+fn set_surface_energy(tests: &mut BTreeMap<String, Case>, which: &[&str], g: f64) {
+    for (name, c) in tests.iter_mut() {
+        if which.contains(&name.as_str()) {
+            if let Some(e) = super::effects::eepa_mut(&mut c.law) {
+                e.adhesion = Adhesion::SurfaceEnergy(g);
+            }
+        }
+    }
+}
+
+struct Plan {
+    id: String,
+    truth: Truth,
+    hidden: Option<Active>,
+    magnitude: (String, f64),
+    tests: BTreeMap<String, Case>,
+}
+
+fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
+    let mut rng = SplitMix64::new(seed);
+    let mut out = Vec::new();
+    let catalogue = contact_catalogue();
+    for c in &catalogue {
+        for m in 0..magnitudes {
+            let mut tests = bench_tests();
+            let name = c.effect.name();
+            let (magnitude, params) = match name {
+                "contact_radius" => {
+                    let g = rng.range(6.0, 14.0);
+                    set_surface_energy(&mut tests, &["pp", "wall"], g);
+                    (("surface_energy_j_m2".to_string(), g), vec![])
+                }
+                "wall_adhesion" => {
+                    let w = rng.range(0.0, 0.5);
+                    (("fraction".to_string(), w), vec![w])
+                }
+                "f0_additive" => {
+                    let f0 = rng.range(-4e-3, -1.5e-3);
+                    if let Some(e) = super::effects::eepa_mut(&mut tests.get_mut("pp").expect("pp").law) {
+                        e.f0_n = f0;
+                    }
+                    (("f0_n".to_string(), f0), vec![])
+                }
+                "damping_form" => {
+                    let e = rng.range(0.3, 0.7);
+                    for c in tests.values_mut() {
+                        c.law.damping.restitution = e;
+                    }
+                    (("restitution".to_string(), e), vec![])
+                }
+                "pull_off_cap" => {
+                    let g = rng.range(25.0, 50.0);
+                    set_surface_energy(&mut tests, &["sticky"], g);
+                    (("surface_energy_j_m2".to_string(), g), vec![])
+                }
+                _ => {
+                    // A new contact effect: its parameters at random within bounds.
+                    let p: Vec<f64> = c.params.iter().map(|s| rng.range(s.lo, s.hi)).collect();
+                    ((c.params.first().map_or("switch".into(), |s| s.name.clone()), p.first().copied().unwrap_or(1.0)), p)
+                }
+            };
+            out.push(Plan {
+                id: format!("{name}#{}", m + 1),
+                truth: Truth::Effect(name.into()),
+                hidden: Some(Active { effect: c.effect, params }),
+                magnitude,
+                tests,
+            });
+        }
+    }
+    for m in 0..2 {
+        out.push(Plan {
+            id: format!("control#{}", m + 1),
+            truth: Truth::Control,
+            hidden: None,
+            magnitude: ("none".into(), 0.0),
+            tests: bench_tests(),
+        });
+    }
+    let outs: [EffectRef; 2] = [&STIFFNESS_SCALE, &PLASTICITY_SHIFT];
+    for e in outs {
+        let s = &e.params()[0];
+        let v = rng.range(s.lo, s.hi);
+        out.push(Plan {
+            id: format!("{}#1", e.name()),
+            truth: Truth::OutOfCatalogue(e.name().into()),
+            hidden: Some(Active { effect: e, params: vec![v] }),
+            magnitude: (s.name.clone(), v),
+            tests: bench_tests(),
+        });
+    }
+    out
+}
+
+/// Builds the twin "measured" data of a plan: every test at every bench
+/// condition, `REPLICATES` noisy replicates of the normal-force curve.
+fn twin(p: &Plan, rng: &mut SplitMix64, runs: &mut u64) -> Result<MeasuredSet> {
+    let sim = PairSimulator::new(p.tests.clone());
+    let hidden: Vec<Active> = p.hidden.iter().cloned().collect();
+    let mut observations = Vec::new();
+    for test in p.tests.keys() {
+        for &d in &MAX_OVERLAPS_M {
+            let condition = Condition {
+                name: "max_overlap_m".into(),
+                value: d,
+                file_name: "max_overlap_m".into(),
+                factor: 1.0,
+            };
+            let q = Query { test, condition: Some(&condition), quantity: "normal_force" };
+            let s = sim.simulate(&q, &hidden)?;
+            let Replicate::Curve(clean) = &s.replicates[0] else { unreachable!("pair normal_force is a curve") };
+            let contact: Vec<f64> = clean.points.iter().filter(|p| p.overlap_m > 0.0).map(|p| p.force_n).collect();
+            let rms = (contact.iter().map(|f| f * f).sum::<f64>() / contact.len().max(1) as f64).sqrt();
+            let sd = PAPER_REPLICATE_CV * rms;
+            let replicates = (1..=REPLICATES)
+                .map(|seed| {
+                    let mut c = clean.clone();
+                    c.producer = "bench-twin".into();
+                    for pt in c.points.iter_mut().filter(|p| p.overlap_m > 0.0) {
+                        pt.force_n += sd * rng.normal();
+                    }
+                    (seed, Replicate::Curve(c))
+                })
+                .collect();
+            observations.push(Observation {
+                test: test.clone(),
+                condition: Some(condition),
+                quantity: "normal_force".into(),
+                unit: "N".into(),
+                unit_factor: 1.0,
+                file_unit: "N".into(),
+                replicates,
+                uncertainty: None,
+                line: 0,
+            });
+        }
+    }
+    *runs += sim.runs();
+    Ok(MeasuredSet { file: "bench".into(), observations })
+}
+
+/// Runs the bench: `magnitudes` draws per catalogue effect, two controls, two
+/// out-of-catalogue cases. With `out`, each case's data set is written there in
+/// the data format and diagnosed from the file (`<out>/<case>/measured.csv`);
+/// without, the same data are diagnosed in memory.
+pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> Result<BenchReport> {
+    let t0 = Instant::now();
+    let mut rng = SplitMix64::new(seed ^ 0x5EED_0000_0000_0001);
+    let catalogue = contact_catalogue();
+    let mut results = Vec::new();
+    let mut simulations = 0u64;
+    for p in plan(seed, magnitudes) {
+        let mut set = twin(&p, &mut rng, &mut simulations)?;
+        if let Some(dir) = out {
+            let file = dir.join(p.id.replace('#', "_")).join("measured.csv");
+            measured::write(&set, &file)?;
+            set = measured::load(&file)?;
+        }
+        let sim = PairSimulator::new(p.tests.clone());
+        let d = diagnose::diagnose(&set, &sim, &catalogue, &bench_holdout(), opts)?;
+        simulations += d.simulations + set.observations.len() as u64 * 0;
+        let answer = d.verdict.answer();
+        let confidence = match &d.verdict {
+            Verdict::Explained { confidence, .. } => Some(*confidence),
+            _ => None,
+        };
+        results.push(BenchResult {
+            id: p.id.clone(),
+            correct: answer == p.truth.expected(),
+            truth: p.truth,
+            magnitude: p.magnitude,
+            answer,
+            confidence,
+            shrink_pct: d.shrink_pct,
+            heldout_rms: d.heldout_rms,
+            verdict_line: d.verdict_line.clone(),
+            simulations: d.simulations,
+        });
+    }
+    let mut rows: Vec<String> = catalogue.iter().map(|c| c.effect.name().to_string()).collect();
+    rows.push("control".into());
+    rows.push("out-of-catalogue".into());
+    let mut columns: Vec<String> = catalogue.iter().map(|c| c.effect.name().to_string()).collect();
+    columns.push("no gap".into());
+    columns.push("unexplained".into());
+    let mut matrix = vec![vec![0; columns.len()]; rows.len()];
+    for r in &results {
+        let i = rows.iter().position(|x| *x == r.truth.label()).expect("row");
+        let j = columns.iter().position(|x| *x == r.answer).expect("column");
+        matrix[i][j] += 1;
+    }
+    let effect_cases: Vec<&BenchResult> = results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).collect();
+    let right = effect_cases.iter().filter(|r| r.correct).count();
+    let good: Vec<f64> = effect_cases.iter().filter(|r| r.correct).map(|r| r.shrink_pct).collect();
+    Ok(BenchReport {
+        seed,
+        right_first: right as f64 / effect_cases.len().max(1) as f64,
+        controls_ok: results.iter().filter(|r| r.truth == Truth::Control).all(|r| r.correct),
+        out_of_catalogue_ok: results.iter().filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_))).all(|r| r.correct),
+        mean_shrink_pct: good.iter().sum::<f64>() / good.len().max(1) as f64,
+        results,
+        rows,
+        columns,
+        matrix,
+        simulations,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl BenchReport {
+    /// Confusion matrix and per-case lines as text.
+    pub fn text(&self) -> String {
+        let w = self.columns.iter().map(|c| c.len()).max().unwrap_or(8).max(8);
+        let rw = self.rows.iter().map(|c| c.len()).max().unwrap_or(8).max(16);
+        let mut s = format!("confusion matrix (rows: hidden truth, columns: diagnosed first), seed {}\n", self.seed);
+        s.push_str(&format!("{:rw$}", "", rw = rw));
+        for c in &self.columns {
+            s.push_str(&format!(" {c:>w$}"));
+        }
+        s.push('\n');
+        for (r, row) in self.rows.iter().zip(&self.matrix) {
+            s.push_str(&format!("{r:rw$}"));
+            for v in row {
+                s.push_str(&format!(" {v:>w$}"));
+            }
+            s.push('\n');
+        }
+        s.push_str("\ncase                      magnitude                          answer           ok  held-out RMS z       shrink\n");
+        for r in &self.results {
+            s.push_str(&format!(
+                "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %\n",
+                r.id,
+                format!("{} = {}", r.magnitude.0, crate::report::table::sig(r.magnitude.1, 3)),
+                r.answer,
+                if r.correct { "yes" } else { "NO" },
+                r.heldout_rms[0],
+                r.heldout_rms[1],
+                r.shrink_pct
+            ));
+        }
+        s.push_str(&format!(
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; mean held-out shrink (right answers): {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            100.0 * self.right_first,
+            self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
+            if self.controls_ok { "yes" } else { "NO" },
+            if self.out_of_catalogue_ok { "yes" } else { "NO" },
+            self.mean_shrink_pct,
+            self.simulations,
+            self.wall_time_s
+        ));
+        s
+    }
+}

@@ -1,1 +1,679 @@
-//! placeholder
+//! Which unmodelled effect, and how far the gap shrinks.
+//!
+//! 1. Baseline: every observation simulated with the model as it is, standardised
+//!    ([`residuals::standardise`]); "no gap" when the RMS of z over all
+//!    observations is at most τ = [`GAP_THRESHOLD`].
+//! 2. For each candidate effect and each hold-out fold: parameters fitted on the
+//!    training observations by direct search (a grid, then Nelder–Mead from the
+//!    best grid point, `doe::desirability::nelder_mead_max`, in coordinates scaled
+//!    to [0, 1]) minimising the training χ² = Σz²; scored on the held-out ones.
+//! 3. Ranking by the penalised held-out χ², A = χ²_held-out + 2k (the Akaike
+//!    penalty, Akaike 1974, IEEE TAC 19:716, with one χ² term per observation),
+//!    with Akaike weights w_i = exp(−ΔA_i/2)/Σ exp(−ΔA_j/2) over the candidates and
+//!    "no effect" (Burnham & Anderson 2002, *Model Selection and Multimodel
+//!    Inference* §2.9) as "how sure".
+//! 4. Forward selection: the best effect is kept if it lowers A and shrinks the
+//!    held-out RMS by at least 20 %; the remaining candidates are tried on top of
+//!    it, until the held-out RMS is at most τ or nothing helps.
+//! 5. Verdict: "no gap"; "explained by …" when the selected effects bring the
+//!    held-out RMS to at most τ; otherwise "no candidate explains the gap".
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::GAP_THRESHOLD;
+use super::effects::{Active, Candidate};
+use super::measured::{MeasuredSet, condition_to_si};
+use super::model::{Query, Simulator};
+use super::residuals::{self, ObsResidual, Trend};
+use crate::error::{Error, Result};
+
+/// How observations are held out.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Holdout {
+    /// No hold-out: scored on the training data (reported as such).
+    None,
+    /// Hold out the observations at these values of a condition (SI).
+    Condition {
+        /// SI condition name.
+        name: String,
+        /// SI values.
+        values: Vec<f64>,
+    },
+    /// Hold out whole tests.
+    Tests(Vec<String>),
+    /// Leave one test out, in turn.
+    LeaveOneTestOut,
+    /// Leave one value of a condition out, in turn.
+    LeaveOneConditionOut(String),
+}
+
+impl Holdout {
+    /// Parses `none`, `test=A,B`, `loo=test`, `loo=<condition>` or
+    /// `<condition>=v1,v2` (condition names in file units, e.g. `speed_kmh=14`,
+    /// converted to SI once here).
+    pub fn parse(spec: &str) -> Result<Self> {
+        let bad = |m: &str| Error::Invalid(format!("--holdout `{spec}`: {m} (forms: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2)"));
+        if spec == "none" {
+            return Ok(Holdout::None);
+        }
+        let (k, v) = spec.split_once('=').ok_or_else(|| bad("no `=`"))?;
+        let (k, v) = (k.trim(), v.trim());
+        if v.is_empty() {
+            return Err(bad("empty value"));
+        }
+        Ok(match k {
+            "test" => Holdout::Tests(v.split(',').map(|s| s.trim().to_string()).collect()),
+            "loo" if v == "test" => Holdout::LeaveOneTestOut,
+            "loo" => Holdout::LeaveOneConditionOut(condition_to_si(v).0),
+            _ => {
+                let (name, f) = condition_to_si(k);
+                let values = v
+                    .split(',')
+                    .map(|s| s.trim().parse::<f64>().map(|x| x * f).map_err(|_| bad(&format!("`{s}` is not a number"))))
+                    .collect::<Result<Vec<_>>>()?;
+                Holdout::Condition { name, values }
+            }
+        })
+    }
+
+    /// The held-out observation indices of each fold.
+    pub fn folds(&self, set: &MeasuredSet) -> Result<Vec<Vec<usize>>> {
+        let n = set.observations.len();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+        let folds: Vec<Vec<usize>> = match self {
+            Holdout::None => vec![(0..n).collect()],
+            Holdout::Condition { name, values } => vec![(0..n)
+                .filter(|&i| {
+                    set.observations[i]
+                        .condition
+                        .as_ref()
+                        .is_some_and(|c| &c.name == name && values.iter().any(|&v| close(v, c.value)))
+                })
+                .collect()],
+            Holdout::Tests(t) => {
+                for name in t {
+                    if !set.observations.iter().any(|o| &o.test == name) {
+                        return Err(Error::Invalid(format!("--holdout: no observation of test `{name}`")));
+                    }
+                }
+                vec![(0..n).filter(|&i| t.contains(&set.observations[i].test)).collect()]
+            }
+            Holdout::LeaveOneTestOut => {
+                let mut tests: Vec<&str> = Vec::new();
+                for o in &set.observations {
+                    if !tests.contains(&o.test.as_str()) {
+                        tests.push(&o.test);
+                    }
+                }
+                tests.iter().map(|t| (0..n).filter(|&i| set.observations[i].test == *t).collect()).collect()
+            }
+            Holdout::LeaveOneConditionOut(name) => {
+                let mut vals: Vec<f64> = Vec::new();
+                for c in set.observations.iter().filter_map(|o| o.condition.as_ref()) {
+                    if &c.name == name && !vals.iter().any(|&v| close(v, c.value)) {
+                        vals.push(c.value);
+                    }
+                }
+                vals.iter()
+                    .map(|&v| {
+                        (0..n)
+                            .filter(|&i| set.observations[i].condition.as_ref().is_some_and(|c| &c.name == name && close(c.value, v)))
+                            .collect()
+                    })
+                    .collect()
+            }
+        };
+        if folds.is_empty() || folds.iter().any(|f| f.is_empty()) {
+            return Err(Error::Invalid(format!("--holdout {self:?}: holds out no observation")));
+        }
+        if *self != Holdout::None && folds.iter().any(|f| f.len() == n) {
+            return Err(Error::Invalid(format!("--holdout {self:?}: holds out every observation (nothing to train on)")));
+        }
+        Ok(folds)
+    }
+}
+
+/// Options of a diagnosis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Options {
+    /// τ: RMS of z at or below which there is no gap.
+    pub threshold: f64,
+    /// Largest number of effects combined by forward selection.
+    pub max_effects: usize,
+    /// Least relative shrink of the held-out RMS for an effect to be kept.
+    pub min_shrink: f64,
+    /// Nelder–Mead iterations per fit.
+    pub iterations: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            threshold: GAP_THRESHOLD,
+            max_effects: 5,
+            min_shrink: 0.2,
+            iterations: 30,
+        }
+    }
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fitted {
+    /// Parameter.
+    pub name: String,
+    /// Value (SI).
+    pub value: f64,
+    /// Bounds.
+    pub bounds: [f64; 2],
+    /// Whether it ended on a bound (within 1 % of the range).
+    pub at_bound: bool,
+}
+
+/// The fit of one fold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FoldFit {
+    /// Held-out observation indices.
+    pub held_out: Vec<usize>,
+    /// Fitted parameters.
+    pub params: Vec<Fitted>,
+    /// Training RMS of z before and after.
+    pub train_rms: [f64; 2],
+}
+
+/// How one candidate does, given the effects already selected.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CandidateScore {
+    /// Effect name.
+    pub effect: String,
+    /// Description.
+    pub summary: String,
+    /// Source.
+    pub source: String,
+    /// Number of parameters.
+    pub n_params: usize,
+    /// Whether it changed the model for at least one observation.
+    pub applicable: bool,
+    /// Per-fold fits (empty for a switch).
+    pub folds: Vec<FoldFit>,
+    /// Held-out χ² = Σz² before / after.
+    pub heldout_chi2: [f64; 2],
+    /// Held-out RMS of z before / after.
+    pub heldout_rms: [f64; 2],
+    /// Relative shrink 1 − after/before.
+    pub shrink: f64,
+    /// Penalised held-out χ² + 2k.
+    pub aic: f64,
+    /// Akaike weight among the candidates and "no effect".
+    pub weight: f64,
+    /// Held-out z per observation (index, before, after).
+    pub per_observation: Vec<(usize, f64, f64)>,
+    #[serde(skip)]
+    fold_params: Vec<Vec<f64>>,
+}
+
+/// One step of the forward selection.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stage {
+    /// Effects already selected before this stage.
+    pub base: Vec<String>,
+    /// Candidates ranked (best first) by penalised held-out χ².
+    pub ranking: Vec<CandidateScore>,
+    /// Akaike weight of "no further effect".
+    pub none_weight: f64,
+    /// The effect selected at this stage, if any.
+    pub selected: Option<String>,
+}
+
+/// The answer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Verdict {
+    /// The model agrees with the data within τ.
+    NoGap,
+    /// The selected effects explain the gap.
+    Explained {
+        /// Effects in order of selection.
+        effects: Vec<String>,
+        /// Akaike weight of the first effect at the first stage.
+        confidence: f64,
+    },
+    /// No candidate explains the gap.
+    Unexplained {
+        /// The best partial reduction (effect, relative shrink), if any effect helped.
+        best_partial: Option<(String, f64)>,
+    },
+    /// There is a gap; effects were not assessed (recorded model).
+    GapNotAssessed,
+}
+
+impl Verdict {
+    /// The first diagnosed effect, `no gap` or `unexplained` (bench column).
+    pub fn answer(&self) -> String {
+        match self {
+            Verdict::NoGap => "no gap".into(),
+            Verdict::Explained { effects, .. } => effects[0].clone(),
+            Verdict::Unexplained { .. } | Verdict::GapNotAssessed => "unexplained".into(),
+        }
+    }
+}
+
+/// Everything `diagnosis.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnosis {
+    /// Measured data file.
+    pub measured: String,
+    /// Model description.
+    pub model: String,
+    /// Hold-out.
+    pub holdout: Holdout,
+    /// Options.
+    pub options: Options,
+    /// Pooled CV used for observations without a spread (None: not needed).
+    pub fallback_cv: Option<f64>,
+    /// (1) Where: baseline residuals of every observation, ranked by |z|.
+    pub residuals: Vec<ObsResidual>,
+    /// (1) Trends against each condition.
+    pub trends: Vec<Trend>,
+    /// RMS of z over every observation, baseline.
+    pub overall_rms: f64,
+    /// (2) Which effect: forward-selection stages.
+    pub stages: Vec<Stage>,
+    /// Why effects were not assessed, if they were not.
+    pub effects_note: Option<String>,
+    /// (3) Held-out RMS of z before / after the selected effects.
+    pub heldout_rms: [f64; 2],
+    /// Absolute shrink of the held-out RMS.
+    pub shrink_abs: f64,
+    /// Relative shrink of the held-out RMS [%].
+    pub shrink_pct: f64,
+    /// Held-out z per observation before / after (index, label, before, after).
+    pub per_observation: Vec<(usize, String, f64, f64)>,
+    /// Selected effects with their parameters (first fold's fit).
+    pub selected: Vec<(String, Vec<Fitted>)>,
+    /// Verdict.
+    pub verdict: Verdict,
+    /// One-line verdict.
+    pub verdict_line: String,
+    /// Simulations run.
+    pub simulations: u64,
+    /// Wall time [s].
+    pub wall_time_s: f64,
+}
+
+/// Family-wise threshold on the largest |z| of N observations: Φ⁻¹(1 − 0.05/(2N)),
+/// the two-sided 5 % Bonferroni bound (Dunn 1961, JASA 56:52).
+pub fn max_z_threshold(n: usize) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    Normal::new(0.0, 1.0).expect("standard normal").inverse_cdf(1.0 - 0.05 / (2.0 * n.max(1) as f64))
+}
+
+/// Whether residuals show a gap: RMS of z above τ, or the largest |z| above the
+/// Bonferroni bound (a gap confined to a few observations).
+pub fn has_gap(z: &[f64], threshold: f64) -> bool {
+    if z.is_empty() {
+        return false;
+    }
+    let rms = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
+    let max = z.iter().map(|z| z.abs()).fold(0.0, f64::max);
+    rms > threshold || max > max_z_threshold(z.len())
+}
+
+struct Ctx<'a> {
+    set: &'a MeasuredSet,
+    sim: &'a dyn Simulator,
+    cv: Option<f64>,
+    baseline: Vec<ObsResidual>,
+}
+
+impl Ctx<'_> {
+    fn query(&self, i: usize) -> Query<'_> {
+        let o = &self.set.observations[i];
+        Query {
+            test: &o.test,
+            condition: o.condition.as_ref(),
+            quantity: &o.quantity,
+        }
+    }
+
+    /// Residual of observation i with the effects on (the baseline when none applies).
+    fn eval(&self, i: usize, effects: &[Active]) -> Result<(ObsResidual, bool)> {
+        if effects.is_empty() {
+            return Ok((self.baseline[i].clone(), false));
+        }
+        let q = self.query(i);
+        if !self.sim.applies(&q, effects)?.iter().any(|&a| a) {
+            return Ok((self.baseline[i].clone(), false));
+        }
+        let s = self.sim.simulate(&q, effects)?;
+        Ok((residuals::standardise(i, &self.set.observations[i], &s, self.cv)?, true))
+    }
+
+    fn chi2(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
+        let mut c = 0.0;
+        for &i in idx {
+            c += self.eval(i, effects)?.0.z2;
+        }
+        Ok(c)
+    }
+}
+
+fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
+    let mut v = base.to_vec();
+    v.push(Active {
+        effect: c.effect,
+        params: p,
+    });
+    v
+}
+
+/// Fits the candidate's parameters on `train` (grid, then Nelder–Mead).
+fn fit(ctx: &Ctx, train: &[usize], base: &[Active], c: &Candidate, iters: usize) -> Result<Vec<f64>> {
+    let k = c.params.len();
+    let to_p = |u: &[f64]| -> Vec<f64> {
+        u.iter().zip(&c.params).map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo)).collect()
+    };
+    let levels: Vec<f64> = if k == 1 { vec![0.0, 0.25, 0.5, 0.75, 1.0] } else { vec![0.0, 0.5, 1.0] };
+    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
+    for _ in 0..k {
+        grid = grid.into_iter().flat_map(|g| levels.iter().map(move |&l| { let mut h = g.clone(); h.push(l); h })).collect();
+    }
+    let mut best = (f64::INFINITY, vec![0.5; k]);
+    let mut err = None;
+    for u in grid {
+        match ctx.chi2(train, &with(base, c, to_p(&u))) {
+            Ok(v) if v < best.0 => best = (v, u),
+            Ok(_) => {}
+            Err(e) => err = Some(e),
+        }
+    }
+    if let Some(e) = err {
+        return Err(e);
+    }
+    let f = |u: &[f64]| -> f64 { -ctx.chi2(train, &with(base, c, to_p(u))).unwrap_or(f64::INFINITY) };
+    let (u, _) = crate::doe::desirability::nelder_mead_max(&f, &best.1, 0.1, iters);
+    let refined = -f(&u);
+    Ok(if refined <= best.0 { to_p(&u) } else { to_p(&best.1) })
+}
+
+fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, opts: &Options) -> Result<CandidateScore> {
+    let n = ctx.set.observations.len();
+    let mut per = Vec::new();
+    let mut fold_fits = Vec::new();
+    let mut fold_params = Vec::new();
+    let mut applicable = false;
+    let mut zero_param_cache: Option<Vec<(ObsResidual, bool)>> = None;
+    for (f, held) in folds.iter().enumerate() {
+        let train: Vec<usize> = if held.len() == n { held.clone() } else { (0..n).filter(|i| !held.contains(i)).collect() };
+        let p = if c.params.is_empty() {
+            Vec::new()
+        } else {
+            fit(ctx, &train, &base[f], c, opts.iterations)?
+        };
+        let eff = with(&base[f], c, p.clone());
+        for &i in held {
+            let before = ctx.eval(i, &base[f])?.0.z;
+            let (after, applied) = if c.params.is_empty() && base[f].is_empty() {
+                if zero_param_cache.is_none() {
+                    zero_param_cache = Some((0..n).map(|i| ctx.eval(i, &eff)).collect::<Result<Vec<_>>>()?);
+                }
+                zero_param_cache.as_ref().expect("filled")[i].clone()
+            } else {
+                ctx.eval(i, &eff)?
+            };
+            let _ = applied;
+            per.push((i, before, after.z));
+        }
+        if !c.params.is_empty() {
+            let tb = ctx.chi2(&train, &base[f])?;
+            let ta = ctx.chi2(&train, &eff)?;
+            let nt = train.len() as f64;
+            fold_fits.push(FoldFit {
+                held_out: held.clone(),
+                params: p
+                    .iter()
+                    .zip(&c.params)
+                    .map(|(v, s)| Fitted {
+                        name: s.name.clone(),
+                        value: *v,
+                        bounds: [s.lo, s.hi],
+                        at_bound: (v - s.lo).abs() <= 0.01 * (s.hi - s.lo) || (s.hi - v).abs() <= 0.01 * (s.hi - s.lo),
+                    })
+                    .collect(),
+                train_rms: [(tb / nt).sqrt(), (ta / nt).sqrt()],
+            });
+        }
+        if !applicable {
+            // applicable if it changes any observation of the fold
+            for &i in train.iter().chain(held) {
+                if ctx.sim.applies(&ctx.query(i), &eff)?.last().copied().unwrap_or(false) {
+                    applicable = true;
+                    break;
+                }
+            }
+        }
+        fold_params.push(p);
+    }
+    per.sort_by_key(|x| x.0);
+    let cb: f64 = per.iter().map(|x| x.1 * x.1).sum();
+    let ca: f64 = per.iter().map(|x| x.2 * x.2).sum();
+    let m = per.len() as f64;
+    let rb = (cb / m).sqrt();
+    let ra = (ca / m).sqrt();
+    Ok(CandidateScore {
+        effect: c.effect.name().into(),
+        summary: c.effect.summary().into(),
+        source: c.effect.source().into(),
+        n_params: c.params.len(),
+        applicable,
+        folds: fold_fits,
+        heldout_chi2: [cb, ca],
+        heldout_rms: [rb, ra],
+        shrink: if rb > 0.0 { 1.0 - ra / rb } else { 0.0 },
+        aic: ca + 2.0 * c.params.len() as f64,
+        weight: 0.0,
+        per_observation: per,
+        fold_params,
+    })
+}
+
+/// Akaike weights of the scores and of "no effect" (A = χ²_before); returns the latter.
+fn akaike_weights(ranking: &mut [CandidateScore], none_aic: f64) -> f64 {
+    let min = ranking.iter().map(|c| c.aic).fold(none_aic, f64::min);
+    let w = |a: f64| (-(a - min) / 2.0).exp();
+    let total: f64 = ranking.iter().map(|c| w(c.aic)).sum::<f64>() + w(none_aic);
+    for c in ranking.iter_mut() {
+        c.weight = w(c.aic) / total;
+    }
+    w(none_aic) / total
+}
+
+/// Runs the whole diagnosis.
+pub fn diagnose(
+    set: &MeasuredSet,
+    sim: &dyn Simulator,
+    candidates: &[Candidate],
+    holdout: &Holdout,
+    opts: &Options,
+) -> Result<Diagnosis> {
+    let t0 = Instant::now();
+    let runs0 = sim.runs();
+    let folds = holdout.folds(set)?;
+    let n = set.observations.len();
+    // Baseline simulations; the pooled CV for observations without a spread.
+    let mut sims = Vec::with_capacity(n);
+    for (i, o) in set.observations.iter().enumerate() {
+        let _ = i;
+        sims.push(sim.simulate(
+            &Query {
+                test: &o.test,
+                condition: o.condition.as_ref(),
+                quantity: &o.quantity,
+            },
+            &[],
+        )?);
+    }
+    let cv = residuals::fallback_cv(set, &sims);
+    let baseline = set
+        .observations
+        .iter()
+        .zip(&sims)
+        .enumerate()
+        .map(|(i, (o, s))| residuals::standardise(i, o, s, cv))
+        .collect::<Result<Vec<_>>>()?;
+    let needs_cv = baseline.iter().any(|r| r.sigma_source == "assumed cv");
+    let trends = residuals::trends(set, &baseline)?;
+    let overall_rms = residuals::rms_z(&baseline.iter().collect::<Vec<_>>());
+    let ctx = Ctx { set, sim, cv, baseline };
+    let held_all: Vec<usize> = {
+        let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let before_rms = residuals::rms_z(&held_all.iter().map(|&i| &ctx.baseline[i]).collect::<Vec<_>>());
+    let mut stages = Vec::new();
+    let mut effects_note = None;
+    let mut base: Vec<Vec<Active>> = vec![Vec::new(); folds.len()];
+    let mut selected_names: Vec<String> = Vec::new();
+    let mut selected_scores: Vec<CandidateScore> = Vec::new();
+    let mut current_aic = before_rms * before_rms * held_all.len() as f64;
+    let mut current_rms = before_rms;
+    let mut first_weight = 0.0;
+    let gap = has_gap(&ctx.baseline.iter().map(|r| r.z).collect::<Vec<_>>(), opts.threshold);
+    let mut held_z: Vec<f64> = held_all.iter().map(|&i| ctx.baseline[i].z).collect();
+    if !sim.supports_effects() {
+        effects_note = Some(format!("the model ({}) cannot switch effects on: effects need a live simulator", sim.describe()));
+    } else if gap {
+        while selected_names.len() < opts.max_effects && (stages.is_empty() || has_gap(&held_z, opts.threshold)) {
+            let mut ranking = Vec::new();
+            for c in candidates.iter().filter(|c| !selected_names.iter().any(|s| s == c.effect.name())) {
+                ranking.push(score(&ctx, &folds, &base, c, opts)?);
+            }
+            ranking.sort_by(|a, b| a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect)));
+            let none_weight = akaike_weights(&mut ranking, current_aic);
+            let best = ranking.iter().find(|c| c.applicable).cloned();
+            let accept = best.as_ref().filter(|b| b.aic < current_aic && b.shrink >= opts.min_shrink);
+            if stages.is_empty() {
+                first_weight = accept.map_or(0.0, |b| b.weight);
+            }
+            stages.push(Stage {
+                base: selected_names.clone(),
+                ranking: ranking.clone(),
+                none_weight,
+                selected: accept.map(|b| b.effect.clone()),
+            });
+            let Some(b) = accept.cloned() else { break };
+            let cand = candidates.iter().find(|c| c.effect.name() == b.effect).expect("ranked from candidates");
+            for (f, p) in b.fold_params.iter().enumerate() {
+                base[f].push(Active { effect: cand.effect, params: p.clone() });
+            }
+            current_aic = b.aic;
+            current_rms = b.heldout_rms[1];
+            held_z = b.per_observation.iter().map(|x| x.2).collect();
+            selected_names.push(b.effect.clone());
+            selected_scores.push(b);
+        }
+    }
+    // Per observation before / after on the held-out folds.
+    let mut per_observation = Vec::new();
+    for (f, held) in folds.iter().enumerate() {
+        for &i in held {
+            let after = ctx.eval(i, &base[f])?.0.z;
+            per_observation.push((i, ctx.baseline[i].label.clone(), ctx.baseline[i].z, after));
+        }
+    }
+    per_observation.sort_by_key(|x| x.0);
+    let after_rms = if selected_names.is_empty() { before_rms } else { current_rms };
+    let verdict = if !gap {
+        Verdict::NoGap
+    } else if !sim.supports_effects() {
+        Verdict::GapNotAssessed
+    } else if !selected_names.is_empty() && !has_gap(&held_z, opts.threshold) {
+        Verdict::Explained {
+            effects: selected_names.clone(),
+            confidence: first_weight,
+        }
+    } else {
+        let best = stages
+            .first()
+            .and_then(|s| s.ranking.iter().find(|c| c.applicable && c.shrink > 0.0))
+            .map(|c| (c.effect.clone(), c.shrink));
+        Verdict::Unexplained { best_partial: best }
+    };
+    let mut residuals = ctx.baseline.clone();
+    residuals.sort_by(|a, b| b.z2.total_cmp(&a.z2).then(a.index.cmp(&b.index)));
+    let where_line = residuals
+        .first()
+        .map(|r| format!("largest gap {} (z = {})", r.label, crate::report::table::sig(r.z, 3)))
+        .unwrap_or_default();
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let verdict_line = match &verdict {
+        Verdict::NoGap => format!(
+            "no gap: RMS of standardised residuals {:.2} ≤ {:.1} and largest |z| {:.2} ≤ {:.2}",
+            overall_rms,
+            opts.threshold,
+            ctx.baseline.iter().map(|r| r.z.abs()).fold(0.0, f64::max),
+            max_z_threshold(n)
+        ),
+        Verdict::Explained { effects, confidence } => format!(
+            "gap explained by {} (Akaike weight {:.2}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
+            effects.join(" + "),
+            confidence,
+            before_rms,
+            after_rms,
+            pct(1.0 - after_rms / before_rms)
+        ),
+        Verdict::Unexplained { best_partial } => format!(
+            "no candidate explains the gap: held-out RMS z {:.2}{}; {where_line}",
+            before_rms,
+            best_partial.as_ref().map(|(e, s)| format!(" (best partial: {e}, {} shrink)", pct(*s))).unwrap_or_default()
+        ),
+        Verdict::GapNotAssessed => format!(
+            "gap (RMS z {:.2} > {:.1}); effects not assessed (recorded model); {where_line}{}",
+            overall_rms,
+            opts.threshold,
+            trends.iter().max_by(|a, b| b.p_value.total_cmp(&a.p_value)).map(|t| format!("; trend: {}", t.summary)).unwrap_or_default()
+        ),
+    };
+    let selected = selected_scores
+        .iter()
+        .map(|s| (s.effect.clone(), s.folds.first().map(|f| f.params.clone()).unwrap_or_default()))
+        .collect();
+    Ok(Diagnosis {
+        measured: set.file.display().to_string(),
+        model: sim.describe(),
+        holdout: holdout.clone(),
+        options: opts.clone(),
+        fallback_cv: needs_cv.then_some(cv).flatten(),
+        residuals,
+        trends,
+        overall_rms,
+        stages,
+        effects_note,
+        heldout_rms: [before_rms, after_rms],
+        shrink_abs: before_rms - after_rms,
+        shrink_pct: if before_rms > 0.0 { 100.0 * (1.0 - after_rms / before_rms) } else { 0.0 },
+        per_observation,
+        selected,
+        verdict,
+        verdict_line,
+        simulations: sim.runs() - runs0,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The active effects of a diagnosis's selection (first fold's parameters).
+pub fn selected_effects(d: &Diagnosis) -> Vec<Active> {
+    d.selected
+        .iter()
+        .filter_map(|(name, params)| {
+            super::effects::by_name(name).map(|e| Active {
+                effect: e,
+                params: params.iter().map(|p| p.value).collect(),
+            })
+        })
+        .collect()
+}

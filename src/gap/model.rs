@@ -49,6 +49,11 @@ pub trait Simulator: Send + Sync {
     fn supports_effects(&self) -> bool;
     /// Simulates one query with the active effects.
     fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated>;
+    /// For each active effect, whether it would change the model for this query
+    /// (without simulating). Default: every effect applies.
+    fn applies(&self, _q: &Query, effects: &[Active]) -> Result<Vec<bool>> {
+        Ok(vec![true; effects.len()])
+    }
     /// Number of simulations run so far.
     fn runs(&self) -> u64;
 }
@@ -170,6 +175,9 @@ impl Simulator for PairSimulator {
             replicates: vec![r],
             applied,
         })
+    }
+    fn applies(&self, q: &Query, effects: &[Active]) -> Result<Vec<bool>> {
+        Ok(self.build(q, effects)?.2)
     }
     fn runs(&self) -> u64 {
         self.runs.load(Ordering::Relaxed)

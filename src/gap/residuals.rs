@@ -1,1 +1,466 @@
-//! placeholder
+//! Where the gap lies: standardised residuals per observation, trends against
+//! the conditions, and segment residuals of curves.
+//!
+//! Standardised residual (Kennedy & O'Hagan 2001: z = η + δ + ε; we report δ/σ):
+//! z = (ȳ_sim − ȳ_meas)/σ with the combined standard uncertainty of a difference
+//! of independent means (JCGM 100:2008 GUM §5.1.2), σ² = u_meas² + u_sim²,
+//! u = s/√n from the replicates (s the sample standard deviation, Bessel-corrected),
+//! or the stated `uncertainty` of the data file for the measurement. An
+//! observation without replicates or stated uncertainty gets the pooled relative
+//! spread of the replicated scalar observations of the run (`fallback_cv`), and is
+//! flagged "assumed".
+
+use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+
+use super::measured::{Condition, MeasuredSet, Observation, Replicate};
+use super::model::Simulated;
+use crate::curve::Curve;
+use crate::error::{Error, Result};
+
+/// Sample mean and standard deviation (n − 1 in the denominator; `None` if n < 2).
+pub fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (m, None);
+    }
+    let s2 = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (m, Some(s2.sqrt()))
+}
+
+/// Pooled coefficient of variation of replicated scalar groups,
+/// CV_p² = Σ(n_i − 1)CV_i² / Σ(n_i − 1) (pooled variance, Montgomery §2.4.4, on
+/// relative values). `None` when no group has two replicates.
+pub fn pooled_cv(groups: &[Vec<f64>]) -> Option<f64> {
+    let (mut num, mut den) = (0.0, 0.0);
+    for g in groups {
+        if let (m, Some(s)) = mean_sd(g) {
+            if m != 0.0 {
+                num += (g.len() as f64 - 1.0) * (s / m).powi(2);
+                den += g.len() as f64 - 1.0;
+            }
+        }
+    }
+    (den > 0.0).then(|| (num / den).sqrt())
+}
+
+/// Pooled CV of the replicated scalar observations of a measured set and the
+/// simulated results (for observations without any spread).
+pub fn fallback_cv(set: &MeasuredSet, sims: &[Simulated]) -> Option<f64> {
+    let mut groups: Vec<Vec<f64>> = set.observations.iter().map(|o| o.scalars()).collect();
+    for s in sims {
+        groups.push(
+            s.replicates
+                .iter()
+                .filter_map(|r| match r {
+                    Replicate::Scalar(v) => Some(*v),
+                    Replicate::Curve(_) => None,
+                })
+                .collect(),
+        );
+    }
+    pooled_cv(&groups)
+}
+
+/// A monotone segment of a curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentResidual {
+    /// 0-based segment number (contact points only).
+    pub index: usize,
+    /// `loading` (overlap increasing) or `unloading` (decreasing).
+    pub kind: String,
+    /// Points in the segment.
+    pub points: usize,
+    /// RMS of the standardised point residuals.
+    pub rms_z: f64,
+    /// Mean standardised residual (sign: simulated above measured if > 0).
+    pub mean_z: f64,
+    /// Largest |F_sim − F_meas| [N].
+    pub max_abs_dev_n: f64,
+}
+
+/// The residual of one observation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObsResidual {
+    /// Index into the measured set.
+    pub index: usize,
+    /// Label `test/quantity@condition`.
+    pub label: String,
+    /// Test.
+    pub test: String,
+    /// Quantity.
+    pub quantity: String,
+    /// Condition.
+    pub condition: Option<Condition>,
+    /// Measured mean (SI; curves: RMS measured force over the contact points).
+    pub measured: f64,
+    /// Simulated mean (SI; curves: RMS simulated force at the same points).
+    pub simulated: f64,
+    /// Combined standard uncertainty σ (SI; curves: per point).
+    pub sigma: f64,
+    /// Where σ comes from: `replicates`, `stated`, `assumed cv`.
+    pub sigma_source: String,
+    /// Standardised residual (curves: sign of the mean × RMS of the point residuals).
+    pub z: f64,
+    /// z² (curves: mean of the squared point residuals); the χ² contribution.
+    pub z2: f64,
+    /// Curve segments, ranked by `rms_z` (largest first).
+    pub segments: Vec<SegmentResidual>,
+}
+
+/// Linear interpolation of a curve's force at time `t` (clamped at the ends).
+pub fn force_at(c: &Curve, t: f64) -> f64 {
+    let p = &c.points;
+    let i = p.partition_point(|q| q.time_s < t);
+    if i == 0 {
+        return p[0].force_n;
+    }
+    if i >= p.len() {
+        return p[p.len() - 1].force_n;
+    }
+    let (a, b) = (&p[i - 1], &p[i]);
+    if b.time_s == a.time_s {
+        return b.force_n;
+    }
+    a.force_n + (b.force_n - a.force_n) * (t - a.time_s) / (b.time_s - a.time_s)
+}
+
+fn scalars(r: &[Replicate]) -> Vec<f64> {
+    r.iter()
+        .filter_map(|r| match r {
+            Replicate::Scalar(v) => Some(*v),
+            _ => None,
+        })
+        .collect()
+}
+
+fn curves(r: &[Replicate]) -> Vec<&Curve> {
+    r.iter()
+        .filter_map(|r| match r {
+            Replicate::Curve(c) => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Standard uncertainty of a mean from replicates: s/√n (None if n < 2).
+fn u_mean(v: &[f64]) -> Option<f64> {
+    mean_sd(v).1.map(|s| s / (v.len() as f64).sqrt())
+}
+
+/// Standardises one observation against its simulation.
+pub fn standardise(
+    index: usize,
+    o: &Observation,
+    sim: &Simulated,
+    fallback_cv: Option<f64>,
+) -> Result<ObsResidual> {
+    let no_sigma = || {
+        Error::Invalid(format!(
+            "{}:{}: {}: no replicates and no `uncertainty`, and no replicated observation to pool a spread from",
+            "measured", o.line, o.label()
+        ))
+    };
+    let base = ObsResidual {
+        index,
+        label: o.label(),
+        test: o.test.clone(),
+        quantity: o.quantity.clone(),
+        condition: o.condition.clone(),
+        measured: 0.0,
+        simulated: 0.0,
+        sigma: 0.0,
+        sigma_source: String::new(),
+        z: 0.0,
+        z2: 0.0,
+        segments: Vec::new(),
+    };
+    if !o.is_curve() {
+        let m = o.scalars();
+        let s = scalars(&sim.replicates);
+        if s.is_empty() {
+            return Err(Error::Invalid(format!("{}: the simulator returned a curve for a scalar", o.label())));
+        }
+        let (ym, _) = mean_sd(&m);
+        let (ys, _) = mean_sd(&s);
+        let mut assumed = false;
+        let um = match (o.uncertainty, u_mean(&m)) {
+            (Some(u), _) => u,
+            (None, Some(u)) => u,
+            (None, None) => {
+                assumed = true;
+                fallback_cv.ok_or_else(no_sigma)? * ym.abs()
+            }
+        };
+        let us = match u_mean(&s) {
+            Some(u) => u,
+            None if o.uncertainty.is_none() && s.len() == 1 && m.len() == 1 => {
+                // Neither side has a spread: the simulation gets the pooled CV too.
+                assumed = true;
+                fallback_cv.unwrap_or(0.0) * ys.abs()
+            }
+            None => 0.0,
+        };
+        let sigma = (um * um + us * us).sqrt();
+        if !(sigma > 0.0) {
+            return Err(no_sigma());
+        }
+        let z = (ys - ym) / sigma;
+        return Ok(ObsResidual {
+            measured: ym,
+            simulated: ys,
+            sigma,
+            sigma_source: if assumed {
+                "assumed cv".into()
+            } else if o.uncertainty.is_some() {
+                "stated".into()
+            } else {
+                "replicates".into()
+            },
+            z,
+            z2: z * z,
+            ..base
+        });
+    }
+    let mc = o.curves();
+    let sc = curves(&sim.replicates);
+    if sc.is_empty() {
+        return Err(Error::Invalid(format!("{}: the simulator returned a scalar for a curve", o.label())));
+    }
+    let n = mc[0].points.len();
+    if mc.iter().any(|c| c.points.len() != n) {
+        return Err(Error::Invalid(format!(
+            "line {}: {}: replicate curves have different numbers of points",
+            o.line,
+            o.label()
+        )));
+    }
+    let idx: Vec<usize> = (0..n).filter(|&k| mc[0].points[k].overlap_m > 0.0).collect();
+    if idx.is_empty() {
+        return Err(Error::Invalid(format!("line {}: {}: the curve never makes contact", o.line, o.label())));
+    }
+    let times: Vec<f64> = idx.iter().map(|&k| mc[0].points[k].time_s).collect();
+    let meas: Vec<Vec<f64>> = mc.iter().map(|c| idx.iter().map(|&k| c.points[k].force_n).collect()).collect();
+    let sims: Vec<Vec<f64>> = sc.iter().map(|c| times.iter().map(|&t| force_at(c, t)).collect()).collect();
+    let mean_of = |rows: &[Vec<f64>]| -> Vec<f64> {
+        (0..idx.len()).map(|k| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64).collect()
+    };
+    // Pooled point variance over the curve, Σ_k Σ_r (F_rk − F̄_k)² / (K(n − 1)).
+    let pooled_u = |rows: &[Vec<f64>], mean: &[f64]| -> Option<f64> {
+        if rows.len() < 2 {
+            return None;
+        }
+        let ss: f64 = rows.iter().map(|r| r.iter().zip(mean).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum();
+        let s2 = ss / (mean.len() as f64 * (rows.len() as f64 - 1.0));
+        Some((s2 / rows.len() as f64).sqrt())
+    };
+    let fm = mean_of(&meas);
+    let fs = mean_of(&sims);
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let mut assumed = false;
+    let um = match (o.uncertainty, pooled_u(&meas, &fm)) {
+        (Some(u), _) => u,
+        (None, Some(u)) => u,
+        (None, None) => {
+            assumed = true;
+            fallback_cv.ok_or_else(no_sigma)? * rms(&fm)
+        }
+    };
+    let us = pooled_u(&sims, &fs).unwrap_or(0.0);
+    let sigma = (um * um + us * us).sqrt();
+    if !(sigma > 0.0) {
+        return Err(no_sigma());
+    }
+    let zk: Vec<f64> = fs.iter().zip(&fm).map(|(s, m)| (s - m) / sigma).collect();
+    let z2 = zk.iter().map(|z| z * z).sum::<f64>() / zk.len() as f64;
+    let mean_z = zk.iter().sum::<f64>() / zk.len() as f64;
+    // Segments: maximal runs of one direction of the measured overlap.
+    let ov: Vec<f64> = idx.iter().map(|&k| mc[0].points[k].overlap_m).collect();
+    let dir = |k: usize| -> f64 {
+        let (a, b) = if k == 0 { (0, 1.min(ov.len() - 1)) } else { (k - 1, k) };
+        (ov[b] - ov[a]).signum()
+    };
+    let mut bounds = vec![0];
+    let mut cur = dir(0);
+    for k in 1..ov.len() {
+        let d = dir(k);
+        if idx[k] != idx[k - 1] + 1 || (d != 0.0 && cur != 0.0 && d != cur) {
+            bounds.push(k);
+            cur = d;
+        } else if cur == 0.0 {
+            cur = d;
+        }
+    }
+    bounds.push(ov.len());
+    let mut segments = Vec::new();
+    for w in bounds.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let z = &zk[a..b];
+        let kind = if ov[b - 1] >= ov[a] && (b - a > 1 || dir(a) >= 0.0) { "loading" } else { "unloading" };
+        segments.push(SegmentResidual {
+            index: segments.len(),
+            kind: kind.into(),
+            points: z.len(),
+            rms_z: rms(z),
+            mean_z: z.iter().sum::<f64>() / z.len() as f64,
+            max_abs_dev_n: (a..b).map(|j| (fs[j] - fm[j]).abs()).fold(0.0, f64::max),
+        });
+    }
+    segments.sort_by(|a, b| b.rms_z.total_cmp(&a.rms_z).then(a.index.cmp(&b.index)));
+    Ok(ObsResidual {
+        measured: rms(&fm),
+        simulated: rms(&fs),
+        sigma,
+        sigma_source: if assumed {
+            "assumed cv".into()
+        } else if o.uncertainty.is_some() {
+            "stated".into()
+        } else {
+            "replicates".into()
+        },
+        z: mean_z.signum() * z2.sqrt(),
+        z2,
+        segments,
+        ..base
+    })
+}
+
+/// RMS of standardised residuals, √(Σz²/N) over the given residuals (0 if none).
+pub fn rms_z(r: &[&ObsResidual]) -> f64 {
+    if r.is_empty() {
+        return 0.0;
+    }
+    (r.iter().map(|o| o.z2).sum::<f64>() / r.len() as f64).sqrt()
+}
+
+/// A least-squares line y = a + b x with its standard error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Line {
+    /// Intercept a.
+    pub intercept: f64,
+    /// Slope b.
+    pub slope: f64,
+    /// Residual-based standard error of b (NaN with no residual degree of freedom).
+    pub slope_se: f64,
+}
+
+/// OLS line through (x, y) (Montgomery, *Design and Analysis of Experiments*
+/// §10.2, via `doe::fit::ols`): b = Σ(x−x̄)(y−ȳ)/Σ(x−x̄)².
+pub fn line(x: &[f64], y: &[f64]) -> Result<Line> {
+    let m = nalgebra::DMatrix::from_fn(x.len(), 2, |i, j| if j == 0 { 1.0 } else { x[i] });
+    let f = crate::doe::fit::ols(&m, y, "trend")?;
+    Ok(Line {
+        intercept: f.coefficients[0],
+        slope: f.coefficients[1],
+        slope_se: f.std_errors[1],
+    })
+}
+
+/// The trend of one (test, quantity) against one condition.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trend {
+    /// Test.
+    pub test: String,
+    /// Quantity.
+    pub quantity: String,
+    /// SI condition name.
+    pub condition: String,
+    /// Condition name in the data file.
+    pub condition_file_name: String,
+    /// Number of condition values.
+    pub points: usize,
+    /// Measured line (SI).
+    pub measured: Line,
+    /// Simulated line (SI).
+    pub simulated: Line,
+    /// Slope difference b_sim − b_meas (SI).
+    pub slope_difference: f64,
+    /// Its standard error from the observation uncertainties,
+    /// √(Σ(x−x̄)²σᵢ²)/Σ(x−x̄)² (propagation through the OLS slope, GUM §5.1.2).
+    pub slope_difference_se: f64,
+    /// Two-sided p of z = Δb/se under the normal distribution.
+    pub p_value: f64,
+    /// Two-sided p of the residual t test of the slope of (y_sim − y_meas) on x,
+    /// n − 2 degrees of freedom (NaN when n = 2).
+    pub p_value_residual: f64,
+    /// Display factor: slope in file units = slope (SI) × this.
+    pub file_unit_factor: f64,
+    /// Slope unit in the data file, e.g. `mm per speed_kmh`.
+    pub file_unit: String,
+    /// One-line summary in file units.
+    pub summary: String,
+}
+
+/// Trends of scalar observations with ≥ 2 condition values (significance needs ≥ 3).
+pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
+    let mut keys: Vec<(String, String, String)> = Vec::new();
+    for r in res {
+        if let (Some(c), false) = (&r.condition, set.observations[r.index].is_curve()) {
+            let k = (r.test.clone(), r.quantity.clone(), c.name.clone());
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (test, quantity, cname) in keys {
+        let g: Vec<&ObsResidual> = res
+            .iter()
+            .filter(|r| r.test == test && r.quantity == quantity && r.condition.as_ref().is_some_and(|c| c.name == cname))
+            .collect();
+        if g.len() < 2 {
+            continue;
+        }
+        let x: Vec<f64> = g.iter().map(|r| r.condition.as_ref().map_or(0.0, |c| c.value)).collect();
+        let ym: Vec<f64> = g.iter().map(|r| r.measured).collect();
+        let ys: Vec<f64> = g.iter().map(|r| r.simulated).collect();
+        let measured = line(&x, &ym)?;
+        let simulated = line(&x, &ys)?;
+        let d: Vec<f64> = ys.iter().zip(&ym).map(|(a, b)| a - b).collect();
+        let dl = line(&x, &d)?;
+        let xm = x.iter().sum::<f64>() / x.len() as f64;
+        let sxx: f64 = x.iter().map(|v| (v - xm).powi(2)).sum();
+        let se = g.iter().zip(&x).map(|(r, v)| (v - xm).powi(2) * r.sigma.powi(2)).sum::<f64>().sqrt() / sxx;
+        let diff = simulated.slope - measured.slope;
+        let normal = Normal::new(0.0, 1.0).expect("standard normal");
+        let p = 2.0 * normal.sf((diff / se).abs());
+        let p_res = if g.len() > 2 && dl.slope_se.is_finite() && dl.slope_se > 0.0 {
+            let t = StudentsT::new(0.0, 1.0, (g.len() - 2) as f64).expect("dof > 0");
+            2.0 * t.sf((dl.slope / dl.slope_se).abs())
+        } else {
+            f64::NAN
+        };
+        let o = &set.observations[g[0].index];
+        let c = g[0].condition.as_ref().expect("grouped by condition");
+        let factor = c.factor / o.unit_factor;
+        let file_unit = format!("{} per {}", o.file_unit, c.file_name);
+        let summary = format!(
+            "{test}/{quantity} vs {}: simulated slope {} vs measured {} {file_unit} (difference {} ± {}, p = {}{})",
+            c.file_name,
+            crate::report::table::sig(simulated.slope * factor, 4),
+            crate::report::table::sig(measured.slope * factor, 4),
+            crate::report::table::sig(diff * factor, 3),
+            crate::report::table::sig(se * factor, 2),
+            crate::report::table::sig(p, 2),
+            if p_res.is_finite() { format!("; residual t test p = {}", crate::report::table::sig(p_res, 2)) } else { String::new() },
+        );
+        out.push(Trend {
+            test,
+            quantity,
+            condition: cname,
+            condition_file_name: c.file_name.clone(),
+            points: g.len(),
+            measured,
+            simulated,
+            slope_difference: diff,
+            slope_difference_se: se,
+            p_value: p,
+            p_value_residual: p_res,
+            file_unit_factor: factor,
+            file_unit,
+            summary,
+        });
+    }
+    Ok(out)
+}
