@@ -43,9 +43,9 @@ pub fn bench_tests() -> BTreeMap<String, Case> {
         crate::case::parse(text, &path, &crate::case::sha256_hex(text.as_bytes())).expect("shipped bench case is valid")
     };
     BTreeMap::from([
-        ("pp".to_string(), parse("pp_thakur.toml", include_str!("../../fixtures/gap/contact/cases/pp_thakur.toml"))),
-        ("wall".to_string(), parse("wall_thakur.toml", include_str!("../../fixtures/gap/contact/cases/wall_thakur.toml"))),
-        ("sticky".to_string(), parse("sticky_thakur.toml", include_str!("../../fixtures/gap/contact/cases/sticky_thakur.toml"))),
+        ("pp".to_string(), parse("gap_pp_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_pp_thakur.toml"))),
+        ("wall".to_string(), parse("gap_wall_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_wall_thakur.toml"))),
+        ("sticky".to_string(), parse("gap_sticky_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_sticky_thakur.toml"))),
     ])
 }
 

@@ -1,1 +1,94 @@
-//! placeholder
+//! `xcheck gap diagnose | bench`: thin clap adapters (wired by the lead into
+//! the `xcheck` command line as `Gap(#[command(subcommand)] GapCommand)`).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use super::diagnose::{self, Holdout, Options};
+use super::{bench, effects, measured, model, report};
+use crate::error::Result;
+
+/// The gap subcommands.
+#[derive(Debug, Subcommand)]
+pub enum GapCommand {
+    /// Diagnose the gap between measured data and a model: writes DIR/diagnosis.json,
+    /// DIR/diagnosis.md and plots; prints a one-line verdict. Exit 0 no gap or explained, 1 otherwise.
+    Diagnose(DiagnoseArgs),
+    /// Twin experiments with withheld effects: confusion matrix and held-out shrink.
+    /// Exit 0 when the goals are met (right first ≥ 90 %, controls and out-of-catalogue right).
+    Bench(BenchArgs),
+}
+
+/// Arguments of `gap diagnose`.
+#[derive(Debug, Args)]
+pub struct DiagnoseArgs {
+    /// Measured data (CSV, docs/gap.md).
+    #[arg(long)]
+    pub measured: PathBuf,
+    /// Model (TOML: simulator and tests).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Candidate effects (TOML catalogue); default: every contact-scope effect.
+    #[arg(long)]
+    pub effects: Option<PathBuf>,
+    /// Hold-out: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2 (file units).
+    #[arg(long, default_value = "loo=test")]
+    pub holdout: String,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Threshold τ on the RMS of standardised residuals.
+    #[arg(long, default_value_t = super::GAP_THRESHOLD)]
+    pub threshold: f64,
+}
+
+/// Arguments of `gap bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Output directory (each case's data set, bench.json, bench.txt).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed of the magnitudes and the noise.
+    #[arg(long, default_value_t = 20261212)]
+    pub seed: u64,
+    /// Magnitudes drawn per catalogue effect.
+    #[arg(long, default_value_t = 2)]
+    pub magnitudes: usize,
+}
+
+/// Runs a gap subcommand; returns the exit code.
+pub fn run(cmd: &GapCommand) -> Result<i32> {
+    match cmd {
+        GapCommand::Diagnose(a) => {
+            let set = measured::load(&a.measured)?;
+            let m = model::load(&a.model)?;
+            let candidates = match &a.effects {
+                Some(p) => effects::load_catalogue(p)?,
+                None => bench::contact_catalogue(),
+            };
+            let holdout = Holdout::parse(&a.holdout)?;
+            let opts = Options {
+                threshold: a.threshold,
+                ..Options::default()
+            };
+            let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
+            let charts = report::charts(&d, &set, m.simulator.as_ref())?;
+            report::write(&d, &charts, &a.out)?;
+            println!("{}", d.verdict_line);
+            Ok(match d.verdict {
+                diagnose::Verdict::NoGap | diagnose::Verdict::Explained { .. } => 0,
+                _ => 1,
+            })
+        }
+        GapCommand::Bench(a) => {
+            let r = bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?;
+            let text = r.text();
+            print!("{text}");
+            let json = serde_json::to_string_pretty(&r).map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
+            crate::io::write_atomic(&a.out.join("bench.json"), json.as_bytes())?;
+            crate::io::write_atomic(&a.out.join("bench.txt"), text.as_bytes())?;
+            Ok(if r.right_first >= 0.9 && r.controls_ok && r.out_of_catalogue_ok { 0 } else { 1 })
+        }
+    }
+}

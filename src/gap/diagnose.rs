@@ -181,6 +181,9 @@ pub struct FoldFit {
     pub params: Vec<Fitted>,
     /// Training RMS of z before and after.
     pub train_rms: [f64; 2],
+    /// Whether the effect changes any training observation (if not, its
+    /// parameters cannot be fitted and are left at the middle of their bounds).
+    pub identifiable: bool,
 }
 
 /// How one candidate does, given the effects already selected.
@@ -407,10 +410,20 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
     let mut zero_param_cache: Option<Vec<(ObsResidual, bool)>> = None;
     for (f, held) in folds.iter().enumerate() {
         let train: Vec<usize> = if held.len() == n { held.clone() } else { (0..n).filter(|i| !held.contains(i)).collect() };
+        let probe = with(&base[f], c, c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect());
+        let mut identifiable = false;
+        for &i in &train {
+            if ctx.sim.applies(&ctx.query(i), &probe)?.last().copied().unwrap_or(false) {
+                identifiable = true;
+                break;
+            }
+        }
         let p = if c.params.is_empty() {
             Vec::new()
-        } else {
+        } else if identifiable {
             fit(ctx, &train, &base[f], c, opts.iterations)?
+        } else {
+            probe.last().expect("pushed").params.clone()
         };
         let eff = with(&base[f], c, p.clone());
         for &i in held {
@@ -443,6 +456,7 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
                     })
                     .collect(),
                 train_rms: [(tb / nt).sqrt(), (ta / nt).sqrt()],
+                identifiable,
             });
         }
         if !applicable {

@@ -7,7 +7,8 @@
 //! replicates) and `curve` (a curve CSV `step,time_s,overlap_m,force_n,branch`,
 //! path relative to the data file, or `liggghts-3.8.0:<case>`: the recorded
 //! LIGGGHTS curve `reference/liggghts-3.8.0/<case>.csv` when present, otherwise
-//! the `liggghts` variant of our law run on `fixtures/cases/<case>.toml`).
+//! the `liggghts` variant of our law run on `fixtures/cases/<case>.toml` or
+//! `fixtures/gap/contact/cases/<case>.toml`).
 //!
 //! Replicates are rows with the same (test, condition, quantity) and different
 //! `seed`. Units are converted to SI once, here: values by [`unit_to_si`],
@@ -204,13 +205,20 @@ pub fn project_root() -> PathBuf {
 }
 
 /// Resolves a `liggghts-3.8.0:<case>` curve: the recorded file when present,
-/// else our `liggghts` variant on the fixture case (which must be a liggghts case).
+/// else our `liggghts` variant on the fixture case `fixtures/cases/<case>.toml`
+/// or `fixtures/gap/contact/cases/<case>.toml` (which must be a liggghts case).
 pub fn liggghts_curve(root: &Path, case: &str) -> Result<Curve, Error> {
     let recorded = root.join(format!("reference/liggghts-3.8.0/{case}.csv"));
     if recorded.is_file() {
         return Curve::read(&recorded, "liggghts-3.8.0");
     }
-    let c = crate::case::load(&root.join(format!("fixtures/cases/{case}.toml")))?;
+    let shared = root.join(format!("fixtures/cases/{case}.toml"));
+    let file = if shared.is_file() {
+        shared
+    } else {
+        root.join(format!("fixtures/gap/contact/cases/{case}.toml"))
+    };
+    let c = crate::case::load(&file)?;
     let mut curve = Curve::from_run(&crate::pair::run(&c));
     curve.producer = "rust-liggghts-variant".into();
     Ok(curve)
