@@ -621,9 +621,15 @@ pub fn diagnose(
     residuals.sort_by(|a, b| b.z2.total_cmp(&a.z2).then(a.index.cmp(&b.index)));
     let where_line = residuals
         .first()
-        .map(|r| format!("largest gap {} (z = {})", r.label, crate::report::table::sig(r.z, 3)))
+        .map(|r| format!("largest gap {} (z = {})", r.label, super::plain(r.z, 3)))
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let max_z = ctx.baseline.iter().map(|r| r.z.abs()).fold(0.0, f64::max);
+    let why_gap = if overall_rms > opts.threshold {
+        format!("RMS z {:.2} > τ = {:.1}", overall_rms, opts.threshold)
+    } else {
+        format!("RMS z {:.2}, but largest |z| {:.2} > Bonferroni bound {:.2}", overall_rms, max_z, max_z_threshold(n))
+    };
     let verdict_line = match &verdict {
         Verdict::NoGap => format!(
             "no gap: RMS of standardised residuals {:.2} ≤ {:.1} and largest |z| {:.2} ≤ {:.2}",
@@ -646,9 +652,8 @@ pub fn diagnose(
             best_partial.as_ref().map(|(e, s)| format!(" (best partial: {e}, {} shrink)", pct(*s))).unwrap_or_default()
         ),
         Verdict::GapNotAssessed => format!(
-            "gap (RMS z {:.2} > {:.1}); effects not assessed (recorded model); {where_line}{}",
-            overall_rms,
-            opts.threshold,
+            "gap ({}); effects not assessed (recorded model); {where_line}{}",
+            why_gap,
             trends.iter().max_by(|a, b| b.p_value.total_cmp(&a.p_value)).map(|t| format!("; trend: {}", t.summary)).unwrap_or_default()
         ),
     };

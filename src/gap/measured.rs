@@ -97,6 +97,18 @@ pub fn condition_to_si(name: &str) -> (String, f64) {
     }
 }
 
+/// The unit a condition name carries in the data file, for display
+/// (`speed_kmh` → `km/h`, `rate_mm_s` → `mm/s`, `depth_mm` → `mm`, `x_m_s` → `m/s`,
+/// `x_m` → `m`; otherwise the name itself).
+pub fn condition_unit(file_name: &str) -> String {
+    for (suffix, unit) in [("_kmh", "km/h"), ("_mm_s", "mm/s"), ("_mm", "mm"), ("_m_s", "m/s"), ("_m", "m"), ("_s", "s"), ("_n", "N")] {
+        if file_name.ends_with(suffix) {
+            return unit.to_string();
+        }
+    }
+    file_name.to_string()
+}
+
 /// A control input of an observation (SI).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Condition {
@@ -156,7 +168,7 @@ impl Observation {
                 self.test,
                 self.quantity,
                 c.file_name,
-                crate::report::table::sig(c.value / c.factor, 6)
+                super::plain(c.value / c.factor, 6)
             ),
             None => format!("{}/{}", self.test, self.quantity),
         }

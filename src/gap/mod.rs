@@ -41,3 +41,34 @@ pub mod rng;
 /// consistent with the model ("no gap"): 2, i.e. two standard deviations on
 /// average (a 2σ rule; for Gaussian residuals E[z²] = 1).
 pub const GAP_THRESHOLD: f64 = 2.0;
+
+/// A number with `digits` significant digits in plain notation when its
+/// magnitude is in [1e-3, 1e6) (trailing zeros trimmed), else scientific.
+pub fn plain(v: f64, digits: usize) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return crate::report::table::sig(v, digits);
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-3..6).contains(&mag) {
+        return crate::report::table::sig(v, digits);
+    }
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn plain_numbers() {
+        assert_eq!(super::plain(12.0, 6), "12");
+        assert_eq!(super::plain(14.5, 4), "14.5");
+        assert_eq!(super::plain(-4.0, 3), "-4");
+        assert_eq!(super::plain(0.0074, 2), "0.0074");
+        assert_eq!(super::plain(1e-5, 2), "1.0e-5");
+    }
+}

@@ -434,16 +434,17 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
         let o = &set.observations[g[0].index];
         let c = g[0].condition.as_ref().expect("grouped by condition");
         let factor = c.factor / o.unit_factor;
-        let file_unit = format!("{} per {}", o.file_unit, c.file_name);
+        let file_unit = format!("{} per {}", o.file_unit, super::measured::condition_unit(&c.file_name));
+        let pl = super::plain;
         let summary = format!(
             "{test}/{quantity} vs {}: simulated slope {} vs measured {} {file_unit} (difference {} ± {}, p = {}{})",
             c.file_name,
-            crate::report::table::sig(simulated.slope * factor, 4),
-            crate::report::table::sig(measured.slope * factor, 4),
-            crate::report::table::sig(diff * factor, 3),
-            crate::report::table::sig(se * factor, 2),
-            crate::report::table::sig(p, 2),
-            if p_res.is_finite() { format!("; residual t test p = {}", crate::report::table::sig(p_res, 2)) } else { String::new() },
+            pl(simulated.slope * factor, 4),
+            pl(measured.slope * factor, 4),
+            pl(diff * factor, 3),
+            pl(se * factor, 2),
+            pl(p, 2),
+            if p_res.is_finite() { format!("; residual t test p = {}", pl(p_res, 2)) } else { String::new() },
         );
         out.push(Trend {
             test,
