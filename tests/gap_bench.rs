@@ -11,6 +11,12 @@ fn ci_bench_finds_the_withheld_effects() {
     assert!(r.controls_ok, "{}", r.text());
     assert!(r.out_of_catalogue_ok, "{}", r.text());
     assert!(r.mean_shrink_pct >= 70.0, "{}", r.text());
+    assert!(r.min_discrepancy_shrink_pct >= 70.0, "{}", r.text());
+    // Every effect of the contact catalogue is covered with at least two magnitudes.
+    for e in bench::contact_catalogue() {
+        let n = r.results.iter().filter(|x| x.truth == bench::Truth::Effect(e.effect.name().into())).count();
+        assert!(n >= 2, "{}", e.effect.name());
+    }
 }
 
 fn strip_times(mut r: bench::BenchReport) -> bench::BenchReport {

@@ -11,6 +11,8 @@
 //! has no magnitude of its own, so the bench draws the model parameter that sets
 //! the size of its signature (Δγ for `contact_radius` and `pull_off_cap`, f0 for
 //! `f0_additive`, e for `damping_form`), applied to the model and the twin alike.
+//! Ranges are chosen so that the effect's signature reaches the held-out
+//! condition (largest peak overlap); an effect invisible there cannot be scored.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -168,8 +170,10 @@ pub struct BenchResult {
     pub correct: bool,
     /// Akaike weight of the answer (effects only).
     pub confidence: Option<f64>,
-    /// Held-out shrink [%].
+    /// Held-out shrink of the RMS z [%].
     pub shrink_pct: f64,
+    /// Held-out shrink of the discrepancy above noise [%] (`Diagnosis::discrepancy_shrink_pct`).
+    pub discrepancy_shrink_pct: f64,
     /// Held-out RMS z before / after.
     pub heldout_rms: [f64; 2],
     /// One-line verdict.
@@ -197,8 +201,10 @@ pub struct BenchReport {
     pub controls_ok: bool,
     /// Whether every out-of-catalogue case answered "unexplained".
     pub out_of_catalogue_ok: bool,
-    /// Mean held-out shrink over the correctly diagnosed effect cases [%].
+    /// Mean held-out shrink of the RMS z over the correctly diagnosed effect cases [%].
     pub mean_shrink_pct: f64,
+    /// Smallest held-out discrepancy shrink over the correctly diagnosed effect cases [%].
+    pub min_discrepancy_shrink_pct: f64,
     /// Simulations (twins and diagnoses).
     pub simulations: u64,
     /// Wall time [s].
@@ -265,7 +271,10 @@ fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
                     (("restitution".to_string(), e), vec![])
                 }
                 "pull_off_cap" => {
-                    let g = rng.range(25.0, 50.0);
+                    // The cap is active at the held-out peak overlap (100 µm) only for
+                    // Δγ ≳ 31 J/m² (f_min = 1.5πΔγa > ½k2δpⁿ); below, the held-out split
+                    // cannot see it and the honest answer is "unexplained".
+                    let g = rng.range(36.0, 60.0);
                     set_surface_energy(&mut tests, &["sticky"], g);
                     (("surface_energy_j_m2".to_string(), g), vec![])
                 }
@@ -388,6 +397,7 @@ pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> 
             answer,
             confidence,
             shrink_pct: d.shrink_pct,
+            discrepancy_shrink_pct: d.discrepancy_shrink_pct,
             heldout_rms: d.heldout_rms,
             verdict_line: d.verdict_line.clone(),
             simulations: d.simulations,
@@ -414,6 +424,11 @@ pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> 
         controls_ok: results.iter().filter(|r| r.truth == Truth::Control).all(|r| r.correct),
         out_of_catalogue_ok: results.iter().filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_))).all(|r| r.correct),
         mean_shrink_pct: good.iter().sum::<f64>() / good.len().max(1) as f64,
+        min_discrepancy_shrink_pct: effect_cases
+            .iter()
+            .filter(|r| r.correct)
+            .map(|r| r.discrepancy_shrink_pct)
+            .fold(f64::INFINITY, f64::min),
         results,
         rows,
         columns,
@@ -441,26 +456,28 @@ impl BenchReport {
             }
             s.push('\n');
         }
-        s.push_str("\ncase                      magnitude                          answer           ok  held-out RMS z       shrink\n");
+        s.push_str("\ncase                      magnitude                          answer           ok  held-out RMS z       shrink  discrepancy shrink\n");
         for r in &self.results {
             s.push_str(&format!(
-                "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %\n",
+                "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %  {:>6.1} %\n",
                 r.id,
                 format!("{} = {}", r.magnitude.0, crate::report::table::sig(r.magnitude.1, 3)),
                 r.answer,
                 if r.correct { "yes" } else { "NO" },
                 r.heldout_rms[0],
                 r.heldout_rms[1],
-                r.shrink_pct
+                r.shrink_pct,
+                r.discrepancy_shrink_pct
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; mean held-out shrink (right answers): {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },
             if self.out_of_catalogue_ok { "yes" } else { "NO" },
             self.mean_shrink_pct,
+            self.min_discrepancy_shrink_pct,
             self.simulations,
             self.wall_time_s
         ));

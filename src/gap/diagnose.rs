@@ -292,6 +292,10 @@ pub struct Diagnosis {
     pub shrink_abs: f64,
     /// Relative shrink of the held-out RMS [%].
     pub shrink_pct: f64,
+    /// Relative shrink of the held-out discrepancy above noise [%]: with
+    /// E[z²] = 1 + δ²/σ² (no gap: E[z²] = 1), δ_rms = √max(0, RMS² − 1), and this is
+    /// 100 (1 − δ_after/δ_before) (the Kennedy–O'Hagan δ(x), note §3.2).
+    pub discrepancy_shrink_pct: f64,
     /// Held-out z per observation before / after (index, label, before, after).
     pub per_observation: Vec<(usize, String, f64, f64)>,
     /// Selected effects with their parameters (first fold's fit).
@@ -675,6 +679,7 @@ pub fn diagnose(
         heldout_rms: [before_rms, after_rms],
         shrink_abs: before_rms - after_rms,
         shrink_pct: if before_rms > 0.0 { 100.0 * (1.0 - after_rms / before_rms) } else { 0.0 },
+        discrepancy_shrink_pct: discrepancy_shrink(before_rms, after_rms),
         per_observation,
         selected,
         verdict,
@@ -682,6 +687,13 @@ pub fn diagnose(
         simulations: sim.runs() - runs0,
         wall_time_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// 100 (1 − δ_after/δ_before) with δ = √max(0, RMS² − 1); 0 when there is no
+/// discrepancy before.
+pub fn discrepancy_shrink(before_rms: f64, after_rms: f64) -> f64 {
+    let d = |r: f64| (r * r - 1.0).max(0.0).sqrt();
+    if d(before_rms) > 0.0 { 100.0 * (1.0 - d(after_rms) / d(before_rms)) } else { 0.0 }
 }
 
 /// The active effects of a diagnosis's selection (first fold's parameters).

@@ -214,11 +214,12 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     let _ = writeln!(s, "## 3. How far it shrinks\n");
     let _ = writeln!(
         s,
-        "Held-out RMS z: {:.3} → {:.3} (absolute {:.3}, {:.1} %){}.\n",
+        "Held-out RMS z: {:.3} → {:.3} (absolute {:.3}, {:.1} %; discrepancy above noise √(RMS² − 1): {:.1} % shrink){}.\n",
         d.heldout_rms[0],
         d.heldout_rms[1],
         d.shrink_abs,
         d.shrink_pct,
+        d.discrepancy_shrink_pct,
         match &d.verdict {
             Verdict::Explained { effects, .. } => format!(" with {}", effects.join(" + ")),
             _ => String::new(),
