@@ -14,7 +14,11 @@ fn ci_bench_finds_the_withheld_effects() {
     assert!(r.min_discrepancy_shrink_pct >= 70.0, "{}", r.text());
     // Every effect of the contact catalogue is covered with at least two magnitudes.
     for e in bench::contact_catalogue() {
-        let n = r.results.iter().filter(|x| x.truth == bench::Truth::Effect(e.effect.name().into())).count();
+        let n = r
+            .results
+            .iter()
+            .filter(|x| x.truth == bench::Truth::Effect(e.effect.name().into()))
+            .count();
         assert!(n >= 2, "{}", e.effect.name());
     }
 }
@@ -32,7 +36,12 @@ fn bench_is_deterministic_with_a_seed_and_the_file_round_trip_changes_nothing() 
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     let d = tempfile::tempdir().unwrap();
     let c = strip_times(bench::run(7, 1, Some(d.path()), &opts).unwrap());
-    let answers = |r: &bench::BenchReport| r.results.iter().map(|x| (x.id.clone(), x.answer.clone())).collect::<Vec<_>>();
+    let answers = |r: &bench::BenchReport| {
+        r.results
+            .iter()
+            .map(|x| (x.id.clone(), x.answer.clone()))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(answers(&a), answers(&c));
     assert!(d.path().join("control_1/measured.csv").is_file());
     // A different seed draws different magnitudes.
@@ -50,7 +59,14 @@ fn gap_cli_bench_and_diagnose() {
     }
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("bench");
-    let h = Harness::parse_from(["gap", "bench", "--out", out.to_str().unwrap(), "--magnitudes", "1"]);
+    let h = Harness::parse_from([
+        "gap",
+        "bench",
+        "--out",
+        out.to_str().unwrap(),
+        "--magnitudes",
+        "1",
+    ]);
     assert_eq!(dem_xcheck::gap::cli::run(&h.cmd).unwrap(), 0);
     assert!(out.join("bench.json").is_file() && out.join("bench.txt").is_file());
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/gap/seed-paper");
@@ -70,12 +86,23 @@ fn gap_cli_bench_and_diagnose() {
     // A gap the recorded model cannot diagnose further: exit 1.
     assert_eq!(dem_xcheck::gap::cli::run(&h.cmd).unwrap(), 1);
     let md = std::fs::read_to_string(dout.join("diagnosis.md")).unwrap();
-    assert!(md.contains("simulated slope 14.5 vs measured 18.5 mm per km/h"), "{md}");
+    assert!(
+        md.contains("simulated slope 14.5 vs measured 18.5 mm per km/h"),
+        "{md}"
+    );
     assert!(dout.join("diagnosis.json").is_file() && dout.join("trend_0.svg").is_file());
     // Bad hold-out spec: a clear error.
     let h = Harness::parse_from([
-        "gap", "diagnose", "--measured", root.join("measured.csv").to_str().unwrap(), "--model",
-        root.join("model.toml").to_str().unwrap(), "--holdout", "speed_kmh=15", "--out", dout.to_str().unwrap(),
+        "gap",
+        "diagnose",
+        "--measured",
+        root.join("measured.csv").to_str().unwrap(),
+        "--model",
+        root.join("model.toml").to_str().unwrap(),
+        "--holdout",
+        "speed_kmh=15",
+        "--out",
+        dout.to_str().unwrap(),
     ]);
     let e = dem_xcheck::gap::cli::run(&h.cmd).unwrap_err().to_string();
     assert!(e.contains("holds out no observation"), "{e}");

@@ -28,7 +28,10 @@ fn paper_replicate_cv_is_pooled_from_the_verification_runs() {
     let (m2, s2) = mean_sd(&[27.84, 28.39, 28.04]);
     let hand = (((s1.unwrap() / m1).powi(2) + (s2.unwrap() / m2).powi(2)) / 2.0).sqrt();
     assert!((cv - hand).abs() < 1e-15);
-    assert!((cv - dem_xcheck::gap::bench::PAPER_REPLICATE_CV).abs() < 5e-6, "{cv}");
+    assert!(
+        (cv - dem_xcheck::gap::bench::PAPER_REPLICATE_CV).abs() < 5e-6,
+        "{cv}"
+    );
 }
 
 #[test]
@@ -39,9 +42,15 @@ fn standardised_residual_of_replicates() {
         Path::new("m.csv"),
     )
     .unwrap();
-    let sim = Simulated { replicates: vec![Replicate::Scalar(14.0); 3], applied: vec![] };
+    let sim = Simulated {
+        replicates: vec![Replicate::Scalar(14.0); 3],
+        applied: vec![],
+    };
     let r = residuals::standardise(0, &set.observations[0], &sim, None).unwrap();
-    assert!((r.z - 3.0).abs() < 1e-12 && r.sigma_source == "replicates", "{r:?}");
+    assert!(
+        (r.z - 3.0).abs() < 1e-12 && r.sigma_source == "replicates",
+        "{r:?}"
+    );
     // A stated uncertainty overrides the spread: σ = √(0.5² + 0) → z = 6.
     let set = measured::parse(
         "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty\nt,,,q,10,N,1,0.5\nt,,,q,12,N,2,0.5\n",
@@ -51,7 +60,10 @@ fn standardised_residual_of_replicates() {
     let r = residuals::standardise(0, &set.observations[0], &sim, None).unwrap();
     assert!((r.z - 6.0).abs() < 1e-12 && r.sigma_source == "stated");
     // Simulated spread adds in quadrature: sim 13, 15 (u = 1), measured u = 1 → σ = √2, z = 3/√2.
-    let sim = Simulated { replicates: vec![Replicate::Scalar(13.0), Replicate::Scalar(15.0)], applied: vec![] };
+    let sim = Simulated {
+        replicates: vec![Replicate::Scalar(13.0), Replicate::Scalar(15.0)],
+        applied: vec![],
+    };
     let set = measured::parse(
         "test,condition_name,condition_value,quantity,value,unit,seed\nt,,,q,10,N,1\nt,,,q,12,N,2\n",
         Path::new("m.csv"),
@@ -66,18 +78,33 @@ fn trend_significance_of_the_paper_ditch_widths() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/gap/seed-paper");
     let set = measured::load(&root.join("measured.csv")).unwrap();
     let m = dem_xcheck::gap::model::load(&root.join("model.toml")).unwrap();
-    let d = dem_xcheck::gap::diagnose::diagnose(&set, m.simulator.as_ref(), &[], &Holdout::None, &Default::default()).unwrap();
+    let d = dem_xcheck::gap::diagnose::diagnose(
+        &set,
+        m.simulator.as_ref(),
+        &[],
+        &Holdout::None,
+        &Default::default(),
+    )
+    .unwrap();
     let t = &d.trends[0];
     // σ_i = CV·√(meas² + sim²) per speed; se(Δb) = √(σ₁² + σ₃²)/2 in mm per km/h.
     let cv = d.fallback_cv.unwrap();
     let s = |a: f64, b: f64| cv * (a * a + b * b).sqrt();
     let se = (s(164.0, 169.0).powi(2) + s(201.0, 198.0).powi(2)).sqrt() / 2.0;
-    assert!((t.slope_difference_se * t.file_unit_factor - se).abs() < 1e-9, "{} vs {se}", t.slope_difference_se * t.file_unit_factor);
+    assert!(
+        (t.slope_difference_se * t.file_unit_factor - se).abs() < 1e-9,
+        "{} vs {se}",
+        t.slope_difference_se * t.file_unit_factor
+    );
     // Residual t test on d = sim − meas = (5, 2.5, −3): slope −4, SSE = 1.5, se = √(1.5/2), t = −4.62, 1 dof.
     let tdist = statrs::distribution::StudentsT::new(0.0, 1.0, 1.0).unwrap();
     use statrs::distribution::ContinuousCDF;
     let p = 2.0 * tdist.sf(4.0 / (1.5f64 / 2.0).sqrt());
-    assert!((t.p_value_residual - p).abs() < 1e-9, "{} vs {p}", t.p_value_residual);
+    assert!(
+        (t.p_value_residual - p).abs() < 1e-9,
+        "{} vs {p}",
+        t.p_value_residual
+    );
 }
 
 #[test]
@@ -98,12 +125,16 @@ fn curve_segments_split_loading_and_unloading() {
     )
     .unwrap();
     // Simulated: the same loading, 2e-4 N higher on unloading → z = 2 on unloading points only.
-    let sim_curve = dem_xcheck::curve::Curve::from_csv(&mk(&|o| 1e3 * o), Path::new("s"), "s").unwrap();
+    let sim_curve =
+        dem_xcheck::curve::Curve::from_csv(&mk(&|o| 1e3 * o), Path::new("s"), "s").unwrap();
     let mut sim_curve = sim_curve;
     for p in sim_curve.points.iter_mut().filter(|p| p.step > 10) {
         p.force_n += 2e-4;
     }
-    let sim = Simulated { replicates: vec![Replicate::Curve(sim_curve)], applied: vec![] };
+    let sim = Simulated {
+        replicates: vec![Replicate::Curve(sim_curve)],
+        applied: vec![],
+    };
     let r = residuals::standardise(0, &set.observations[0], &sim, None).unwrap();
     assert_eq!(r.segments.len(), 2);
     assert_eq!(r.segments[0].kind, "unloading");

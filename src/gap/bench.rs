@@ -42,12 +42,31 @@ pub const REPLICATES: u64 = 3;
 pub fn bench_tests() -> BTreeMap<String, Case> {
     let parse = |name: &str, text: &str| {
         let path = Path::new("fixtures/gap/contact/cases").join(name);
-        crate::case::parse(text, &path, &crate::case::sha256_hex(text.as_bytes())).expect("shipped bench case is valid")
+        crate::case::parse(text, &path, &crate::case::sha256_hex(text.as_bytes()))
+            .expect("shipped bench case is valid")
     };
     BTreeMap::from([
-        ("pp".to_string(), parse("gap_pp_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_pp_thakur.toml"))),
-        ("wall".to_string(), parse("gap_wall_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_wall_thakur.toml"))),
-        ("sticky".to_string(), parse("gap_sticky_thakur.toml", include_str!("../../fixtures/gap/contact/cases/gap_sticky_thakur.toml"))),
+        (
+            "pp".to_string(),
+            parse(
+                "gap_pp_thakur.toml",
+                include_str!("../../fixtures/gap/contact/cases/gap_pp_thakur.toml"),
+            ),
+        ),
+        (
+            "wall".to_string(),
+            parse(
+                "gap_wall_thakur.toml",
+                include_str!("../../fixtures/gap/contact/cases/gap_wall_thakur.toml"),
+            ),
+        ),
+        (
+            "sticky".to_string(),
+            parse(
+                "gap_sticky_thakur.toml",
+                include_str!("../../fixtures/gap/contact/cases/gap_sticky_thakur.toml"),
+            ),
+        ),
     ])
 }
 
@@ -80,7 +99,12 @@ impl Effect for StiffnessScale {
         Scope::Contact
     }
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec { name: "s".into(), lo: 1.1, hi: 1.3, unit: "1".into() }]
+        vec![ParamSpec {
+            name: "s".into(),
+            lo: 1.1,
+            hi: 1.3,
+            unit: "1".into(),
+        }]
     }
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         let k1 = case.law.normal.constants(&case.pair()).k1;
@@ -112,7 +136,12 @@ impl Effect for PlasticityShift {
         Scope::Contact
     }
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec { name: "delta".into(), lo: 0.08, hi: 0.15, unit: "1".into() }]
+        vec![ParamSpec {
+            name: "delta".into(),
+            lo: 0.08,
+            hi: 0.15,
+            unit: "1".into(),
+        }]
     }
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         match super::effects::eepa_mut(&mut case.law) {
@@ -222,10 +251,10 @@ pub fn contact_catalogue() -> Vec<Candidate> {
 
 fn set_surface_energy(tests: &mut BTreeMap<String, Case>, which: &[&str], g: f64) {
     for (name, c) in tests.iter_mut() {
-        if which.contains(&name.as_str()) {
-            if let Some(e) = super::effects::eepa_mut(&mut c.law) {
-                e.adhesion = Adhesion::SurfaceEnergy(g);
-            }
+        if which.contains(&name.as_str())
+            && let Some(e) = super::effects::eepa_mut(&mut c.law)
+        {
+            e.adhesion = Adhesion::SurfaceEnergy(g);
         }
     }
 }
@@ -258,7 +287,9 @@ fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
                 }
                 "f0_additive" => {
                     let f0 = rng.range(-4e-3, -1.5e-3);
-                    if let Some(e) = super::effects::eepa_mut(&mut tests.get_mut("pp").expect("pp").law) {
+                    if let Some(e) =
+                        super::effects::eepa_mut(&mut tests.get_mut("pp").expect("pp").law)
+                    {
                         e.f0_n = f0;
                     }
                     (("f0_n".to_string(), f0), vec![])
@@ -281,13 +312,22 @@ fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
                 _ => {
                     // A new contact effect: its parameters at random within bounds.
                     let p: Vec<f64> = c.params.iter().map(|s| rng.range(s.lo, s.hi)).collect();
-                    ((c.params.first().map_or("switch".into(), |s| s.name.clone()), p.first().copied().unwrap_or(1.0)), p)
+                    (
+                        (
+                            c.params.first().map_or("switch".into(), |s| s.name.clone()),
+                            p.first().copied().unwrap_or(1.0),
+                        ),
+                        p,
+                    )
                 }
             };
             out.push(Plan {
                 id: format!("{name}#{}", m + 1),
                 truth: Truth::Effect(name.into()),
-                hidden: Some(Active { effect: c.effect, params }),
+                hidden: Some(Active {
+                    effect: c.effect,
+                    params,
+                }),
                 magnitude,
                 tests,
             });
@@ -309,7 +349,10 @@ fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
         out.push(Plan {
             id: format!("{}#1", e.name()),
             truth: Truth::OutOfCatalogue(e.name().into()),
-            hidden: Some(Active { effect: e, params: vec![v] }),
+            hidden: Some(Active {
+                effect: e,
+                params: vec![v],
+            }),
             magnitude: (s.name.clone(), v),
             tests: bench_tests(),
         });
@@ -331,11 +374,23 @@ fn twin(p: &Plan, rng: &mut SplitMix64, runs: &mut u64) -> Result<MeasuredSet> {
                 file_name: "max_overlap_m".into(),
                 factor: 1.0,
             };
-            let q = Query { test, condition: Some(&condition), quantity: "normal_force" };
+            let q = Query {
+                test,
+                condition: Some(&condition),
+                quantity: "normal_force",
+            };
             let s = sim.simulate(&q, &hidden)?;
-            let Replicate::Curve(clean) = &s.replicates[0] else { unreachable!("pair normal_force is a curve") };
-            let contact: Vec<f64> = clean.points.iter().filter(|p| p.overlap_m > 0.0).map(|p| p.force_n).collect();
-            let rms = (contact.iter().map(|f| f * f).sum::<f64>() / contact.len().max(1) as f64).sqrt();
+            let Replicate::Curve(clean) = &s.replicates[0] else {
+                unreachable!("pair normal_force is a curve")
+            };
+            let contact: Vec<f64> = clean
+                .points
+                .iter()
+                .filter(|p| p.overlap_m > 0.0)
+                .map(|p| p.force_n)
+                .collect();
+            let rms =
+                (contact.iter().map(|f| f * f).sum::<f64>() / contact.len().max(1) as f64).sqrt();
             let sd = PAPER_REPLICATE_CV * rms;
             let replicates = (1..=REPLICATES)
                 .map(|seed| {
@@ -361,14 +416,22 @@ fn twin(p: &Plan, rng: &mut SplitMix64, runs: &mut u64) -> Result<MeasuredSet> {
         }
     }
     *runs += sim.runs();
-    Ok(MeasuredSet { file: "bench".into(), observations })
+    Ok(MeasuredSet {
+        file: "bench".into(),
+        observations,
+    })
 }
 
 /// Runs the bench: `magnitudes` draws per catalogue effect, two controls, two
 /// out-of-catalogue cases. With `out`, each case's data set is written there in
 /// the data format and diagnosed from the file (`<out>/<case>/measured.csv`);
 /// without, the same data are diagnosed in memory.
-pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> Result<BenchReport> {
+pub fn run(
+    seed: u64,
+    magnitudes: usize,
+    out: Option<&Path>,
+    opts: &Options,
+) -> Result<BenchReport> {
     let t0 = Instant::now();
     let mut rng = SplitMix64::new(seed ^ 0x5EED_0000_0000_0001);
     let catalogue = contact_catalogue();
@@ -383,7 +446,7 @@ pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> 
         }
         let sim = PairSimulator::new(p.tests.clone());
         let d = diagnose::diagnose(&set, &sim, &catalogue, &bench_holdout(), opts)?;
-        simulations += d.simulations + set.observations.len() as u64 * 0;
+        simulations += d.simulations;
         let answer = d.verdict.answer();
         let confidence = match &d.verdict {
             Verdict::Explained { confidence, .. } => Some(*confidence),
@@ -403,26 +466,48 @@ pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> 
             simulations: d.simulations,
         });
     }
-    let mut rows: Vec<String> = catalogue.iter().map(|c| c.effect.name().to_string()).collect();
+    let mut rows: Vec<String> = catalogue
+        .iter()
+        .map(|c| c.effect.name().to_string())
+        .collect();
     rows.push("control".into());
     rows.push("out-of-catalogue".into());
-    let mut columns: Vec<String> = catalogue.iter().map(|c| c.effect.name().to_string()).collect();
+    let mut columns: Vec<String> = catalogue
+        .iter()
+        .map(|c| c.effect.name().to_string())
+        .collect();
     columns.push("no gap".into());
     columns.push("unexplained".into());
     let mut matrix = vec![vec![0; columns.len()]; rows.len()];
     for r in &results {
-        let i = rows.iter().position(|x| *x == r.truth.label()).expect("row");
+        let i = rows
+            .iter()
+            .position(|x| *x == r.truth.label())
+            .expect("row");
         let j = columns.iter().position(|x| *x == r.answer).expect("column");
         matrix[i][j] += 1;
     }
-    let effect_cases: Vec<&BenchResult> = results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).collect();
+    let effect_cases: Vec<&BenchResult> = results
+        .iter()
+        .filter(|r| matches!(r.truth, Truth::Effect(_)))
+        .collect();
     let right = effect_cases.iter().filter(|r| r.correct).count();
-    let good: Vec<f64> = effect_cases.iter().filter(|r| r.correct).map(|r| r.shrink_pct).collect();
+    let good: Vec<f64> = effect_cases
+        .iter()
+        .filter(|r| r.correct)
+        .map(|r| r.shrink_pct)
+        .collect();
     Ok(BenchReport {
         seed,
         right_first: right as f64 / effect_cases.len().max(1) as f64,
-        controls_ok: results.iter().filter(|r| r.truth == Truth::Control).all(|r| r.correct),
-        out_of_catalogue_ok: results.iter().filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_))).all(|r| r.correct),
+        controls_ok: results
+            .iter()
+            .filter(|r| r.truth == Truth::Control)
+            .all(|r| r.correct),
+        out_of_catalogue_ok: results
+            .iter()
+            .filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_)))
+            .all(|r| r.correct),
         mean_shrink_pct: good.iter().sum::<f64>() / good.len().max(1) as f64,
         min_discrepancy_shrink_pct: effect_cases
             .iter()
@@ -441,9 +526,18 @@ pub fn run(seed: u64, magnitudes: usize, out: Option<&Path>, opts: &Options) -> 
 impl BenchReport {
     /// Confusion matrix and per-case lines as text.
     pub fn text(&self) -> String {
-        let w = self.columns.iter().map(|c| c.len()).max().unwrap_or(8).max(8);
+        let w = self
+            .columns
+            .iter()
+            .map(|c| c.len())
+            .max()
+            .unwrap_or(8)
+            .max(8);
         let rw = self.rows.iter().map(|c| c.len()).max().unwrap_or(8).max(16);
-        let mut s = format!("confusion matrix (rows: hidden truth, columns: diagnosed first), seed {}\n", self.seed);
+        let mut s = format!(
+            "confusion matrix (rows: hidden truth, columns: diagnosed first), seed {}\n",
+            self.seed
+        );
         s.push_str(&format!("{:rw$}", "", rw = rw));
         for c in &self.columns {
             s.push_str(&format!(" {c:>w$}"));
@@ -461,7 +555,11 @@ impl BenchReport {
             s.push_str(&format!(
                 "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %  {:>6.1} %\n",
                 r.id,
-                format!("{} = {}", r.magnitude.0, crate::report::table::sig(r.magnitude.1, 3)),
+                format!(
+                    "{} = {}",
+                    r.magnitude.0,
+                    crate::report::table::sig(r.magnitude.1, 3)
+                ),
                 r.answer,
                 if r.correct { "yes" } else { "NO" },
                 r.heldout_rms[0],

@@ -85,10 +85,17 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             let r = bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?;
             let text = r.text();
             print!("{text}");
-            let json = serde_json::to_string_pretty(&r).map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
+            let json = serde_json::to_string_pretty(&r)
+                .map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
             crate::io::write_atomic(&a.out.join("bench.json"), json.as_bytes())?;
             crate::io::write_atomic(&a.out.join("bench.txt"), text.as_bytes())?;
-            Ok(if r.right_first >= 0.9 && r.controls_ok && r.out_of_catalogue_ok { 0 } else { 1 })
+            Ok(
+                if r.right_first >= 0.9 && r.controls_ok && r.out_of_catalogue_ok {
+                    0
+                } else {
+                    1
+                },
+            )
         }
     }
 }

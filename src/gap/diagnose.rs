@@ -54,7 +54,11 @@ impl Holdout {
     /// `<condition>=v1,v2` (condition names in file units, e.g. `speed_kmh=14`,
     /// converted to SI once here).
     pub fn parse(spec: &str) -> Result<Self> {
-        let bad = |m: &str| Error::Invalid(format!("--holdout `{spec}`: {m} (forms: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2)"));
+        let bad = |m: &str| {
+            Error::Invalid(format!(
+                "--holdout `{spec}`: {m} (forms: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2)"
+            ))
+        };
         if spec == "none" {
             return Ok(Holdout::None);
         }
@@ -71,7 +75,12 @@ impl Holdout {
                 let (name, f) = condition_to_si(k);
                 let values = v
                     .split(',')
-                    .map(|s| s.trim().parse::<f64>().map(|x| x * f).map_err(|_| bad(&format!("`{s}` is not a number"))))
+                    .map(|s| {
+                        s.trim()
+                            .parse::<f64>()
+                            .map(|x| x * f)
+                            .map_err(|_| bad(&format!("`{s}` is not a number")))
+                    })
                     .collect::<Result<Vec<_>>>()?;
                 Holdout::Condition { name, values }
             }
@@ -84,21 +93,28 @@ impl Holdout {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
         let folds: Vec<Vec<usize>> = match self {
             Holdout::None => vec![(0..n).collect()],
-            Holdout::Condition { name, values } => vec![(0..n)
-                .filter(|&i| {
-                    set.observations[i]
-                        .condition
-                        .as_ref()
-                        .is_some_and(|c| &c.name == name && values.iter().any(|&v| close(v, c.value)))
-                })
-                .collect()],
+            Holdout::Condition { name, values } => vec![
+                (0..n)
+                    .filter(|&i| {
+                        set.observations[i].condition.as_ref().is_some_and(|c| {
+                            &c.name == name && values.iter().any(|&v| close(v, c.value))
+                        })
+                    })
+                    .collect(),
+            ],
             Holdout::Tests(t) => {
                 for name in t {
                     if !set.observations.iter().any(|o| &o.test == name) {
-                        return Err(Error::Invalid(format!("--holdout: no observation of test `{name}`")));
+                        return Err(Error::Invalid(format!(
+                            "--holdout: no observation of test `{name}`"
+                        )));
                     }
                 }
-                vec![(0..n).filter(|&i| t.contains(&set.observations[i].test)).collect()]
+                vec![
+                    (0..n)
+                        .filter(|&i| t.contains(&set.observations[i].test))
+                        .collect(),
+                ]
             }
             Holdout::LeaveOneTestOut => {
                 let mut tests: Vec<&str> = Vec::new();
@@ -107,7 +123,10 @@ impl Holdout {
                         tests.push(&o.test);
                     }
                 }
-                tests.iter().map(|t| (0..n).filter(|&i| set.observations[i].test == *t).collect()).collect()
+                tests
+                    .iter()
+                    .map(|t| (0..n).filter(|&i| set.observations[i].test == *t).collect())
+                    .collect()
             }
             Holdout::LeaveOneConditionOut(name) => {
                 let mut vals: Vec<f64> = Vec::new();
@@ -119,17 +138,26 @@ impl Holdout {
                 vals.iter()
                     .map(|&v| {
                         (0..n)
-                            .filter(|&i| set.observations[i].condition.as_ref().is_some_and(|c| &c.name == name && close(c.value, v)))
+                            .filter(|&i| {
+                                set.observations[i]
+                                    .condition
+                                    .as_ref()
+                                    .is_some_and(|c| &c.name == name && close(c.value, v))
+                            })
                             .collect()
                     })
                     .collect()
             }
         };
         if folds.is_empty() || folds.iter().any(|f| f.is_empty()) {
-            return Err(Error::Invalid(format!("--holdout {self:?}: holds out no observation")));
+            return Err(Error::Invalid(format!(
+                "--holdout {self:?}: holds out no observation"
+            )));
         }
         if *self != Holdout::None && folds.iter().any(|f| f.len() == n) {
-            return Err(Error::Invalid(format!("--holdout {self:?}: holds out every observation (nothing to train on)")));
+            return Err(Error::Invalid(format!(
+                "--holdout {self:?}: holds out every observation (nothing to train on)"
+            )));
         }
         Ok(folds)
     }
@@ -314,7 +342,9 @@ pub struct Diagnosis {
 /// the two-sided 5 % Bonferroni bound (Dunn 1961, JASA 56:52).
 pub fn max_z_threshold(n: usize) -> f64 {
     use statrs::distribution::{ContinuousCDF, Normal};
-    Normal::new(0.0, 1.0).expect("standard normal").inverse_cdf(1.0 - 0.05 / (2.0 * n.max(1) as f64))
+    Normal::new(0.0, 1.0)
+        .expect("standard normal")
+        .inverse_cdf(1.0 - 0.05 / (2.0 * n.max(1) as f64))
 }
 
 /// Whether residuals show a gap: RMS of z above τ, or the largest |z| above the
@@ -355,7 +385,10 @@ impl Ctx<'_> {
             return Ok((self.baseline[i].clone(), false));
         }
         let s = self.sim.simulate(&q, effects)?;
-        Ok((residuals::standardise(i, &self.set.observations[i], &s, self.cv)?, true))
+        Ok((
+            residuals::standardise(i, &self.set.observations[i], &s, self.cv)?,
+            true,
+        ))
     }
 
     fn chi2(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
@@ -377,15 +410,37 @@ fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
 }
 
 /// Fits the candidate's parameters on `train` (grid, then Nelder–Mead).
-fn fit(ctx: &Ctx, train: &[usize], base: &[Active], c: &Candidate, iters: usize) -> Result<Vec<f64>> {
+fn fit(
+    ctx: &Ctx,
+    train: &[usize],
+    base: &[Active],
+    c: &Candidate,
+    iters: usize,
+) -> Result<Vec<f64>> {
     let k = c.params.len();
     let to_p = |u: &[f64]| -> Vec<f64> {
-        u.iter().zip(&c.params).map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo)).collect()
+        u.iter()
+            .zip(&c.params)
+            .map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo))
+            .collect()
     };
-    let levels: Vec<f64> = if k == 1 { vec![0.0, 0.25, 0.5, 0.75, 1.0] } else { vec![0.0, 0.5, 1.0] };
+    let levels: Vec<f64> = if k == 1 {
+        vec![0.0, 0.25, 0.5, 0.75, 1.0]
+    } else {
+        vec![0.0, 0.5, 1.0]
+    };
     let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
     for _ in 0..k {
-        grid = grid.into_iter().flat_map(|g| levels.iter().map(move |&l| { let mut h = g.clone(); h.push(l); h })).collect();
+        grid = grid
+            .into_iter()
+            .flat_map(|g| {
+                levels.iter().map(move |&l| {
+                    let mut h = g.clone();
+                    h.push(l);
+                    h
+                })
+            })
+            .collect();
     }
     let mut best = (f64::INFINITY, vec![0.5; k]);
     let mut err = None;
@@ -399,13 +454,26 @@ fn fit(ctx: &Ctx, train: &[usize], base: &[Active], c: &Candidate, iters: usize)
     if let Some(e) = err {
         return Err(e);
     }
-    let f = |u: &[f64]| -> f64 { -ctx.chi2(train, &with(base, c, to_p(u))).unwrap_or(f64::INFINITY) };
+    let f = |u: &[f64]| -> f64 {
+        -ctx.chi2(train, &with(base, c, to_p(u)))
+            .unwrap_or(f64::INFINITY)
+    };
     let (u, _) = crate::doe::desirability::nelder_mead_max(&f, &best.1, 0.1, iters);
     let refined = -f(&u);
-    Ok(if refined <= best.0 { to_p(&u) } else { to_p(&best.1) })
+    Ok(if refined <= best.0 {
+        to_p(&u)
+    } else {
+        to_p(&best.1)
+    })
 }
 
-fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, opts: &Options) -> Result<CandidateScore> {
+fn score(
+    ctx: &Ctx,
+    folds: &[Vec<usize>],
+    base: &[Vec<Active>],
+    c: &Candidate,
+    opts: &Options,
+) -> Result<CandidateScore> {
     let n = ctx.set.observations.len();
     let mut per = Vec::new();
     let mut fold_fits = Vec::new();
@@ -413,11 +481,25 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
     let mut applicable = false;
     let mut zero_param_cache: Option<Vec<(ObsResidual, bool)>> = None;
     for (f, held) in folds.iter().enumerate() {
-        let train: Vec<usize> = if held.len() == n { held.clone() } else { (0..n).filter(|i| !held.contains(i)).collect() };
-        let probe = with(&base[f], c, c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect());
+        let train: Vec<usize> = if held.len() == n {
+            held.clone()
+        } else {
+            (0..n).filter(|i| !held.contains(i)).collect()
+        };
+        let probe = with(
+            &base[f],
+            c,
+            c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect(),
+        );
         let mut identifiable = false;
         for &i in &train {
-            if ctx.sim.applies(&ctx.query(i), &probe)?.last().copied().unwrap_or(false) {
+            if ctx
+                .sim
+                .applies(&ctx.query(i), &probe)?
+                .last()
+                .copied()
+                .unwrap_or(false)
+            {
                 identifiable = true;
                 break;
             }
@@ -434,7 +516,11 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
             let before = ctx.eval(i, &base[f])?.0.z;
             let (after, applied) = if c.params.is_empty() && base[f].is_empty() {
                 if zero_param_cache.is_none() {
-                    zero_param_cache = Some((0..n).map(|i| ctx.eval(i, &eff)).collect::<Result<Vec<_>>>()?);
+                    zero_param_cache = Some(
+                        (0..n)
+                            .map(|i| ctx.eval(i, &eff))
+                            .collect::<Result<Vec<_>>>()?,
+                    );
                 }
                 zero_param_cache.as_ref().expect("filled")[i].clone()
             } else {
@@ -456,7 +542,8 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
                         name: s.name.clone(),
                         value: *v,
                         bounds: [s.lo, s.hi],
-                        at_bound: (v - s.lo).abs() <= 0.01 * (s.hi - s.lo) || (s.hi - v).abs() <= 0.01 * (s.hi - s.lo),
+                        at_bound: (v - s.lo).abs() <= 0.01 * (s.hi - s.lo)
+                            || (s.hi - v).abs() <= 0.01 * (s.hi - s.lo),
                     })
                     .collect(),
                 train_rms: [(tb / nt).sqrt(), (ta / nt).sqrt()],
@@ -466,7 +553,13 @@ fn score(ctx: &Ctx, folds: &[Vec<usize>], base: &[Vec<Active>], c: &Candidate, o
         if !applicable {
             // applicable if it changes any observation of the fold
             for &i in train.iter().chain(held) {
-                if ctx.sim.applies(&ctx.query(i), &eff)?.last().copied().unwrap_or(false) {
+                if ctx
+                    .sim
+                    .applies(&ctx.query(i), &eff)?
+                    .last()
+                    .copied()
+                    .unwrap_or(false)
+                {
                     applicable = true;
                     break;
                 }
@@ -544,14 +637,24 @@ pub fn diagnose(
     let needs_cv = baseline.iter().any(|r| r.sigma_source == "assumed cv");
     let trends = residuals::trends(set, &baseline)?;
     let overall_rms = residuals::rms_z(&baseline.iter().collect::<Vec<_>>());
-    let ctx = Ctx { set, sim, cv, baseline };
+    let ctx = Ctx {
+        set,
+        sim,
+        cv,
+        baseline,
+    };
     let held_all: Vec<usize> = {
         let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
         v.sort();
         v.dedup();
         v
     };
-    let before_rms = residuals::rms_z(&held_all.iter().map(|&i| &ctx.baseline[i]).collect::<Vec<_>>());
+    let before_rms = residuals::rms_z(
+        &held_all
+            .iter()
+            .map(|&i| &ctx.baseline[i])
+            .collect::<Vec<_>>(),
+    );
     let mut stages = Vec::new();
     let mut effects_note = None;
     let mut base: Vec<Vec<Active>> = vec![Vec::new(); folds.len()];
@@ -560,20 +663,33 @@ pub fn diagnose(
     let mut current_aic = before_rms * before_rms * held_all.len() as f64;
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
-    let gap = has_gap(&ctx.baseline.iter().map(|r| r.z).collect::<Vec<_>>(), opts.threshold);
+    let gap = has_gap(
+        &ctx.baseline.iter().map(|r| r.z).collect::<Vec<_>>(),
+        opts.threshold,
+    );
     let mut held_z: Vec<f64> = held_all.iter().map(|&i| ctx.baseline[i].z).collect();
     if !sim.supports_effects() {
-        effects_note = Some(format!("the model ({}) cannot switch effects on: effects need a live simulator", sim.describe()));
+        effects_note = Some(format!(
+            "the model ({}) cannot switch effects on: effects need a live simulator",
+            sim.describe()
+        ));
     } else if gap {
-        while selected_names.len() < opts.max_effects && (stages.is_empty() || has_gap(&held_z, opts.threshold)) {
+        while selected_names.len() < opts.max_effects
+            && (stages.is_empty() || has_gap(&held_z, opts.threshold))
+        {
             let mut ranking = Vec::new();
-            for c in candidates.iter().filter(|c| !selected_names.iter().any(|s| s == c.effect.name())) {
+            for c in candidates
+                .iter()
+                .filter(|c| !selected_names.iter().any(|s| s == c.effect.name()))
+            {
                 ranking.push(score(&ctx, &folds, &base, c, opts)?);
             }
             ranking.sort_by(|a, b| a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect)));
             let none_weight = akaike_weights(&mut ranking, current_aic);
             let best = ranking.iter().find(|c| c.applicable).cloned();
-            let accept = best.as_ref().filter(|b| b.aic < current_aic && b.shrink >= opts.min_shrink);
+            let accept = best
+                .as_ref()
+                .filter(|b| b.aic < current_aic && b.shrink >= opts.min_shrink);
             if stages.is_empty() {
                 first_weight = accept.map_or(0.0, |b| b.weight);
             }
@@ -584,9 +700,15 @@ pub fn diagnose(
                 selected: accept.map(|b| b.effect.clone()),
             });
             let Some(b) = accept.cloned() else { break };
-            let cand = candidates.iter().find(|c| c.effect.name() == b.effect).expect("ranked from candidates");
+            let cand = candidates
+                .iter()
+                .find(|c| c.effect.name() == b.effect)
+                .expect("ranked from candidates");
             for (f, p) in b.fold_params.iter().enumerate() {
-                base[f].push(Active { effect: cand.effect, params: p.clone() });
+                base[f].push(Active {
+                    effect: cand.effect,
+                    params: p.clone(),
+                });
             }
             current_aic = b.aic;
             current_rms = b.heldout_rms[1];
@@ -604,7 +726,11 @@ pub fn diagnose(
         }
     }
     per_observation.sort_by_key(|x| x.0);
-    let after_rms = if selected_names.is_empty() { before_rms } else { current_rms };
+    let after_rms = if selected_names.is_empty() {
+        before_rms
+    } else {
+        current_rms
+    };
     let verdict = if !gap {
         Verdict::NoGap
     } else if !sim.supports_effects() {
@@ -632,7 +758,12 @@ pub fn diagnose(
     let why_gap = if overall_rms > opts.threshold {
         format!("RMS z {:.2} > τ = {:.1}", overall_rms, opts.threshold)
     } else {
-        format!("RMS z {:.2}, but largest |z| {:.2} > Bonferroni bound {:.2}", overall_rms, max_z, max_z_threshold(n))
+        format!(
+            "RMS z {:.2}, but largest |z| {:.2} > Bonferroni bound {:.2}",
+            overall_rms,
+            max_z,
+            max_z_threshold(n)
+        )
     };
     let verdict_line = match &verdict {
         Verdict::NoGap => format!(
@@ -642,7 +773,10 @@ pub fn diagnose(
             ctx.baseline.iter().map(|r| r.z.abs()).fold(0.0, f64::max),
             max_z_threshold(n)
         ),
-        Verdict::Explained { effects, confidence } => format!(
+        Verdict::Explained {
+            effects,
+            confidence,
+        } => format!(
             "gap explained by {} (Akaike weight {:.2}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
             confidence,
@@ -653,17 +787,32 @@ pub fn diagnose(
         Verdict::Unexplained { best_partial } => format!(
             "no candidate explains the gap: held-out RMS z {:.2}{}; {where_line}",
             before_rms,
-            best_partial.as_ref().map(|(e, s)| format!(" (best partial: {e}, {} shrink)", pct(*s))).unwrap_or_default()
+            best_partial
+                .as_ref()
+                .map(|(e, s)| format!(" (best partial: {e}, {} shrink)", pct(*s)))
+                .unwrap_or_default()
         ),
         Verdict::GapNotAssessed => format!(
             "gap ({}); effects not assessed (recorded model); {where_line}{}",
             why_gap,
-            trends.iter().max_by(|a, b| b.p_value.total_cmp(&a.p_value)).map(|t| format!("; trend: {}", t.summary)).unwrap_or_default()
+            trends
+                .iter()
+                .max_by(|a, b| b.p_value.total_cmp(&a.p_value))
+                .map(|t| format!("; trend: {}", t.summary))
+                .unwrap_or_default()
         ),
     };
     let selected = selected_scores
         .iter()
-        .map(|s| (s.effect.clone(), s.folds.first().map(|f| f.params.clone()).unwrap_or_default()))
+        .map(|s| {
+            (
+                s.effect.clone(),
+                s.folds
+                    .first()
+                    .map(|f| f.params.clone())
+                    .unwrap_or_default(),
+            )
+        })
         .collect();
     Ok(Diagnosis {
         measured: set.file.display().to_string(),
@@ -678,7 +827,11 @@ pub fn diagnose(
         effects_note,
         heldout_rms: [before_rms, after_rms],
         shrink_abs: before_rms - after_rms,
-        shrink_pct: if before_rms > 0.0 { 100.0 * (1.0 - after_rms / before_rms) } else { 0.0 },
+        shrink_pct: if before_rms > 0.0 {
+            100.0 * (1.0 - after_rms / before_rms)
+        } else {
+            0.0
+        },
         discrepancy_shrink_pct: discrepancy_shrink(before_rms, after_rms),
         per_observation,
         selected,
@@ -693,7 +846,11 @@ pub fn diagnose(
 /// discrepancy before.
 pub fn discrepancy_shrink(before_rms: f64, after_rms: f64) -> f64 {
     let d = |r: f64| (r * r - 1.0).max(0.0).sqrt();
-    if d(before_rms) > 0.0 { 100.0 * (1.0 - d(after_rms) / d(before_rms)) } else { 0.0 }
+    if d(before_rms) > 0.0 {
+        100.0 * (1.0 - d(after_rms) / d(before_rms))
+    } else {
+        0.0
+    }
 }
 
 /// The active effects of a diagnosis's selection (first fold's parameters).

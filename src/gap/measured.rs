@@ -81,7 +81,8 @@ pub fn unit_to_si(unit: &str) -> Option<(f64, &'static str)> {
 }
 
 /// Known unit names (for messages).
-pub const KNOWN_UNITS: &str = "m, mm, cm, um, N, mN, kN, s, m/s, mm/s, km/h, Pa, kPa, J/m2, deg, pct, 1";
+pub const KNOWN_UNITS: &str =
+    "m, mm, cm, um, N, mN, kN, s, m/s, mm/s, km/h, Pa, kPa, J/m2, deg, pct, 1";
 
 /// A condition name converted to SI: (SI name, factor, original name).
 /// `speed_kmh` → `speed_m_s` with factor 1/3.6 (exact, `units::kmh_to_m_s`).
@@ -101,7 +102,15 @@ pub fn condition_to_si(name: &str) -> (String, f64) {
 /// (`speed_kmh` → `km/h`, `rate_mm_s` → `mm/s`, `depth_mm` → `mm`, `x_m_s` → `m/s`,
 /// `x_m` → `m`; otherwise the name itself).
 pub fn condition_unit(file_name: &str) -> String {
-    for (suffix, unit) in [("_kmh", "km/h"), ("_mm_s", "mm/s"), ("_mm", "mm"), ("_m_s", "m/s"), ("_m", "m"), ("_s", "s"), ("_n", "N")] {
+    for (suffix, unit) in [
+        ("_kmh", "km/h"),
+        ("_mm_s", "mm/s"),
+        ("_mm", "mm"),
+        ("_m_s", "m/s"),
+        ("_m", "m"),
+        ("_s", "s"),
+        ("_n", "N"),
+    ] {
         if file_name.ends_with(suffix) {
             return unit.to_string();
         }
@@ -390,12 +399,9 @@ pub fn parse(text: &str, file: &Path) -> Result<MeasuredSet, Error> {
             Some((c, s)) => {
                 let u = number(c, "uncertainty", s)?;
                 if u < 0.0 {
-                    return Err(err(
-                        line,
-                        c,
-                        format!("column `uncertainty`: {u} is negative"),
-                    )
-                    .into());
+                    return Err(
+                        err(line, c, format!("column `uncertainty`: {u} is negative")).into(),
+                    );
                 }
                 Some(u * unit_factor)
             }
@@ -425,7 +431,12 @@ pub fn parse(text: &str, file: &Path) -> Result<MeasuredSet, Error> {
                 }
                 .map_err(|e| err(line, cc, format!("column `curve`: {e}")))?;
                 if curve.points.len() < 2 {
-                    return Err(err(line, cc, format!("column `curve`: `{c}` has fewer than 2 points")).into());
+                    return Err(err(
+                        line,
+                        cc,
+                        format!("column `curve`: `{c}` has fewer than 2 points"),
+                    )
+                    .into());
                 }
                 Replicate::Curve(curve)
             }
@@ -501,15 +512,18 @@ fn group(rows: Vec<Row>, file: &Path) -> Result<MeasuredSet, Error> {
                     )
                     .into());
                 }
-                if let (Some(a), Some(b)) = (o.uncertainty, r.uncertainty) {
-                    if a != b {
-                        return Err(err(
-                            r.line,
-                            0,
-                            format!("uncertainty differs from line {} for the same observation", o.line),
-                        )
-                        .into());
-                    }
+                if let (Some(a), Some(b)) = (o.uncertainty, r.uncertainty)
+                    && a != b
+                {
+                    return Err(err(
+                        r.line,
+                        0,
+                        format!(
+                            "uncertainty differs from line {} for the same observation",
+                            o.line
+                        ),
+                    )
+                    .into());
                 }
                 o.uncertainty = o.uncertainty.or(r.uncertainty);
                 o.replicates.push((r.seed, r.value));
@@ -540,7 +554,9 @@ fn group(rows: Vec<Row>, file: &Path) -> Result<MeasuredSet, Error> {
 /// Values are written in SI with their SI unit; conditions with their file names.
 pub fn write(set: &MeasuredSet, path: &Path) -> crate::error::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mut s = String::from("test,condition_name,condition_value,quantity,value,unit,seed,uncertainty,curve\n");
+    let mut s = String::from(
+        "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty,curve\n",
+    );
     for (k, o) in set.observations.iter().enumerate() {
         let (cn, cv) = match &o.condition {
             Some(c) => (c.file_name.clone(), format!("{:e}", c.value / c.factor)),

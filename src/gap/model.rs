@@ -81,17 +81,13 @@ impl PairSimulator {
 
     /// The case of a query with its condition and effects applied, and the post-map.
     pub fn build(&self, q: &Query, effects: &[Active]) -> Result<(Case, PairPost, Vec<bool>)> {
-        let mut case = self
-            .tests
-            .get(q.test)
-            .cloned()
-            .ok_or_else(|| {
-                Error::Invalid(format!(
-                    "test `{}` is not in the model (tests: {})",
-                    q.test,
-                    self.tests.keys().cloned().collect::<Vec<_>>().join(", ")
-                ))
-            })?;
+        let mut case = self.tests.get(q.test).cloned().ok_or_else(|| {
+            Error::Invalid(format!(
+                "test `{}` is not in the model (tests: {})",
+                q.test,
+                self.tests.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        })?;
         if let Some(c) = q.condition {
             apply_condition(&mut case, c)?;
         }
@@ -113,7 +109,7 @@ fn apply_condition(case: &mut Case, c: &Condition) -> Result<()> {
     match (c.name.as_str(), &mut case.driver) {
         ("max_overlap_m", Driver::Path(p)) => {
             let max = p.waypoints_m.iter().cloned().fold(f64::MIN, f64::max);
-            if !(c.value > 0.0) {
+            if c.value.is_nan() || c.value <= 0.0 {
                 return Err(bad("must be > 0"));
             }
             for w in p.waypoints_m.iter_mut().filter(|w| **w > 0.0) {
@@ -214,7 +210,11 @@ impl Simulator for RecordedSimulator {
             .set
             .observations
             .iter()
-            .find(|o| o.test == q.test && o.quantity == q.quantity && same(o.condition.as_ref(), q.condition))
+            .find(|o| {
+                o.test == q.test
+                    && o.quantity == q.quantity
+                    && same(o.condition.as_ref(), q.condition)
+            })
             .ok_or_else(|| {
                 Error::Invalid(format!(
                     "{}: no recorded simulation of {}/{} at this condition",
@@ -298,7 +298,12 @@ pub fn load(path: &Path) -> Result<Model> {
     let simulator: Box<dyn Simulator> = match raw.model.simulator.as_str() {
         "pair" => {
             if raw.tests.is_empty() {
-                return Err(field("model.simulator", "no [tests.NAME] tables".into(), "at least one test with case = \"…\"").into());
+                return Err(field(
+                    "model.simulator",
+                    "no [tests.NAME] tables".into(),
+                    "at least one test with case = \"…\"",
+                )
+                .into());
             }
             let mut tests = BTreeMap::new();
             for (name, t) in raw.tests {
@@ -308,7 +313,11 @@ pub fn load(path: &Path) -> Result<Model> {
         }
         "recorded" => {
             let r = raw.model.recorded.ok_or_else(|| {
-                field("model.recorded", "missing".into(), "a data file of simulated values")
+                field(
+                    "model.recorded",
+                    "missing".into(),
+                    "a data file of simulated values",
+                )
             })?;
             Box::new(RecordedSimulator {
                 set: measured::load(&base.join(r))?,

@@ -46,7 +46,11 @@ fn contact_points(c: &Curve) -> Vec<(f64, f64)> {
 
 /// The plots of a diagnosis: measured vs simulated before/after (scalars), one
 /// force–overlap chart per held-out curve (at most 6), one chart per trend.
-pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<Vec<(String, Chart)>> {
+pub fn charts(
+    d: &Diagnosis,
+    set: &MeasuredSet,
+    sim: &dyn Simulator,
+) -> Result<Vec<(String, Chart)>> {
     let mut out = Vec::new();
     let after = selected_effects(d);
     let held: Vec<usize> = d.per_observation.iter().map(|x| x.0).collect();
@@ -61,13 +65,19 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
             eff,
         )
     };
-    let scalar: Vec<usize> = (0..set.observations.len()).filter(|&i| !set.observations[i].is_curve()).collect();
+    let scalar: Vec<usize> = (0..set.observations.len())
+        .filter(|&i| !set.observations[i].is_curve())
+        .collect();
     if !scalar.is_empty() {
         // y = simulated / measured per observation, so that quantities of different units share the axes.
         let mut before_pts = Vec::new();
         let mut after_pts = Vec::new();
         for (k, &i) in scalar.iter().enumerate() {
-            let r = d.residuals.iter().find(|r| r.index == i).expect("every observation has a residual");
+            let r = d
+                .residuals
+                .iter()
+                .find(|r| r.index == i)
+                .expect("every observation has a residual");
             if r.measured == 0.0 {
                 continue;
             }
@@ -77,7 +87,13 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
                 let v: Vec<f64> = simulate(i, &after)?
                     .replicates
                     .iter()
-                    .filter_map(|r| if let Replicate::Scalar(v) = r { Some(*v) } else { None })
+                    .filter_map(|r| {
+                        if let Replicate::Scalar(v) = r {
+                            Some(*v)
+                        } else {
+                            None
+                        }
+                    })
                     .collect();
                 after_pts.push((x, v.iter().sum::<f64>() / v.len() as f64 / r.measured));
             }
@@ -87,31 +103,52 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
             x_label: "observation (order of the data file)".into(),
             y_label: "simulated / measured".into(),
             series: vec![
-                series("agreement", vec![(1.0, 1.0), (scalar.len().max(2) as f64, 1.0)], MEASURED, Style::Dashed),
+                series(
+                    "agreement",
+                    vec![(1.0, 1.0), (scalar.len().max(2) as f64, 1.0)],
+                    MEASURED,
+                    Style::Dashed,
+                ),
                 series("before", before_pts, BEFORE, Style::Markers),
             ],
         };
         if !after_pts.is_empty() {
-            chart.series.push(series("after", after_pts, AFTER, Style::Markers));
+            chart
+                .series
+                .push(series("after", after_pts, AFTER, Style::Markers));
         }
         out.push(("measured_vs_simulated.svg".to_string(), chart));
     }
-    let curves: Vec<usize> = held.iter().copied().filter(|&i| set.observations[i].is_curve()).take(6).collect();
+    let curves: Vec<usize> = held
+        .iter()
+        .copied()
+        .filter(|&i| set.observations[i].is_curve())
+        .take(6)
+        .collect();
     for (k, &i) in curves.iter().enumerate() {
         let o = &set.observations[i];
         let mut chart = Chart {
             title: format!("{} (held out)", o.label()),
             x_label: "overlap [µm]".into(),
             y_label: "normal force [mN]".into(),
-            series: vec![series("measured", mean_curve(&o.curves()), MEASURED, Style::Line)],
+            series: vec![series(
+                "measured",
+                mean_curve(&o.curves()),
+                MEASURED,
+                Style::Line,
+            )],
         };
         if let Some(Replicate::Curve(c)) = simulate(i, &[])?.replicates.first() {
-            chart.series.push(series("before", contact_points(c), BEFORE, Style::Dashed));
+            chart
+                .series
+                .push(series("before", contact_points(c), BEFORE, Style::Dashed));
         }
-        if !after.is_empty() {
-            if let Some(Replicate::Curve(c)) = simulate(i, &after)?.replicates.first() {
-                chart.series.push(series("after", contact_points(c), AFTER, Style::Line));
-            }
+        if !after.is_empty()
+            && let Some(Replicate::Curve(c)) = simulate(i, &after)?.replicates.first()
+        {
+            chart
+                .series
+                .push(series("after", contact_points(c), AFTER, Style::Line));
         }
         out.push((format!("curve_{k}.svg"), chart));
     }
@@ -119,11 +156,18 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
         let pts = |sim: bool| -> Vec<(f64, f64)> {
             d.residuals
                 .iter()
-                .filter(|r| r.test == t.test && r.quantity == t.quantity && r.condition.as_ref().is_some_and(|c| c.name == t.condition))
+                .filter(|r| {
+                    r.test == t.test
+                        && r.quantity == t.quantity
+                        && r.condition.as_ref().is_some_and(|c| c.name == t.condition)
+                })
                 .map(|r| {
                     let c = r.condition.as_ref().expect("filtered");
                     let o = &set.observations[r.index];
-                    (c.value / c.factor, if sim { r.simulated } else { r.measured } / o.unit_factor)
+                    (
+                        c.value / c.factor,
+                        if sim { r.simulated } else { r.measured } / o.unit_factor,
+                    )
                 })
                 .collect()
         };
@@ -131,14 +175,22 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
         let mut s = pts(true);
         m.sort_by(|a, b| a.0.total_cmp(&b.0));
         s.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let o = &set.observations[d.residuals.iter().find(|r| r.test == t.test && r.quantity == t.quantity).expect("trend has residuals").index];
+        let o = &set.observations[d
+            .residuals
+            .iter()
+            .find(|r| r.test == t.test && r.quantity == t.quantity)
+            .expect("trend has residuals")
+            .index];
         out.push((
             format!("trend_{k}.svg"),
             Chart {
                 title: format!("{}/{} vs {}", t.test, t.quantity, t.condition_file_name),
                 x_label: t.condition_file_name.clone(),
                 y_label: format!("{} [{}]", t.quantity, o.file_unit),
-                series: vec![series("measured", m, MEASURED, Style::Line), series("simulated", s, BEFORE, Style::Dashed)],
+                series: vec![
+                    series("measured", m, MEASURED, Style::Line),
+                    series("simulated", s, BEFORE, Style::Dashed),
+                ],
             },
         ));
     }
@@ -149,14 +201,39 @@ pub fn charts(d: &Diagnosis, set: &MeasuredSet, sim: &dyn Simulator) -> Result<V
 pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Gap diagnosis\n\n**Verdict:** {}\n", d.verdict_line);
-    let _ = writeln!(s, "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of standardised residuals; largest |z| against the 5 % Bonferroni bound\n- simulations: {}, wall time {:.2} s\n", d.measured, d.model, d.holdout, d.options.threshold, d.simulations, d.wall_time_s);
+    let _ = writeln!(
+        s,
+        "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of standardised residuals; largest |z| against the 5 % Bonferroni bound\n- simulations: {}, wall time {:.2} s\n",
+        d.measured, d.model, d.holdout, d.options.threshold, d.simulations, d.wall_time_s
+    );
     if let Some(cv) = d.fallback_cv {
-        let _ = writeln!(s, "Observations without replicates or a stated uncertainty use the pooled relative spread of the replicated ones, CV = {} (flagged `assumed cv`).\n", sig(cv, 3));
+        let _ = writeln!(
+            s,
+            "Observations without replicates or a stated uncertainty use the pooled relative spread of the replicated ones, CV = {} (flagged `assumed cv`).\n",
+            sig(cv, 3)
+        );
     }
-    let _ = writeln!(s, "## 1. Where the gap lies\n\nRMS of z over all {} observations: {:.2}. Ranked by |z| (z = (simulated − measured)/σ):\n", d.residuals.len(), d.overall_rms);
-    let _ = writeln!(s, "| observation | measured (SI) | simulated (SI) | σ | σ from | z |\n|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "## 1. Where the gap lies\n\nRMS of z over all {} observations: {:.2}. Ranked by |z| (z = (simulated − measured)/σ):\n",
+        d.residuals.len(),
+        d.overall_rms
+    );
+    let _ = writeln!(
+        s,
+        "| observation | measured (SI) | simulated (SI) | σ | σ from | z |\n|---|---|---|---|---|---|"
+    );
     for r in &d.residuals {
-        let _ = writeln!(s, "| {} | {} | {} | {} | {} | {:.2} |", r.label, sig(r.measured, 4), sig(r.simulated, 4), sig(r.sigma, 2), r.sigma_source, r.z);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:.2} |",
+            r.label,
+            sig(r.measured, 4),
+            sig(r.simulated, 4),
+            sig(r.sigma, 2),
+            r.sigma_source,
+            r.z
+        );
     }
     if !d.trends.is_empty() {
         let _ = writeln!(s, "\n### Trends\n");
@@ -164,12 +241,29 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             let _ = writeln!(s, "- {}", t.summary);
         }
     }
-    let segs: Vec<_> = d.residuals.iter().filter(|r| !r.segments.is_empty()).collect();
+    let segs: Vec<_> = d
+        .residuals
+        .iter()
+        .filter(|r| !r.segments.is_empty())
+        .collect();
     if !segs.is_empty() {
-        let _ = writeln!(s, "\n### Curve segments (ranked by RMS z)\n\n| observation | segment | kind | points | RMS z | mean z | max |ΔF| [N] |\n|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "\n### Curve segments (ranked by RMS z)\n\n| observation | segment | kind | points | RMS z | mean z | max |ΔF| [N] |\n|---|---|---|---|---|---|---|"
+        );
         for r in segs.iter().take(12) {
             for g in &r.segments {
-                let _ = writeln!(s, "| {} | {} | {} | {} | {:.2} | {:.2} | {} |", r.label, g.index, g.kind, g.points, g.rms_z, g.mean_z, sig(g.max_abs_dev_n, 3));
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {:.2} | {:.2} | {} |",
+                    r.label,
+                    g.index,
+                    g.kind,
+                    g.points,
+                    g.rms_z,
+                    g.mean_z,
+                    sig(g.max_abs_dev_n, 3)
+                );
             }
         }
     }
@@ -185,7 +279,11 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             s,
             "### Stage {} (on top of: {})\n\nRanked by held-out χ² + 2k; weight = Akaike weight (\"no further effect\": {:.3}). Selected: **{}**.\n\n| effect | k | applies | held-out RMS z before → after | shrink | χ²+2k | weight | fitted (first fold) |\n|---|---|---|---|---|---|---|---|",
             k + 1,
-            if st.base.is_empty() { "nothing".into() } else { st.base.join(" + ") },
+            if st.base.is_empty() {
+                "nothing".into()
+            } else {
+                st.base.join(" + ")
+            },
             st.none_weight,
             st.selected.clone().unwrap_or_else(|| "none".into())
         );
@@ -193,7 +291,20 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             let fitted = c
                 .folds
                 .first()
-                .map(|f| f.params.iter().map(|p| format!("{} = {}{}", p.name, sig(p.value, 3), if p.at_bound { " (at bound)" } else { "" })).collect::<Vec<_>>().join(", "))
+                .map(|f| {
+                    f.params
+                        .iter()
+                        .map(|p| {
+                            format!(
+                                "{} = {}{}",
+                                p.name,
+                                sig(p.value, 3),
+                                if p.at_bound { " (at bound)" } else { "" }
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
                 .unwrap_or_else(|| "switch".into());
             let _ = writeln!(
                 s,
@@ -225,7 +336,10 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             _ => String::new(),
         }
     );
-    let _ = writeln!(s, "| held-out observation | z before | z after |\n|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| held-out observation | z before | z after |\n|---|---|---|"
+    );
     for (_, label, b, a) in &d.per_observation {
         let _ = writeln!(s, "| {label} | {b:.2} | {a:.2} |");
     }
@@ -241,7 +355,8 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
 /// Writes `diagnosis.json`, `diagnosis.md` and the plots into `dir`.
 pub fn write(d: &Diagnosis, charts: &[(String, Chart)], dir: &Path) -> Result<()> {
     crate::io::ensure_dir(dir)?;
-    let json = serde_json::to_string_pretty(d).map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
+    let json =
+        serde_json::to_string_pretty(d).map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
     crate::io::write_atomic(&dir.join("diagnosis.json"), json.as_bytes())?;
     crate::io::write_atomic(&dir.join("diagnosis.md"), markdown(d, charts).as_bytes())?;
     for (name, c) in charts {

@@ -35,11 +35,11 @@ pub fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
 pub fn pooled_cv(groups: &[Vec<f64>]) -> Option<f64> {
     let (mut num, mut den) = (0.0, 0.0);
     for g in groups {
-        if let (m, Some(s)) = mean_sd(g) {
-            if m != 0.0 {
-                num += (g.len() as f64 - 1.0) * (s / m).powi(2);
-                den += g.len() as f64 - 1.0;
-            }
+        if let (m, Some(s)) = mean_sd(g)
+            && m != 0.0
+        {
+            num += (g.len() as f64 - 1.0) * (s / m).powi(2);
+            den += g.len() as f64 - 1.0;
         }
     }
     (den > 0.0).then(|| (num / den).sqrt())
@@ -159,7 +159,9 @@ pub fn standardise(
     let no_sigma = || {
         Error::Invalid(format!(
             "{}:{}: {}: no replicates and no `uncertainty`, and no replicated observation to pool a spread from",
-            "measured", o.line, o.label()
+            "measured",
+            o.line,
+            o.label()
         ))
     };
     let base = ObsResidual {
@@ -180,7 +182,10 @@ pub fn standardise(
         let m = o.scalars();
         let s = scalars(&sim.replicates);
         if s.is_empty() {
-            return Err(Error::Invalid(format!("{}: the simulator returned a curve for a scalar", o.label())));
+            return Err(Error::Invalid(format!(
+                "{}: the simulator returned a curve for a scalar",
+                o.label()
+            )));
         }
         let (ym, _) = mean_sd(&m);
         let (ys, _) = mean_sd(&s);
@@ -203,7 +208,7 @@ pub fn standardise(
             None => 0.0,
         };
         let sigma = (um * um + us * us).sqrt();
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return Err(no_sigma());
         }
         let z = (ys - ym) / sigma;
@@ -226,7 +231,10 @@ pub fn standardise(
     let mc = o.curves();
     let sc = curves(&sim.replicates);
     if sc.is_empty() {
-        return Err(Error::Invalid(format!("{}: the simulator returned a scalar for a curve", o.label())));
+        return Err(Error::Invalid(format!(
+            "{}: the simulator returned a scalar for a curve",
+            o.label()
+        )));
     }
     let n = mc[0].points.len();
     if mc.iter().any(|c| c.points.len() != n) {
@@ -236,22 +244,44 @@ pub fn standardise(
             o.label()
         )));
     }
-    let idx: Vec<usize> = (0..n).filter(|&k| mc[0].points[k].overlap_m > 0.0).collect();
+    let idx: Vec<usize> = (0..n)
+        .filter(|&k| mc[0].points[k].overlap_m > 0.0)
+        .collect();
     if idx.is_empty() {
-        return Err(Error::Invalid(format!("line {}: {}: the curve never makes contact", o.line, o.label())));
+        return Err(Error::Invalid(format!(
+            "line {}: {}: the curve never makes contact",
+            o.line,
+            o.label()
+        )));
     }
     let times: Vec<f64> = idx.iter().map(|&k| mc[0].points[k].time_s).collect();
-    let meas: Vec<Vec<f64>> = mc.iter().map(|c| idx.iter().map(|&k| c.points[k].force_n).collect()).collect();
-    let sims: Vec<Vec<f64>> = sc.iter().map(|c| times.iter().map(|&t| force_at(c, t)).collect()).collect();
+    let meas: Vec<Vec<f64>> = mc
+        .iter()
+        .map(|c| idx.iter().map(|&k| c.points[k].force_n).collect())
+        .collect();
+    let sims: Vec<Vec<f64>> = sc
+        .iter()
+        .map(|c| times.iter().map(|&t| force_at(c, t)).collect())
+        .collect();
     let mean_of = |rows: &[Vec<f64>]| -> Vec<f64> {
-        (0..idx.len()).map(|k| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64).collect()
+        (0..idx.len())
+            .map(|k| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64)
+            .collect()
     };
     // Pooled point variance over the curve, Σ_k Σ_r (F_rk − F̄_k)² / (K(n − 1)).
     let pooled_u = |rows: &[Vec<f64>], mean: &[f64]| -> Option<f64> {
         if rows.len() < 2 {
             return None;
         }
-        let ss: f64 = rows.iter().map(|r| r.iter().zip(mean).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum();
+        let ss: f64 = rows
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .zip(mean)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+            })
+            .sum();
         let s2 = ss / (mean.len() as f64 * (rows.len() as f64 - 1.0));
         Some((s2 / rows.len() as f64).sqrt())
     };
@@ -269,7 +299,7 @@ pub fn standardise(
     };
     let us = pooled_u(&sims, &fs).unwrap_or(0.0);
     let sigma = (um * um + us * us).sqrt();
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return Err(no_sigma());
     }
     let zk: Vec<f64> = fs.iter().zip(&fm).map(|(s, m)| (s - m) / sigma).collect();
@@ -278,7 +308,11 @@ pub fn standardise(
     // Segments: maximal runs of one direction of the measured overlap.
     let ov: Vec<f64> = idx.iter().map(|&k| mc[0].points[k].overlap_m).collect();
     let dir = |k: usize| -> f64 {
-        let (a, b) = if k == 0 { (0, 1.min(ov.len() - 1)) } else { (k - 1, k) };
+        let (a, b) = if k == 0 {
+            (0, 1.min(ov.len() - 1))
+        } else {
+            (k - 1, k)
+        };
         (ov[b] - ov[a]).signum()
     };
     let mut bounds = vec![0];
@@ -297,7 +331,11 @@ pub fn standardise(
     for w in bounds.windows(2) {
         let (a, b) = (w[0], w[1]);
         let z = &zk[a..b];
-        let kind = if ov[b - 1] >= ov[a] && (b - a > 1 || dir(a) >= 0.0) { "loading" } else { "unloading" };
+        let kind = if ov[b - 1] >= ov[a] && (b - a > 1 || dir(a) >= 0.0) {
+            "loading"
+        } else {
+            "unloading"
+        };
         segments.push(SegmentResidual {
             index: segments.len(),
             kind: kind.into(),
@@ -407,12 +445,19 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
     for (test, quantity, cname) in keys {
         let g: Vec<&ObsResidual> = res
             .iter()
-            .filter(|r| r.test == test && r.quantity == quantity && r.condition.as_ref().is_some_and(|c| c.name == cname))
+            .filter(|r| {
+                r.test == test
+                    && r.quantity == quantity
+                    && r.condition.as_ref().is_some_and(|c| c.name == cname)
+            })
             .collect();
         if g.len() < 2 {
             continue;
         }
-        let x: Vec<f64> = g.iter().map(|r| r.condition.as_ref().map_or(0.0, |c| c.value)).collect();
+        let x: Vec<f64> = g
+            .iter()
+            .map(|r| r.condition.as_ref().map_or(0.0, |c| c.value))
+            .collect();
         let ym: Vec<f64> = g.iter().map(|r| r.measured).collect();
         let ys: Vec<f64> = g.iter().map(|r| r.simulated).collect();
         let measured = line(&x, &ym)?;
@@ -421,7 +466,13 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
         let dl = line(&x, &d)?;
         let xm = x.iter().sum::<f64>() / x.len() as f64;
         let sxx: f64 = x.iter().map(|v| (v - xm).powi(2)).sum();
-        let se = g.iter().zip(&x).map(|(r, v)| (v - xm).powi(2) * r.sigma.powi(2)).sum::<f64>().sqrt() / sxx;
+        let se = g
+            .iter()
+            .zip(&x)
+            .map(|(r, v)| (v - xm).powi(2) * r.sigma.powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / sxx;
         let diff = simulated.slope - measured.slope;
         let normal = Normal::new(0.0, 1.0).expect("standard normal");
         let p = 2.0 * normal.sf((diff / se).abs());
@@ -434,7 +485,11 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
         let o = &set.observations[g[0].index];
         let c = g[0].condition.as_ref().expect("grouped by condition");
         let factor = c.factor / o.unit_factor;
-        let file_unit = format!("{} per {}", o.file_unit, super::measured::condition_unit(&c.file_name));
+        let file_unit = format!(
+            "{} per {}",
+            o.file_unit,
+            super::measured::condition_unit(&c.file_name)
+        );
         let pl = super::plain;
         let summary = format!(
             "{test}/{quantity} vs {}: simulated slope {} vs measured {} {file_unit} (difference {} ± {}, p = {}{})",
@@ -444,7 +499,11 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
             pl(diff * factor, 3),
             pl(se * factor, 2),
             pl(p, 2),
-            if p_res.is_finite() { format!("; residual t test p = {}", pl(p_res, 2)) } else { String::new() },
+            if p_res.is_finite() {
+                format!("; residual t test p = {}", pl(p_res, 2))
+            } else {
+                String::new()
+            },
         );
         out.push(Trend {
             test,

@@ -180,13 +180,20 @@ pub fn parse_catalogue(text: &str, path: &Path) -> Result<Vec<Candidate>> {
     let mut out = Vec::new();
     for (i, r) in raw.effect.iter().enumerate() {
         let quoted = format!("\"{}\"", r.name);
-        let line = text.lines().position(|l| l.contains(&quoted)).map_or(0, |n| n + 1);
+        let line = text
+            .lines()
+            .position(|l| l.contains(&quoted))
+            .map_or(0, |n| n + 1);
         let effect = by_name(&r.name).ok_or_else(|| {
             Error::Invalid(format!(
                 "{}:{line}: effect[{i}]: unknown effect `{}` (known: {})",
                 path.display(),
                 r.name,
-                registry().iter().map(|e| e.name()).collect::<Vec<_>>().join(", ")
+                registry()
+                    .iter()
+                    .map(|e| e.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })?;
         let mut c = Candidate::new(effect);
