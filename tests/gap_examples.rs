@@ -88,3 +88,25 @@ fn seed_paper_gap_lies_in_the_speed_trend_of_the_ditch_width() {
     assert!(d.effects_note.is_some());
     assert_eq!(d.per_observation.len(), 1, "only 14 km/h is held out");
 }
+
+#[test]
+fn a_real_liggghts_run_is_explained_by_the_contact_radius() {
+    let dir = root().join("fixtures/gap/contact");
+    let set = measured::load(&dir.join("measured_liggghts_deck.csv")).unwrap();
+    let m = model::load(&dir.join("model_thakur_deck.toml")).unwrap();
+    let cat = effects::load_catalogue(&dir.join("effects.toml")).unwrap();
+    let d = diagnose::diagnose(
+        &set,
+        m.simulator.as_ref(),
+        &cat,
+        &Holdout::None,
+        &Options::default(),
+    )
+    .unwrap();
+    println!("{}", report::markdown(&d, &[]));
+    assert!(
+        matches!(&d.verdict, Verdict::Explained { effects, .. } if effects[0] == "contact_radius"),
+        "{}",
+        d.verdict_line
+    );
+}
