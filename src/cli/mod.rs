@@ -30,6 +30,9 @@ pub enum Command {
     Cases(verify::CasesArgs),
     /// Calibration campaign: screening, response surface, desirability, verification.
     Calibrate(crate::calibrate::cli::CalibrateArgs),
+    /// Sim-to-real gap diagnosis: where the gap lies, which effect explains it, how far it shrinks.
+    #[command(subcommand)]
+    Gap(crate::gap::cli::GapCommand),
     /// Design of experiments: designs, fits with ANOVA, desirability optimisation.
     #[command(subcommand)]
     Doe(crate::doe::cli::DoeCommand),
@@ -52,6 +55,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Verify(a) => verify::run(&a),
         Command::Cases(a) => verify::cases(&a),
         Command::Calibrate(a) => crate::calibrate::cli::run(&a),
+        Command::Gap(c) => crate::gap::cli::run(&c),
         Command::Doe(c) => Ok(crate::doe::cli::run(&c)?),
     }
 }
