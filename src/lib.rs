@@ -10,9 +10,11 @@
 #![warn(missing_docs)]
 
 pub mod case;
+pub mod compare;
 pub mod contact;
 pub mod curve;
 pub mod doe;
+pub mod engine;
 pub mod error;
 pub mod io;
 pub mod pair;

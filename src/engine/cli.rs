@@ -1,0 +1,107 @@
+//! Clap adapters for `xcheck deck`, `xcheck run` and `xcheck compare` (the lead
+//! wires them into `src/cli/`). Each returns the process exit code.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use crate::compare::{compare_curves, Check};
+use crate::curve::Curve;
+use crate::engine::{deck as build_deck, run_case, EngineKind};
+use crate::error::Result;
+
+/// Engine selector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EngineArg {
+    /// LIGGGHTS-PUBLIC 3.8.0.
+    Liggghts,
+    /// YADE 2023.02a.
+    Yade,
+}
+
+impl From<EngineArg> for EngineKind {
+    fn from(e: EngineArg) -> Self {
+        match e {
+            EngineArg::Liggghts => EngineKind::Liggghts,
+            EngineArg::Yade => EngineKind::Yade,
+        }
+    }
+}
+
+/// `xcheck deck --engine liggghts|yade CASE.toml --out DIR`
+#[derive(Debug, Clone, Args)]
+pub struct DeckArgs {
+    /// Engine.
+    #[arg(long, value_enum)]
+    pub engine: EngineArg,
+    /// Case file.
+    pub case: PathBuf,
+    /// Output directory (the deck goes to DIR/<case>.<engine>/).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `xcheck run --engine liggghts|yade CASE.toml --out DIR`
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Engine.
+    #[arg(long, value_enum)]
+    pub engine: EngineArg,
+    /// Case file.
+    pub case: PathBuf,
+    /// Output directory: DIR/<case>.<engine>/ (deck, logs) and DIR/<case>.<engine>.csv.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `xcheck compare A.csv B.csv`
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    /// Reference curve (its branch column labels the per-branch errors).
+    pub a: PathBuf,
+    /// Curve to check.
+    pub b: PathBuf,
+    /// Tolerance relative to max |F| of A.
+    #[arg(long, default_value_t = 1e-6)]
+    pub rel_tol: f64,
+}
+
+/// Writes the deck; prints its directory. Exit 0.
+pub fn deck(args: &DeckArgs) -> Result<i32> {
+    let case = crate::case::load(&args.case)?;
+    let kind: EngineKind = args.engine.into();
+    let d = build_deck(kind, &case)?;
+    let dir = args.out.join(format!("{}.{}", case.name, kind.name()));
+    d.write(&dir)?;
+    println!("{}", dir.join(d.main_file()).display());
+    println!("run: (cd {} && {})", dir.display(), d.command());
+    Ok(0)
+}
+
+/// Writes the deck, runs the engine, parses into DIR/<case>.<engine>.csv and
+/// prints the checks against the Rust curve. Exit 1 when a check fails.
+pub fn run(args: &RunArgs) -> Result<i32> {
+    let case = crate::case::load(&args.case)?;
+    let kind: EngineKind = args.engine.into();
+    let r = run_case(kind, &case, &args.out)?;
+    println!("{}", args.out.join(format!("{}.{}.csv", case.name, kind.name())).display());
+    let rows = crate::compare::check_engine(&case, kind, &r.output.curve, r.restitution);
+    Ok(print_rows(&rows))
+}
+
+/// Compares two curve CSV files; prints the rows. Exit 1 when a row fails.
+pub fn compare(args: &CompareArgs) -> Result<i32> {
+    let a = Curve::read(&args.a, "a")?;
+    let b = Curve::read(&args.b, "b")?;
+    let name = args.a.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let rows = compare_curves(&name, &a, &b, args.rel_tol, &format!("{} vs {}", args.b.display(), args.a.display()));
+    Ok(print_rows(&rows))
+}
+
+/// Prints rows; returns 1 if any fails.
+pub fn print_rows(rows: &[Check]) -> i32 {
+    for r in rows {
+        println!("{}", r.line());
+    }
+    i32::from(rows.iter().any(|r| !r.pass))
+}

@@ -1,0 +1,133 @@
+//! Finding and running the engines. Every failure is an [`Error::Engine`] that
+//! names the deck and shows the tail of the engine's log: a missing engine, a
+//! non-zero exit, a crash (signal), a timeout, NaN in the output, or an output
+//! that stops early. Never a silent pass.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::engine::{parse_output, Deck, EngineKind, EngineOutput};
+use crate::error::{Error, Result};
+
+/// Lines of log shown in an error.
+const TAIL_LINES: usize = 25;
+
+/// Finds the engine executable: `$XCHECK_LIGGGHTS` / `$XCHECK_YADE`, else PATH.
+pub fn find_engine(kind: EngineKind) -> Result<PathBuf> {
+    if let Some(p) = std::env::var_os(kind.env_override()).filter(|p| !p.is_empty()) {
+        let p = PathBuf::from(p);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(Error::Engine(format!("not run: {kind} not found (${} = {} is not a file)", kind.env_override(), p.display())))
+        };
+    }
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    for dir in std::env::split_paths(&path) {
+        let c = dir.join(kind.executable());
+        if c.is_file() {
+            return Ok(c);
+        }
+    }
+    Err(Error::Engine(format!("not run: {kind} not found (not on PATH; set ${} or run scripts/install-engines.sh)", kind.env_override())))
+}
+
+/// The engine's version string as it prints it (`LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, …)`,
+/// `Yade version: 2023.02a`).
+pub fn version(kind: EngineKind, exe: &Path) -> Result<String> {
+    let arg = match kind {
+        EngineKind::Liggghts => "-h",
+        EngineKind::Yade => "--version",
+    };
+    let out = Command::new(exe).arg(arg).stdin(Stdio::null()).output().map_err(|e| Error::Engine(format!("{}: {e}", exe.display())))?;
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let key = match kind {
+        EngineKind::Liggghts => "LIGGGHTS (Version",
+        EngineKind::Yade => "Yade version",
+    };
+    text.lines()
+        .find(|l| l.contains(key))
+        .map(|l| l.trim().to_string())
+        .ok_or_else(|| Error::Engine(format!("{}: no version line in `{} {arg}`", exe.display(), exe.display())))
+}
+
+/// Last `n` lines of a text.
+pub fn tail(text: &str, n: usize) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+fn read_lossy(p: &Path) -> String {
+    std::fs::read(p).map(|b| String::from_utf8_lossy(&b).into_owned()).unwrap_or_default()
+}
+
+/// Runs a deck written in `dir` and parses its output, checking it is complete.
+pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
+    let stdout_path = dir.join("engine.stdout");
+    let stderr_path = dir.join("engine.stderr");
+    let _ = std::fs::remove_file(dir.join(&deck.output));
+    let so = std::fs::File::create(&stdout_path).map_err(|e| Error::Engine(format!("{}: {e}", stdout_path.display())))?;
+    let se = std::fs::File::create(&stderr_path).map_err(|e| Error::Engine(format!("{}: {e}", stderr_path.display())))?;
+    let deck_path = dir.join(deck.main_file());
+    let mut cmd = Command::new(exe);
+    cmd.args(&deck.args).current_dir(dir).stdin(Stdio::null()).stdout(so).stderr(se);
+    if deck.engine == EngineKind::Yade {
+        cmd.env("OMP_NUM_THREADS", "1");
+    }
+    let mut child = cmd.spawn().map_err(|e| Error::Engine(format!("{}: cannot start {}: {e} (deck {})", deck.engine, exe.display(), deck_path.display())))?;
+    let start = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if start.elapsed() > Duration::from_secs(deck.timeout_s) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(fail(deck, dir, &format!("timed out after {} s", deck.timeout_s)));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => return Err(fail(deck, dir, &format!("wait failed: {e}"))),
+        }
+    };
+    if !status.success() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::process::ExitStatusExt;
+            if let Some(sig) = status.signal() {
+                return Err(fail(deck, dir, &format!("crashed with signal {sig}")));
+            }
+        }
+        return Err(fail(deck, dir, &format!("exited with {status}")));
+    }
+    let out_path = dir.join(&deck.output);
+    let text = std::fs::read(&out_path).map_err(|e| fail(deck, dir, &format!("no output {}: {e}", out_path.display())))?;
+    let text = String::from_utf8_lossy(&text);
+    check_output(deck, dir, &text)
+}
+
+/// Parses an output text and checks it is complete and finite.
+pub fn check_output(deck: &Deck, dir: &Path, text: &str) -> Result<EngineOutput> {
+    let parsed = parse_output(deck.engine, text).map_err(|e| fail(deck, dir, &e.to_string()))?;
+    let n = parsed.curve.points.len();
+    if n < deck.expected_points {
+        return Err(fail(deck, dir, &format!("output stops early: {n} points, the deck's step count predicts {}", deck.expected_points)));
+    }
+    Ok(parsed)
+}
+
+/// An engine error with the tail of the engine's log and the deck path.
+fn fail(deck: &Deck, dir: &Path, what: &str) -> Error {
+    let mut log = String::new();
+    for name in ["log.liggghts", "engine.stdout", "engine.stderr"] {
+        let t = read_lossy(&dir.join(name));
+        if !t.trim().is_empty() {
+            log.push_str(&format!("--- {name} (tail) ---\n{}\n", tail(&t, TAIL_LINES)));
+        }
+    }
+    Error::Engine(format!(
+        "{} failed on case `{}`: {what}\n  deck: {}\n{log}",
+        deck.engine,
+        deck.case,
+        dir.join(deck.main_file()).display()
+    ))
+}

@@ -1,0 +1,4 @@
+//! YADE 2023.02a: script writer and output parser.
+
+pub mod deck;
+pub mod parse;
