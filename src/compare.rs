@@ -15,7 +15,7 @@ use crate::case::{Case, Driver};
 use crate::contact::normal::{ContactRadius, EepaVariant, Stiffness};
 use crate::contact::{Body, NormalLaw};
 use crate::curve::{Curve, CurvePoint};
-use crate::engine::{mapping, EngineKind, Relation};
+use crate::engine::{mapping, Difference, EngineKind, Relation};
 
 /// One check row (shared with `verify`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -129,7 +129,7 @@ pub struct KeyPoints {
     pub pull_off_force_n: Option<f64>,
     /// Overlap of the pull-off force [m].
     pub pull_off_overlap_m: Option<f64>,
-    /// Overlap of the last point with a non-zero force [m].
+    /// Overlap of the last point with |F| > 1e-9 max |F| [m].
     pub separation_overlap_m: Option<f64>,
 }
 
@@ -158,7 +158,9 @@ pub fn key_points(c: &Curve) -> KeyPoints {
             }
         }
     }
-    k.separation_overlap_m = pts.iter().rev().find(|p| p.force_n != 0.0).map(|p| p.overlap_m);
+    // Ignore round-off forces at touching (|F| ≤ 1e-9 max |F|).
+    let fmax = pts.iter().map(|p| p.force_n.abs()).fold(0.0, f64::max);
+    k.separation_overlap_m = pts.iter().rev().find(|p| p.force_n.abs() > 1e-9 * fmax).map(|p| p.overlap_m);
     k
 }
 
@@ -273,14 +275,29 @@ pub fn check_engine(case: &Case, kind: EngineKind, engine: &Curve, restitution: 
             rows.extend(compare_curves(&case.name, &rust, engine, *rel_tol, &format!("{label} vs rust")));
             push_restitution(&mut rows, run.impact.map(|o| o.restitution), "rust", *rel_tol);
         }
-        Relation::ExpectedDifference { reason } => {
+        Relation::ExpectedDifference { reason, difference: Difference::NoK2Lag { max_rel } } => {
+            let all = compare_curves(&case.name, &rust, engine, *max_rel, &format!("{label} vs rust ({reason})"));
+            let diff = all.iter().find(|r| r.quantity == "max_err[all]").map(|r| r.rel_err).unwrap_or(0.0);
+            rows.extend(all);
+            rows.push(Check {
+                case: case.name.clone(),
+                quantity: "k2_lag_difference".into(),
+                expected: *max_rel,
+                got: diff,
+                rel_err: diff,
+                tol: *max_rel,
+                pass: diff > 1e-12 && diff <= *max_rel,
+                source: format!("{label}: the YADE one-step k2 lag of the Rust luding law is visible (> 1e-12) and bounded by 2vΔt/δ_lim"),
+            });
+        }
+        Relation::ExpectedDifference { reason, difference: Difference::Variant } => {
             let lig = as_liggghts_variant(case).unwrap_or_else(|| case.clone());
             let lig_run = crate::pair::run(&lig);
             let lig_curve = Curve::from_run(&lig_run);
             rows.extend(compare_curves(&case.name, &lig_curve, engine, 1e-6, &format!("{label} vs rust liggghts variant")));
             push_restitution(&mut rows, lig_run.impact.map(|o| o.restitution), "rust liggghts variant", 1e-6);
             // The case's own variant: informational, the difference is by design.
-            for mut r in compare_curves(&case.name, &rust, engine, f64::INFINITY, &format!("{label} vs rust {} (expected difference: {reason})", variant_name(case))) {
+            for mut r in compare_curves(&case.name, &rust, engine, f64::INFINITY, &format!("{label} vs rust {} (informational; by design: {reason})", variant_name(case))) {
                 r.quantity = format!("{}:{}", variant_name(case), r.quantity);
                 r.pass = true;
                 rows.push(r);

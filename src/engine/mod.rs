@@ -143,12 +143,29 @@ pub enum Relation {
         /// Tolerance, relative to max |F|.
         rel_tol: f64,
     },
-    /// Different semantics by design: the engine is compared with the case
-    /// re-run as `variant = "liggghts"` (within 1e-6) and the difference to the
-    /// case's own variant is reported and asserted where it is predicted.
+    /// Different semantics by design (see [`Difference`]).
     ExpectedDifference {
         /// What differs.
         reason: String,
+        /// How the difference is checked.
+        difference: Difference,
+    },
+}
+
+/// A difference by design between the engine and the Rust law of a case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Difference {
+    /// A `thakur` EEPA case: the engine is compared with the case re-run as
+    /// `variant = "liggghts"` (same k1) within 1e-6; the difference to the case's own
+    /// variant is reported, and asserted where it is predicted (wall adhesion).
+    Variant,
+    /// LIGGGHTS `luding` interpolates k2 with the current δmax, the Rust `luding`
+    /// law (YADE semantics) with the previous step's: the curves differ by at most
+    /// `max_rel` of max |F| (2·vΔt/δ_lim), and they do differ.
+    NoK2Lag {
+        /// Bound on max |ΔF| / max |F|.
+        max_rel: f64,
     },
 }
 
@@ -274,7 +291,8 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
             let relation = match e.variant {
                 EepaVariant::Liggghts => Relation::Same { rel_tol: 1e-6 },
                 EepaVariant::Thakur => Relation::ExpectedDifference {
-                    reason: "the thakur variant differs from LIGGGHTS by design (k_adh without the ½k2δpⁿ cap, f0 in δ_min, Δγ adhesion at walls, reload radius)".into(),
+                    reason: "thakur variant: no ½k2δpⁿ cap, f0 in δ_min, Δγ adhesion at walls, reload radius".into(),
+                    difference: Difference::Variant,
                 },
             };
             Ok(Mapping { engine: EngineKind::Liggghts, model, switches, params, relation })
@@ -287,7 +305,9 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
             Ok(Mapping {
                 engine: EngineKind::Liggghts,
                 model: EngineModel::LiggghtsHertz,
-                switches: vec![],
+                // LIGGGHTS `hertz` defaults to limitForce off (run: e = 0.49999 for input 0.5);
+                // with limitForce on it clips the tensile dashpot force like YADE (e = 0.5503).
+                switches: vec![limit.to_string()],
                 params: vec![
                     p("coefficientRestitution", cor, "e (Tsuji form, L §1.6)"),
                     p("coefficientFriction", case.law.tangential.friction, "μ (inert on a normal path)"),
@@ -305,6 +325,12 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                 return none("LIGGGHTS `luding` at a wall: R* semantics unverified");
             }
             let cor = liggghts_restitution(case, DampingLaw::LinearK1, "luding")?;
+            // δ_lim = k2/(k2 − k1)·φf·2R* (L §1.9; Y §1a with a* = 2R*); one step moves vΔt.
+            let d_lim = l.k2 / (l.k2 - l.k1) * phi * 2.0 * pair.r_star;
+            let step = match &case.driver {
+                Driver::Path(p) => p.speed_m_s * p.time_step_s,
+                Driver::Impact(i) => i.normal_speed_m_s * i.time_step_s,
+            };
             Ok(Mapping {
                 engine: EngineKind::Liggghts,
                 model: EngineModel::LiggghtsLuding,
@@ -318,7 +344,10 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                     p("coefficientRestitution", cor, "e (linear formula with k1, L §1.9)"),
                     p("coefficientFriction", case.law.tangential.friction, "μ (inert on a normal path)"),
                 ],
-                relation: Relation::Same { rel_tol: 1e-6 },
+                relation: Relation::ExpectedDifference {
+                    reason: "LIGGGHTS luding has no one-step k2 lag (measured: pull-off −0.025 N vs YADE −0.0249957 N)".into(),
+                    difference: Difference::NoK2Lag { max_rel: 2.0 * step / d_lim },
+                },
             })
         }
         NormalLaw::Linear(_) => none("LIGGGHTS has no plain linear spring in the granular pair styles mapped here"),
