@@ -15,7 +15,12 @@ const TAIL_LINES: usize = 25;
 
 /// Finds the engine executable: `$XCHECK_LIGGGHTS` / `$XCHECK_YADE`, else PATH.
 pub fn find_engine(kind: EngineKind) -> Result<PathBuf> {
-    if let Some(p) = std::env::var_os(kind.env_override()).filter(|p| !p.is_empty()) {
+    locate(kind, std::env::var_os(kind.env_override()), std::env::var_os("PATH"))
+}
+
+/// [`find_engine`] with the override variable and PATH given explicitly.
+pub fn locate(kind: EngineKind, override_path: Option<std::ffi::OsString>, path: Option<std::ffi::OsString>) -> Result<PathBuf> {
+    if let Some(p) = override_path.filter(|p| !p.is_empty()) {
         let p = PathBuf::from(p);
         return if p.is_file() {
             Ok(p)
@@ -23,7 +28,7 @@ pub fn find_engine(kind: EngineKind) -> Result<PathBuf> {
             Err(Error::Engine(format!("not run: {kind} not found (${} = {} is not a file)", kind.env_override(), p.display())))
         };
     }
-    let path = std::env::var_os("PATH").unwrap_or_default();
+    let path = path.unwrap_or_default();
     for dir in std::env::split_paths(&path) {
         let c = dir.join(kind.executable());
         if c.is_file() {
@@ -130,4 +135,91 @@ fn fail(deck: &Deck, dir: &Path, what: &str) -> Error {
         deck.case,
         dir.join(deck.main_file()).display()
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    fn fake_engine(dir: &Path, body: &str) -> PathBuf {
+        let p = dir.join("fake-engine");
+        std::fs::write(&p, format!("#!/bin/sh\n{body}\n")).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        p
+    }
+
+    fn deck(expected_points: usize, timeout_s: u64) -> Deck {
+        Deck {
+            engine: EngineKind::Liggghts,
+            case: "fake".into(),
+            case_sha256: "0".repeat(64),
+            files: vec![("in.xcheck".into(), "# fake\n".into())],
+            output: "force_overlap.txt".into(),
+            args: vec![],
+            expected_points,
+            timeout_s,
+        }
+    }
+
+    fn run_fake(body: &str, expected: usize, timeout_s: u64) -> Result<EngineOutput> {
+        let t = tempfile::tempdir().unwrap();
+        let exe = fake_engine(t.path(), body);
+        let d = deck(expected, timeout_s);
+        d.write(t.path()).unwrap();
+        run_deck(&exe, &d, t.path())
+    }
+
+    const TWO_LINES: &str = "printf '# t\\n50 5e-05 1e-6 0.1\\n100 1e-4 2e-6 0.2\\n' > force_overlap.txt";
+
+    #[test]
+    fn a_complete_output_parses() {
+        let o = run_fake(TWO_LINES, 2, 10).unwrap();
+        assert_eq!(o.curve.points.len(), 2);
+        assert_eq!(o.curve.points[1].force_n, 0.2);
+    }
+
+    #[test]
+    fn a_missing_engine_says_not_found() {
+        let e = locate(EngineKind::Liggghts, None, Some("/nonexistent-dir".into())).unwrap_err().to_string();
+        assert!(e.contains("not run: liggghts not found"), "{e}");
+        let e = locate(EngineKind::Yade, Some("/nonexistent/yade".into()), None).unwrap_err().to_string();
+        assert!(e.contains("not run: yade not found") && e.contains("XCHECK_YADE"), "{e}");
+    }
+
+    #[test]
+    fn a_nonzero_exit_names_the_deck_and_the_log_tail() {
+        let e = run_fake("echo 'ERROR: Could not locate a fix/property storing value(s) for surfaceEnergy'; exit 3", 2, 10).unwrap_err().to_string();
+        assert!(e.contains("exited with") && e.contains("in.xcheck") && e.contains("surfaceEnergy"), "{e}");
+    }
+
+    #[test]
+    fn a_crash_is_reported_with_its_signal() {
+        let e = run_fake("kill -SEGV $$", 2, 10).unwrap_err().to_string();
+        assert!(e.contains("crashed with signal 11"), "{e}");
+    }
+
+    #[test]
+    fn nan_in_the_output_is_an_error() {
+        let e = run_fake("printf '50 5e-05 1e-6 nan\\n' > force_overlap.txt", 1, 10).unwrap_err().to_string();
+        assert!(e.contains("non-finite"), "{e}");
+    }
+
+    #[test]
+    fn an_output_that_stops_early_is_an_error() {
+        let e = run_fake(TWO_LINES, 10, 10).unwrap_err().to_string();
+        assert!(e.contains("stops early: 2 points") && e.contains("predicts 10"), "{e}");
+    }
+
+    #[test]
+    fn no_output_file_is_an_error() {
+        let e = run_fake("true", 1, 10).unwrap_err().to_string();
+        assert!(e.contains("no output"), "{e}");
+    }
+
+    #[test]
+    fn a_hanging_engine_times_out() {
+        let e = run_fake("exec sleep 5", 1, 1).unwrap_err().to_string();
+        assert!(e.contains("timed out after 1 s"), "{e}");
+    }
 }
