@@ -15,7 +15,7 @@ use crate::case::{Case, Driver};
 use crate::contact::normal::{ContactRadius, EepaVariant, Stiffness};
 use crate::contact::{Body, NormalLaw};
 use crate::curve::{Curve, CurvePoint};
-use crate::engine::{mapping, Difference, EngineKind, Relation};
+use crate::engine::{Difference, EngineKind, Relation, mapping};
 
 /// One check row (shared with `verify`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -39,10 +39,31 @@ pub struct Check {
 }
 
 impl Check {
-    fn new(case: &str, quantity: impl Into<String>, expected: f64, got: f64, scale: f64, tol: f64, source: impl Into<String>) -> Self {
-        let rel_err = if scale > 0.0 { (got - expected).abs() / scale } else { (got - expected).abs() };
+    fn new(
+        case: &str,
+        quantity: impl Into<String>,
+        expected: f64,
+        got: f64,
+        scale: f64,
+        tol: f64,
+        source: impl Into<String>,
+    ) -> Self {
+        let rel_err = if scale > 0.0 {
+            (got - expected).abs() / scale
+        } else {
+            (got - expected).abs()
+        };
         let pass = rel_err.is_finite() && rel_err <= tol;
-        Check { case: case.to_string(), quantity: quantity.into(), expected, got, rel_err, tol, pass, source: source.into() }
+        Check {
+            case: case.to_string(),
+            quantity: quantity.into(),
+            expected,
+            got,
+            rel_err,
+            tol,
+            pass,
+            source: source.into(),
+        }
     }
 
     /// A fixed-format table line.
@@ -160,7 +181,11 @@ pub fn key_points(c: &Curve) -> KeyPoints {
     }
     // Ignore round-off forces at touching (|F| ≤ 1e-9 max |F|).
     let fmax = pts.iter().map(|p| p.force_n.abs()).fold(0.0, f64::max);
-    k.separation_overlap_m = pts.iter().rev().find(|p| p.force_n.abs() > 1e-9 * fmax).map(|p| p.overlap_m);
+    k.separation_overlap_m = pts
+        .iter()
+        .rev()
+        .find(|p| p.force_n.abs() > 1e-9 * fmax)
+        .map(|p| p.overlap_m);
     k
 }
 
@@ -169,10 +194,22 @@ pub fn key_points(c: &Curve) -> KeyPoints {
 pub fn compare_curves(case: &str, a: &Curve, b: &Curve, rel_tol: f64, source: &str) -> Vec<Check> {
     let mut rows = Vec::new();
     let fmax = a.points.iter().map(|p| p.force_n.abs()).fold(0.0, f64::max);
-    let omax = a.points.iter().map(|p| p.overlap_m.abs()).fold(0.0, f64::max);
+    let omax = a
+        .points
+        .iter()
+        .map(|p| p.overlap_m.abs())
+        .fold(0.0, f64::max);
     let sa = monotone_segments(&a.points);
     let sb = monotone_segments(&b.points);
-    rows.push(Check::new(case, "monotone_segments", sa.len() as f64, sb.len() as f64, 1.0, 0.0, format!("{source}: segment count")));
+    rows.push(Check::new(
+        case,
+        "monotone_segments",
+        sa.len() as f64,
+        sb.len() as f64,
+        1.0,
+        0.0,
+        format!("{source}: segment count"),
+    ));
     let mut per_branch: std::collections::BTreeMap<String, (f64, f64, usize)> = Default::default();
     let mut compared = 0usize;
     for (k, &(i0, i1)) in sa.iter().enumerate() {
@@ -183,10 +220,17 @@ pub fn compare_curves(case: &str, a: &Curve, b: &Curve, rel_tol: f64, source: &s
             if p.overlap_m.abs() <= 1e-12 * omax {
                 continue;
             }
-            let Some(fb) = interpolate(seg_b, p.overlap_m) else { continue };
+            let Some(fb) = interpolate(seg_b, p.overlap_m) else {
+                continue;
+            };
             let e = (fb - p.force_n).abs();
             compared += 1;
-            for key in [p.branch.map(|b| b.as_str().to_string()).unwrap_or_else(|| "unknown".into()), "all".to_string()] {
+            for key in [
+                p.branch
+                    .map(|b| b.as_str().to_string())
+                    .unwrap_or_else(|| "unknown".into()),
+                "all".to_string(),
+            ] {
                 let en = per_branch.entry(key).or_insert((0.0, 0.0, 0));
                 en.0 = en.0.max(e);
                 en.1 += e * e;
@@ -208,29 +252,99 @@ pub fn compare_curves(case: &str, a: &Curve, b: &Curve, rel_tol: f64, source: &s
     let scale = if fmax > 0.0 { fmax } else { 1.0 };
     for (branch, (max, sum2, n)) in &per_branch {
         let rms = (sum2 / *n as f64).sqrt();
-        rows.push(Check::new(case, format!("max_err[{branch}]"), 0.0, *max, scale, rel_tol, format!("{source}: max |ΔF| / max |F| over {n} points")));
-        rows.push(Check::new(case, format!("rms_err[{branch}]"), 0.0, rms, scale, rel_tol, format!("{source}: RMS ΔF / max |F|")));
+        rows.push(Check::new(
+            case,
+            format!("max_err[{branch}]"),
+            0.0,
+            *max,
+            scale,
+            rel_tol,
+            format!("{source}: max |ΔF| / max |F| over {n} points"),
+        ));
+        rows.push(Check::new(
+            case,
+            format!("rms_err[{branch}]"),
+            0.0,
+            rms,
+            scale,
+            rel_tol,
+            format!("{source}: RMS ΔF / max |F|"),
+        ));
     }
     let (ka, kb) = (key_points(a), key_points(b));
     // Overlap key points move by up to one output interval between samplings.
-    let spacing = a.points.windows(2).map(|w| (w[1].overlap_m - w[0].overlap_m).abs()).fold(0.0, f64::max);
+    let spacing = a
+        .points
+        .windows(2)
+        .map(|w| (w[1].overlap_m - w[0].overlap_m).abs())
+        .fold(0.0, f64::max);
     let otol = rel_tol + if omax > 0.0 { spacing / omax } else { 0.0 };
-    rows.push(Check::new(case, "peak_force", ka.peak_force_n, kb.peak_force_n, scale, rel_tol, format!("{source}: by max |F|")));
-    rows.push(Check::new(case, "peak_overlap", ka.peak_overlap_m, kb.peak_overlap_m, omax, otol, format!("{source}: by max δ")));
+    rows.push(Check::new(
+        case,
+        "peak_force",
+        ka.peak_force_n,
+        kb.peak_force_n,
+        scale,
+        rel_tol,
+        format!("{source}: by max |F|"),
+    ));
+    rows.push(Check::new(
+        case,
+        "peak_overlap",
+        ka.peak_overlap_m,
+        kb.peak_overlap_m,
+        omax,
+        otol,
+        format!("{source}: by max δ"),
+    ));
     let mut opt = |name: &str, x: Option<f64>, y: Option<f64>, s: f64, tol: f64| match (x, y) {
         (None, None) => {}
-        (x, y) => rows.push(Check::new(case, name, x.unwrap_or(f64::NAN), y.unwrap_or(f64::NAN), s, tol, format!("{source}: key point"))),
+        (x, y) => rows.push(Check::new(
+            case,
+            name,
+            x.unwrap_or(f64::NAN),
+            y.unwrap_or(f64::NAN),
+            s,
+            tol,
+            format!("{source}: key point"),
+        )),
     };
-    opt("plastic_overlap", ka.plastic_overlap_m, kb.plastic_overlap_m, omax, otol);
-    opt("pull_off_force", ka.pull_off_force_n, kb.pull_off_force_n, scale, rel_tol);
-    opt("pull_off_overlap", ka.pull_off_overlap_m, kb.pull_off_overlap_m, omax, otol);
-    opt("separation_overlap", ka.separation_overlap_m, kb.separation_overlap_m, omax, otol);
+    opt(
+        "plastic_overlap",
+        ka.plastic_overlap_m,
+        kb.plastic_overlap_m,
+        omax,
+        otol,
+    );
+    opt(
+        "pull_off_force",
+        ka.pull_off_force_n,
+        kb.pull_off_force_n,
+        scale,
+        rel_tol,
+    );
+    opt(
+        "pull_off_overlap",
+        ka.pull_off_overlap_m,
+        kb.pull_off_overlap_m,
+        omax,
+        otol,
+    );
+    opt(
+        "separation_overlap",
+        ka.separation_overlap_m,
+        kb.separation_overlap_m,
+        omax,
+        otol,
+    );
     rows
 }
 
 /// The case re-run with the `liggghts` EEPA variant and the same k1 (what LIGGGHTS computes).
 pub fn as_liggghts_variant(case: &Case) -> Option<Case> {
-    let NormalLaw::Eepa(mut e) = case.law.normal else { return None };
+    let NormalLaw::Eepa(mut e) = case.law.normal else {
+        return None;
+    };
     if e.variant == EepaVariant::Liggghts {
         return None;
     }
@@ -245,7 +359,12 @@ pub fn as_liggghts_variant(case: &Case) -> Option<Case> {
 
 /// Checks an engine curve (and restitution, for impacts) against the Rust run of
 /// the case under the tolerance policy of the case × engine mapping.
-pub fn check_engine(case: &Case, kind: EngineKind, engine: &Curve, restitution: Option<f64>) -> Vec<Check> {
+pub fn check_engine(
+    case: &Case,
+    kind: EngineKind,
+    engine: &Curve,
+    restitution: Option<f64>,
+) -> Vec<Check> {
     let label = kind.label();
     let m = match mapping(kind, case) {
         Ok(m) => m,
@@ -267,17 +386,49 @@ pub fn check_engine(case: &Case, kind: EngineKind, engine: &Curve, restitution: 
     let mut rows = Vec::new();
     let push_restitution = |rows: &mut Vec<Check>, rust_e: Option<f64>, src: &str, tol: f64| {
         if let (Some(a), Some(b)) = (rust_e, restitution) {
-            rows.push(Check::new(&case.name, "restitution", a, b, 1.0, tol, format!("{label} vs {src}: absolute")));
+            rows.push(Check::new(
+                &case.name,
+                "restitution",
+                a,
+                b,
+                1.0,
+                tol,
+                format!("{label} vs {src}: absolute"),
+            ));
         }
     };
     match &m.relation {
         Relation::Same { rel_tol } => {
-            rows.extend(compare_curves(&case.name, &rust, engine, *rel_tol, &format!("{label} vs rust")));
-            push_restitution(&mut rows, run.impact.map(|o| o.restitution), "rust", *rel_tol);
+            rows.extend(compare_curves(
+                &case.name,
+                &rust,
+                engine,
+                *rel_tol,
+                &format!("{label} vs rust"),
+            ));
+            push_restitution(
+                &mut rows,
+                run.impact.map(|o| o.restitution),
+                "rust",
+                *rel_tol,
+            );
         }
-        Relation::ExpectedDifference { reason, difference: Difference::NoK2Lag { max_rel } } => {
-            let all = compare_curves(&case.name, &rust, engine, *max_rel, &format!("{label} vs rust ({reason})"));
-            let diff = all.iter().find(|r| r.quantity == "max_err[all]").map(|r| r.rel_err).unwrap_or(0.0);
+        Relation::ExpectedDifference {
+            reason,
+            difference: Difference::NoK2Lag { max_rel },
+        } => {
+            let all = compare_curves(
+                &case.name,
+                &rust,
+                engine,
+                *max_rel,
+                &format!("{label} vs rust ({reason})"),
+            );
+            let diff = all
+                .iter()
+                .find(|r| r.quantity == "max_err[all]")
+                .map(|r| r.rel_err)
+                .unwrap_or(0.0);
             rows.extend(all);
             rows.push(Check {
                 case: case.name.clone(),
@@ -290,14 +441,37 @@ pub fn check_engine(case: &Case, kind: EngineKind, engine: &Curve, restitution: 
                 source: format!("{label}: the YADE one-step k2 lag of the Rust luding law is visible (> 1e-12) and bounded by 2vΔt/δ_lim"),
             });
         }
-        Relation::ExpectedDifference { reason, difference: Difference::Variant } => {
+        Relation::ExpectedDifference {
+            reason,
+            difference: Difference::Variant,
+        } => {
             let lig = as_liggghts_variant(case).unwrap_or_else(|| case.clone());
             let lig_run = crate::pair::run(&lig);
             let lig_curve = Curve::from_run(&lig_run);
-            rows.extend(compare_curves(&case.name, &lig_curve, engine, 1e-6, &format!("{label} vs rust liggghts variant")));
-            push_restitution(&mut rows, lig_run.impact.map(|o| o.restitution), "rust liggghts variant", 1e-6);
+            rows.extend(compare_curves(
+                &case.name,
+                &lig_curve,
+                engine,
+                1e-6,
+                &format!("{label} vs rust liggghts variant"),
+            ));
+            push_restitution(
+                &mut rows,
+                lig_run.impact.map(|o| o.restitution),
+                "rust liggghts variant",
+                1e-6,
+            );
             // The case's own variant: informational, the difference is by design.
-            for mut r in compare_curves(&case.name, &rust, engine, f64::INFINITY, &format!("{label} vs rust {} (informational; by design: {reason})", variant_name(case))) {
+            for mut r in compare_curves(
+                &case.name,
+                &rust,
+                engine,
+                f64::INFINITY,
+                &format!(
+                    "{label} vs rust {} (informational; by design: {reason})",
+                    variant_name(case)
+                ),
+            ) {
                 r.quantity = format!("{}:{}", variant_name(case), r.quantity);
                 r.pass = true;
                 rows.push(r);
@@ -318,16 +492,44 @@ fn variant_name(case: &Case) -> &'static str {
 /// Differences predicted by design, asserted.
 fn expected_differences(case: &Case, rust: &Curve, engine: &Curve, label: &str) -> Vec<Check> {
     let mut rows = vec![];
-    let NormalLaw::Eepa(e) = case.law.normal else { return rows };
+    let NormalLaw::Eepa(e) = case.law.normal else {
+        return rows;
+    };
     let wall = matches!(case.body_j, Body::Wall { .. });
-    let surface = matches!(e.adhesion, crate::contact::normal::Adhesion::SurfaceEnergy(g) if g > 0.0);
+    let surface =
+        matches!(e.adhesion, crate::contact::normal::Adhesion::SurfaceEnergy(g) if g > 0.0);
     if wall && surface && matches!(case.driver, Driver::Path(_)) {
         // LIGGGHTS: contact radius 0 at walls → no Δγ adhesion, only f0 (L §1.4, §1.7 item 3).
-        let fmax = rust.points.iter().map(|p| p.force_n.abs()).fold(0.0, f64::max).max(1e-300);
-        let f_min_engine = engine.points.iter().filter(|p| p.overlap_m > 0.0).map(|p| p.force_n).fold(f64::INFINITY, f64::min);
+        let fmax = rust
+            .points
+            .iter()
+            .map(|p| p.force_n.abs())
+            .fold(0.0, f64::max)
+            .max(1e-300);
+        let f_min_engine = engine
+            .points
+            .iter()
+            .filter(|p| p.overlap_m > 0.0)
+            .map(|p| p.force_n)
+            .fold(f64::INFINITY, f64::min);
         let expected = e.f0_n.min(0.0);
-        rows.push(Check::new(&case.name, "wall_min_force", expected, f_min_engine.max(expected), fmax, 1e-9, format!("{label}: no surface-energy adhesion at a wall (L §1.7 item 3); only f0 = {}", e.f0_n)));
-        let f_min_rust = rust.points.iter().map(|p| p.force_n).fold(f64::INFINITY, f64::min);
+        rows.push(Check::new(
+            &case.name,
+            "wall_min_force",
+            expected,
+            f_min_engine.max(expected),
+            fmax,
+            1e-9,
+            format!(
+                "{label}: no surface-energy adhesion at a wall (L §1.7 item 3); only f0 = {}",
+                e.f0_n
+            ),
+        ));
+        let f_min_rust = rust
+            .points
+            .iter()
+            .map(|p| p.force_n)
+            .fold(f64::INFINITY, f64::min);
         rows.push(Check {
             case: case.name.clone(),
             quantity: "thakur:wall_adhesion".into(),

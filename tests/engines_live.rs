@@ -8,7 +8,7 @@ mod common;
 
 use common::*;
 use dem_xcheck::compare::check_engine;
-use dem_xcheck::engine::{process, run_case, EngineKind};
+use dem_xcheck::engine::{EngineKind, process, run_case};
 
 /// Relative tolerance of a rerun against the recorded reference.
 const RERUN_TOL: f64 = 1e-12;
@@ -20,7 +20,10 @@ fn live(kind: EngineKind) {
         EngineKind::Liggghts => "LIGGGHTS-PUBLIC 3.8.0",
         EngineKind::Yade => "2023.02a",
     };
-    assert!(version.contains(expected), "{kind} version `{version}`: the reference is for {expected}");
+    assert!(
+        version.contains(expected),
+        "{kind} version `{version}`: the reference is for {expected}"
+    );
     let tmp = tempfile::tempdir().unwrap();
     let mut problems = vec![];
     let cases = mapped(kind);
@@ -29,16 +32,49 @@ fn live(kind: EngineKind) {
         let run = run_case(kind, case, tmp.path()).unwrap_or_else(|e| panic!("{e}"));
         let got = &run.output.curve;
         let rec = recorded(kind, &case.name);
-        assert_eq!(got.points.len(), rec.points.len(), "{kind} {}: point count differs from the reference", case.name);
-        let fmax = rec.points.iter().map(|p| p.force_n.abs()).fold(0.0, f64::max).max(1e-300);
-        let omax = rec.points.iter().map(|p| p.overlap_m.abs()).fold(0.0, f64::max).max(1e-300);
+        assert_eq!(
+            got.points.len(),
+            rec.points.len(),
+            "{kind} {}: point count differs from the reference",
+            case.name
+        );
+        let fmax = rec
+            .points
+            .iter()
+            .map(|p| p.force_n.abs())
+            .fold(0.0, f64::max)
+            .max(1e-300);
+        let omax = rec
+            .points
+            .iter()
+            .map(|p| p.overlap_m.abs())
+            .fold(0.0, f64::max)
+            .max(1e-300);
         for (a, b) in rec.points.iter().zip(&got.points) {
             assert_eq!(a.step, b.step, "{kind} {}", case.name);
-            assert!((a.force_n - b.force_n).abs() <= RERUN_TOL * fmax, "{kind} {} step {}: F {} vs recorded {}", case.name, a.step, b.force_n, a.force_n);
-            assert!((a.overlap_m - b.overlap_m).abs() <= RERUN_TOL * omax, "{kind} {} step {}: δ {} vs recorded {}", case.name, a.step, b.overlap_m, a.overlap_m);
+            assert!(
+                (a.force_n - b.force_n).abs() <= RERUN_TOL * fmax,
+                "{kind} {} step {}: F {} vs recorded {}",
+                case.name,
+                a.step,
+                b.force_n,
+                a.force_n
+            );
+            assert!(
+                (a.overlap_m - b.overlap_m).abs() <= RERUN_TOL * omax,
+                "{kind} {} step {}: δ {} vs recorded {}",
+                case.name,
+                a.step,
+                b.overlap_m,
+                a.overlap_m
+            );
         }
         if let (Some(a), Some(b)) = (recorded_restitution(kind, &case.name), run.restitution) {
-            assert!((a - b).abs() <= RERUN_TOL, "{kind} {}: restitution {b} vs recorded {a}", case.name);
+            assert!(
+                (a - b).abs() <= RERUN_TOL,
+                "{kind} {}: restitution {b} vs recorded {a}",
+                case.name
+            );
         }
         let f = failures(&check_engine(case, kind, got, run.restitution));
         if !f.is_empty() {

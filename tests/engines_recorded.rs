@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use dem_xcheck::compare::check_engine;
-use dem_xcheck::engine::{mapping, reference, EngineKind};
+use dem_xcheck::engine::{EngineKind, mapping, reference};
 
 fn recorded_against_rust(kind: EngineKind) {
     let dir = reference::folder(&reference_root(), kind);
@@ -19,12 +19,19 @@ fn recorded_against_rust(kind: EngineKind) {
         match mapping(kind, &case) {
             Err(_) => {
                 if csv.exists() {
-                    problems.push(format!("{}: stale reference {} for a case without counterpart", case.name, csv.display()));
+                    problems.push(format!(
+                        "{}: stale reference {} for a case without counterpart",
+                        case.name,
+                        csv.display()
+                    ));
                 }
             }
             Ok(_) => {
                 let Some(entry) = manifest.cases.get(&case.name) else {
-                    problems.push(format!("{}: no recorded {kind} reference; run scripts/regenerate-reference.sh", case.name));
+                    problems.push(format!(
+                        "{}: no recorded {kind} reference; run scripts/regenerate-reference.sh",
+                        case.name
+                    ));
                     continue;
                 };
                 if entry.case_sha256 != case.sha256 {
@@ -59,10 +66,20 @@ fn yade_recorded_curves_match_rust_under_the_policy() {
 
 #[test]
 fn manifests_name_the_engine_versions() {
-    let l = reference::read_manifest(&reference::folder(&reference_root(), EngineKind::Liggghts)).unwrap();
-    assert!(l.engine_version.contains("LIGGGHTS-PUBLIC 3.8.0"), "{}", l.engine_version);
-    let y = reference::read_manifest(&reference::folder(&reference_root(), EngineKind::Yade)).unwrap();
-    assert!(y.engine_version.contains("2023.02a"), "{}", y.engine_version);
+    let l = reference::read_manifest(&reference::folder(&reference_root(), EngineKind::Liggghts))
+        .unwrap();
+    assert!(
+        l.engine_version.contains("LIGGGHTS-PUBLIC 3.8.0"),
+        "{}",
+        l.engine_version
+    );
+    let y =
+        reference::read_manifest(&reference::folder(&reference_root(), EngineKind::Yade)).unwrap();
+    assert!(
+        y.engine_version.contains("2023.02a"),
+        "{}",
+        y.engine_version
+    );
     for m in [&l, &y] {
         for e in m.cases.values() {
             assert_eq!(e.deck_sha256.len(), 64);
@@ -78,7 +95,12 @@ fn recorded_deck_hashes_match_the_current_decks() {
         let m = reference::read_manifest(&reference::folder(&reference_root(), kind)).unwrap();
         for case in mapped(kind) {
             let d = dem_xcheck::engine::deck(kind, &case).unwrap();
-            assert_eq!(m.cases[&case.name].deck_sha256, d.sha256(), "{kind} {}: deck changed; run scripts/regenerate-reference.sh", case.name);
+            assert_eq!(
+                m.cases[&case.name].deck_sha256,
+                d.sha256(),
+                "{kind} {}: deck changed; run scripts/regenerate-reference.sh",
+                case.name
+            );
         }
     }
 }
@@ -115,8 +137,14 @@ fn quirk_liggghts_fmin_cap_for_n_not_1() {
     // δp = λp^(1/n) δmax (L §1.2), cap = ½ k2 δpⁿ (L §1.4 step 5).
     let dp = 0.5f64.powf(1.0 / 1.5) * 1e-4;
     let cap = 0.5 * k.k2 * dp.powf(1.5);
-    let (fe, fl, ft) = (force_at(&engine, 1, 3.5e-5), force_at(&lig, 1, 3.5e-5), force_at(&tha, 1, 3.5e-5));
-    println!("at 3.5e-5 m on unloading: LIGGGHTS {fe:.6e} N, liggghts {fl:.6e} N, thakur {ft:.6e} N, cap −{cap:.6e} N");
+    let (fe, fl, ft) = (
+        force_at(&engine, 1, 3.5e-5),
+        force_at(&lig, 1, 3.5e-5),
+        force_at(&tha, 1, 3.5e-5),
+    );
+    println!(
+        "at 3.5e-5 m on unloading: LIGGGHTS {fe:.6e} N, liggghts {fl:.6e} N, thakur {ft:.6e} N, cap −{cap:.6e} N"
+    );
     assert!((cap - 0.04942).abs() < 1e-5, "cap {cap}");
     assert!((fe - -0.0578885).abs() < 1e-6, "{fe}");
     assert!((fl - fe).abs() < 1e-9);
@@ -132,15 +160,21 @@ fn quirk_liggghts_fmin_cap_for_n_not_1() {
 #[test]
 fn quirk_liggghts_damping_at_n_1_5() {
     let case = load("engine_collision_edinburgh_e05");
-    let e_engine = recorded_restitution(EngineKind::Liggghts, "engine_collision_edinburgh_e05").expect("recorded restitution");
+    let e_engine = recorded_restitution(EngineKind::Liggghts, "engine_collision_edinburgh_e05")
+        .expect("recorded restitution");
     let run = |c: &dem_xcheck::case::Case| dem_xcheck::pair::run(c).impact.unwrap().restitution;
     let e_lig = run(&case);
     let e_tha = run(&with_variant(&case, true));
     let mut tsuji = case.clone();
     tsuji.law.damping.normal = dem_xcheck::contact::DampingLaw::HertzTsuji;
     let e_tsuji = run(&tsuji);
-    println!("e (input 0.5): LIGGGHTS {e_engine:.5}, liggghts {e_lig:.5}, thakur {e_tha:.5}, hertz_tsuji damping {e_tsuji:.5}");
-    assert!((e_engine - 0.029).abs() < 1e-3, "note §1.6: 0.029, got {e_engine}");
+    println!(
+        "e (input 0.5): LIGGGHTS {e_engine:.5}, liggghts {e_lig:.5}, thakur {e_tha:.5}, hertz_tsuji damping {e_tsuji:.5}"
+    );
+    assert!(
+        (e_engine - 0.029).abs() < 1e-3,
+        "note §1.6: 0.029, got {e_engine}"
+    );
     assert!((e_lig - e_engine).abs() < 1e-6);
     assert!((e_tha - e_lig).abs() < 1e-9, "same k1 for n = 1.5");
     assert!(e_tsuji > 0.45 && e_tsuji < 0.6, "{e_tsuji}");
@@ -156,13 +190,27 @@ fn quirk_liggghts_fixkc_with_n_not_1() {
     let lig = rust_curve(&case);
     let tha = rust_curve(&load("engine_fixkc_n15_thakur"));
     let x = 1.5e-4 - 1e-6;
-    let (fe, fl, ft) = (force_at(&engine, 2, x), force_at(&lig, 2, x), force_at(&tha, 2, x));
+    let (fe, fl, ft) = (
+        force_at(&engine, 2, x),
+        force_at(&lig, 2, x),
+        force_at(&tha, 2, x),
+    );
     println!("reloaded to {x:e} m: LIGGGHTS {fe:.6e} N, liggghts {fl:.6e} N, thakur {ft:.6e} N");
     let stuck = -3.0e4 * x.powf(1.5); // −k_adh δ^X
-    assert!((fe - stuck).abs() < 1e-9 * stuck.abs() + 1e-12, "{fe} vs {stuck}");
+    assert!(
+        (fe - stuck).abs() < 1e-9 * stuck.abs() + 1e-12,
+        "{fe} vs {stuck}"
+    );
     assert!((fl - fe).abs() < 1e-12);
-    let k1 = load("engine_fixkc_n15_thakur").law.normal.constants(&case.pair()).k1;
-    assert!((ft - k1 * x.powf(1.5)).abs() < 1e-9, "thakur is back on the virgin curve: {ft}");
+    let k1 = load("engine_fixkc_n15_thakur")
+        .law
+        .normal
+        .constants(&case.pair())
+        .k1;
+    assert!(
+        (ft - k1 * x.powf(1.5)).abs() < 1e-9,
+        "thakur is back on the virgin curve: {ft}"
+    );
     // n = X = 1: fixKc is right, both variants and both engines agree (within the policy).
     let n1 = recorded(EngineKind::Liggghts, "engine_fixkc_n1_liggghts");
     let n1y = recorded(EngineKind::Yade, "engine_fixkc_n1_liggghts");
@@ -176,9 +224,12 @@ fn quirk_liggghts_fixkc_with_n_not_1() {
 #[test]
 fn quirk_liggghts_hertz_limit_force() {
     let clip = recorded_restitution(EngineKind::Liggghts, "engine_collision_hertz_e05").unwrap();
-    let noclip = recorded_restitution(EngineKind::Liggghts, "engine_collision_hertz_e05_noclip").unwrap();
+    let noclip =
+        recorded_restitution(EngineKind::Liggghts, "engine_collision_hertz_e05_noclip").unwrap();
     let yade = recorded_restitution(EngineKind::Yade, "engine_collision_hertz_e05").unwrap();
-    println!("hertz e (input 0.5): LIGGGHTS limitForce off {noclip:.5}, on {clip:.5}, YADE {yade:.5}");
+    println!(
+        "hertz e (input 0.5): LIGGGHTS limitForce off {noclip:.5}, on {clip:.5}, YADE {yade:.5}"
+    );
     assert!((noclip - 0.49999).abs() < 1e-4);
     assert!((clip - 0.550).abs() < 2e-3);
     assert!((clip - yade).abs() < 1e-9);
@@ -194,7 +245,12 @@ fn quirk_yade_luding_wall_is_elastic_kp() {
     let kp = 2.0e4;
     let mut n = 0;
     for p in engine.points.iter().filter(|p| p.overlap_m > 1e-7) {
-        assert!((p.force_n / p.overlap_m - kp).abs() < 1e-6 * kp, "F/δ = {} at {}", p.force_n / p.overlap_m, p.overlap_m);
+        assert!(
+            (p.force_n / p.overlap_m - kp).abs() < 1e-6 * kp,
+            "F/δ = {} at {}",
+            p.force_n / p.overlap_m,
+            p.overlap_m
+        );
         n += 1;
     }
     assert!(n > 300);
@@ -217,12 +273,21 @@ fn quirk_yade_luding_k2_lag_without_override() {
     let rust = rust_curve(&case);
     let overridden = recorded(EngineKind::Yade, "engine_luding_pp_override");
     let fmax = 0.15;
-    let (d_rust, d_lig, d_ovr) = (max_abs_diff(&rust, &yade), max_abs_diff(&yade, &lig), max_abs_diff(&yade, &overridden));
-    println!("YADE native vs: Rust native {d_rust:e} N, LIGGGHTS luding {d_lig:e} N, YADE override {d_ovr:e} N");
+    let (d_rust, d_lig, d_ovr) = (
+        max_abs_diff(&rust, &yade),
+        max_abs_diff(&yade, &lig),
+        max_abs_diff(&yade, &overridden),
+    );
+    println!(
+        "YADE native vs: Rust native {d_rust:e} N, LIGGGHTS luding {d_lig:e} N, YADE override {d_ovr:e} N"
+    );
     assert!(d_rust < 1e-9 * fmax, "{d_rust}");
     // One step of vΔt = 1e-9 m against δ_lim = 2e-5 m: 5e-5 of max |F|.
     assert!(d_lig > 1e-7 * fmax && d_lig < 1e-4 * fmax, "{d_lig}");
-    assert!((d_ovr - 0.0225).abs() < 1e-3, "note §1b: 0.0225 N, got {d_ovr}");
+    assert!(
+        (d_ovr - 0.0225).abs() < 1e-3,
+        "note §1b: 0.0225 N, got {d_ovr}"
+    );
     assert!((min_force(&yade) - -2.49957e-2).abs() < 1e-6);
     assert!((min_force(&lig) - -0.025).abs() < 1e-9);
 }

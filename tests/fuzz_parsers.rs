@@ -9,14 +9,19 @@ use std::path::Path;
 use common::*;
 use dem_xcheck::compare::{compare_curves, key_points};
 use dem_xcheck::curve::Curve;
-use dem_xcheck::engine::{mapping, parse_output, EngineKind};
+use dem_xcheck::engine::{EngineKind, mapping, parse_output};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence};
 
 fn config(cases: u32) -> Config {
     Config {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(cases),
-        failure_persistence: Some(Box::new(FileFailurePersistence::Direct("fixtures/fuzz-regressions/proptest-parsers.txt"))),
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(cases),
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "fixtures/fuzz-regressions/proptest-parsers.txt",
+        ))),
         ..Config::default()
     }
 }
@@ -46,12 +51,21 @@ fn exercise(bytes: &[u8]) {
 fn real_outputs() -> Vec<String> {
     let mut v = vec![];
     for kind in EngineKind::ALL {
-        for name in ["eepa_pp_cycle", "engine_luding_pp_native", "engine_collision_hertz_e05"] {
+        for name in [
+            "eepa_pp_cycle",
+            "engine_luding_pp_native",
+            "engine_collision_hertz_e05",
+        ] {
             let dir = dem_xcheck::engine::reference::folder(&reference_root(), kind);
-            let Ok(c) = dem_xcheck::engine::reference::load_curve(&dir, kind, name) else { continue };
+            let Ok(c) = dem_xcheck::engine::reference::load_curve(&dir, kind, name) else {
+                continue;
+            };
             let mut s = format!("# dem-xcheck {name} | step time_s overlap_m force_n\n");
             for p in c.points.iter().take(200) {
-                s.push_str(&format!("{} {:e} {:e} {:e}\n", p.step, p.time_s, p.overlap_m, p.force_n));
+                s.push_str(&format!(
+                    "{} {:e} {:e} {:e}\n",
+                    p.step, p.time_s, p.overlap_m, p.force_n
+                ));
             }
             v.push(s);
             v.push(c.to_csv().lines().take(200).collect::<Vec<_>>().join("\n"));
@@ -62,7 +76,11 @@ fn real_outputs() -> Vec<String> {
 }
 
 fn real_cases() -> Vec<String> {
-    dem_xcheck::engine::reference::case_files(&cases_dir()).unwrap().iter().map(|f| std::fs::read_to_string(f).unwrap()).collect()
+    dem_xcheck::engine::reference::case_files(&cases_dir())
+        .unwrap()
+        .iter()
+        .map(|f| std::fs::read_to_string(f).unwrap())
+        .collect()
 }
 
 /// Truncates at `cut` (as a fraction) and overwrites `n` bytes chosen by `seeds`.
@@ -128,10 +146,16 @@ fn regressions_never_panic() {
 
 #[test]
 fn parser_errors_are_specific() {
-    let e = parse_output(EngineKind::Yade, "50 5e-05 1e-6 nan\n").unwrap_err().to_string();
+    let e = parse_output(EngineKind::Yade, "50 5e-05 1e-6 nan\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("non-finite") && e.contains("line 1"), "{e}");
-    let e = parse_output(EngineKind::Liggghts, "# nothing\n").unwrap_err().to_string();
+    let e = parse_output(EngineKind::Liggghts, "# nothing\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no data"), "{e}");
-    let e = parse_output(EngineKind::Liggghts, "1 2 3\n").unwrap_err().to_string();
+    let e = parse_output(EngineKind::Liggghts, "1 2 3\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("expected 4 or 5 columns"), "{e}");
 }

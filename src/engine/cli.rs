@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::compare::{compare_curves, Check};
+use crate::compare::{Check, compare_curves};
 use crate::curve::Curve;
-use crate::engine::{deck as build_deck, run_case, EngineKind};
+use crate::engine::{EngineKind, deck as build_deck, run_case};
 use crate::error::Result;
 
 /// Engine selector.
@@ -84,7 +84,12 @@ pub fn run(args: &RunArgs) -> Result<i32> {
     let case = crate::case::load(&args.case)?;
     let kind: EngineKind = args.engine.into();
     let r = run_case(kind, &case, &args.out)?;
-    println!("{}", args.out.join(format!("{}.{}.csv", case.name, kind.name())).display());
+    println!(
+        "{}",
+        args.out
+            .join(format!("{}.{}.csv", case.name, kind.name()))
+            .display()
+    );
     let rows = crate::compare::check_engine(&case, kind, &r.output.curve, r.restitution);
     Ok(print_rows(&rows))
 }
@@ -93,8 +98,18 @@ pub fn run(args: &RunArgs) -> Result<i32> {
 pub fn compare(args: &CompareArgs) -> Result<i32> {
     let a = Curve::read(&args.a, "a")?;
     let b = Curve::read(&args.b, "b")?;
-    let name = args.a.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let rows = compare_curves(&name, &a, &b, args.rel_tol, &format!("{} vs {}", args.b.display(), args.a.display()));
+    let name = args
+        .a
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let rows = compare_curves(
+        &name,
+        &a,
+        &b,
+        args.rel_tol,
+        &format!("{} vs {}", args.b.display(), args.a.display()),
+    );
     Ok(print_rows(&rows))
 }
 

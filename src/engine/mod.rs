@@ -95,7 +95,9 @@ pub struct NoCounterpart {
 }
 
 fn none<T>(reason: impl Into<String>) -> std::result::Result<T, NoCounterpart> {
-    Err(NoCounterpart { reason: reason.into() })
+    Err(NoCounterpart {
+        reason: reason.into(),
+    })
 }
 
 /// The engine law a case maps to.
@@ -128,7 +130,9 @@ impl EngineModel {
             EngineModel::EdinburghStiffness => "edinburgh/stiffness",
             EngineModel::LiggghtsHertz => "hertz",
             EngineModel::LiggghtsLuding => "luding",
-            EngineModel::YadeLudingOverride | EngineModel::YadeLudingNative => "Law2_ScGeom_LudingPhys_Basic",
+            EngineModel::YadeLudingOverride | EngineModel::YadeLudingNative => {
+                "Law2_ScGeom_LudingPhys_Basic"
+            }
             EngineModel::YadeMindlin => "Law2_ScGeom_MindlinPhys_Mindlin",
         }
     }
@@ -204,7 +208,11 @@ impl Mapping {
 }
 
 fn p(name: &'static str, value: f64, source: &'static str) -> Param {
-    Param { name, value, source }
+    Param {
+        name,
+        value,
+        source,
+    }
 }
 
 /// Maps a case to an engine (the table of `docs/engines.md`).
@@ -237,19 +245,29 @@ fn is_pp(case: &Case) -> bool {
 
 /// LIGGGHTS coefficientRestitution from the damping slot for a law whose
 /// engine damping is `engine_law` (1.0 switches damping off exactly, L §1.6).
-fn liggghts_restitution(case: &Case, engine_law: DampingLaw, model: &str) -> std::result::Result<f64, NoCounterpart> {
+fn liggghts_restitution(
+    case: &Case,
+    engine_law: DampingLaw,
+    model: &str,
+) -> std::result::Result<f64, NoCounterpart> {
     let d = &case.law.damping;
     match d.normal {
         DampingLaw::None => Ok(1.0),
         l if l == engine_law => Ok(d.restitution),
-        l => none(format!("LIGGGHTS `{model}` damps with {engine_law:?} only, the case uses {l:?}")),
+        l => none(format!(
+            "LIGGGHTS `{model}` damps with {engine_law:?} only, the case uses {l:?}"
+        )),
     }
 }
 
 fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> {
     let pair = case.pair();
     let k = case.law.normal.constants(&pair);
-    let limit = if case.law.damping.limit_force { "limitForce on" } else { "limitForce off" };
+    let limit = if case.law.damping.limit_force {
+        "limitForce on"
+    } else {
+        "limitForce off"
+    };
     match case.law.normal {
         NormalLaw::Eepa(e) => {
             let cor = liggghts_restitution(case, DampingLaw::LinearK1, "edinburgh")?;
@@ -262,12 +280,28 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                 _ => EngineModel::EdinburghStiffness,
             };
             let mut params = vec![
-                p("UnloadingStiffness", 1.0 / (1.0 - e.lambda_p), "k2/k1 = 1/(1 − λp) (L §1.2)"),
-                p("pullOffForce", e.f0_n, "f0 as given, negative = attractive (L §1.4 step 7)"),
+                p(
+                    "UnloadingStiffness",
+                    1.0 / (1.0 - e.lambda_p),
+                    "k2/k1 = 1/(1 − λp) (L §1.2)",
+                ),
+                p(
+                    "pullOffForce",
+                    e.f0_n,
+                    "f0 as given, negative = attractive (L §1.4 step 7)",
+                ),
                 p("overlapExponent", e.n, "n (L §1.8)"),
                 p("adhesionExponent", e.x, "X (L §1.8)"),
-                p("coefficientRestitution", cor, "e of the damping slot; 1.0 = no damping (L §1.6)"),
-                p("coefficientFriction", case.law.tangential.friction, "μ (inert on a normal path)"),
+                p(
+                    "coefficientRestitution",
+                    cor,
+                    "e of the damping slot; 1.0 = no damping (L §1.6)",
+                ),
+                p(
+                    "coefficientFriction",
+                    case.law.tangential.friction,
+                    "μ (inert on a normal path)",
+                ),
             ];
             if model == EngineModel::EdinburghStiffness {
                 params.push(p("LoadingStiffness", k.k1, "k1 [N/m^n] (L §1.2)"));
@@ -275,14 +309,26 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
             let mut switches = vec![];
             match e.adhesion {
                 Adhesion::SurfaceEnergy(g) => {
-                    params.push(p("surfaceEnergy", g, "Δγ [J/m²] → f_min = 1.5πΔγa (L §1.4)"));
-                    params.push(p("coefficientAdhesionStiffness", 0.0, "unused without fixKc (L §1.8)"));
+                    params.push(p(
+                        "surfaceEnergy",
+                        g,
+                        "Δγ [J/m²] → f_min = 1.5πΔγa (L §1.4)",
+                    ));
+                    params.push(p(
+                        "coefficientAdhesionStiffness",
+                        0.0,
+                        "unused without fixKc (L §1.8)",
+                    ));
                     switches.push("fixKc off".to_string());
                     switches.push(limit.to_string());
                 }
                 Adhesion::Fixed(kadh) => {
                     params.push(p("surfaceEnergy", 0.0, "unused with fixKc (L §1.5)"));
-                    params.push(p("coefficientAdhesionStiffness", kadh / k.k1, "k_adh/k1 (L §1.5)"));
+                    params.push(p(
+                        "coefficientAdhesionStiffness",
+                        kadh / k.k1,
+                        "k_adh/k1 (L §1.5)",
+                    ));
                     // The shadowed k_adh makes limitForce delete all adhesion (L §1.5 bug).
                     switches.push("fixKc on".to_string());
                     switches.push("limitForce off".to_string());
@@ -295,7 +341,13 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                     difference: Difference::Variant,
                 },
             };
-            Ok(Mapping { engine: EngineKind::Liggghts, model, switches, params, relation })
+            Ok(Mapping {
+                engine: EngineKind::Liggghts,
+                model,
+                switches,
+                params,
+                relation,
+            })
         }
         NormalLaw::Hertz(h) => {
             let cor = liggghts_restitution(case, DampingLaw::HertzTsuji, "hertz")?;
@@ -310,7 +362,11 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                 switches: vec![limit.to_string()],
                 params: vec![
                     p("coefficientRestitution", cor, "e (Tsuji form, L §1.6)"),
-                    p("coefficientFriction", case.law.tangential.friction, "μ (inert on a normal path)"),
+                    p(
+                        "coefficientFriction",
+                        case.law.tangential.friction,
+                        "μ (inert on a normal path)",
+                    ),
                 ],
                 relation: Relation::Same { rel_tol: 1e-6 },
             })
@@ -350,7 +406,9 @@ fn liggghts_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> 
                 },
             })
         }
-        NormalLaw::Linear(_) => none("LIGGGHTS has no plain linear spring in the granular pair styles mapped here"),
+        NormalLaw::Linear(_) => {
+            none("LIGGGHTS has no plain linear spring in the granular pair styles mapped here")
+        }
     }
 }
 
@@ -360,21 +418,36 @@ fn yade_g0(case: &Case) -> std::result::Result<f64, NoCounterpart> {
     match d.normal {
         DampingLaw::None => Ok(0.0),
         DampingLaw::Viscous => Ok(d.coefficient_ns_m),
-        l => none(format!("YADE Luding damps with a constant G0 only, the case uses {l:?}")),
+        l => none(format!(
+            "YADE Luding damps with a constant G0 only, the case uses {l:?}"
+        )),
     }
 }
 
-fn yade_luding(case: &Case, k1: f64, k2: f64, kc: f64, phi: Option<f64>, relation: Relation) -> std::result::Result<Mapping, NoCounterpart> {
+fn yade_luding(
+    case: &Case,
+    k1: f64,
+    k2: f64,
+    kc: f64,
+    phi: Option<f64>,
+    relation: Relation,
+) -> std::result::Result<Mapping, NoCounterpart> {
     if !(k2 > k1) {
         return none("YADE Luding needs kp > k1 (\"k1 have to be less as kp!\"), i.e. λp > 0");
     }
     let g0 = yade_g0(case)?;
     if g0 > 0.0 && kc == 0.0 && case.law.damping.limit_force {
-        return none("YADE Luding never clips a tensile viscous force; the case clips it (limit_force) with k_adh = 0");
+        return none(
+            "YADE Luding never clips a tensile viscous force; the case clips it (limit_force) with k_adh = 0",
+        );
     }
     let (model, phif, switches) = match phi {
         Some(phi) => (EngineModel::YadeLudingNative, phi, vec![]),
-        None => (EngineModel::YadeLudingOverride, 1.0, vec!["override DeltPMax=1e-30 DeltPNull=1e30".to_string()]),
+        None => (
+            EngineModel::YadeLudingOverride,
+            1.0,
+            vec!["override DeltPMax=1e-30 DeltPNull=1e30".to_string()],
+        ),
     };
     Ok(Mapping {
         engine: EngineKind::Yade,
@@ -385,7 +458,11 @@ fn yade_luding(case: &Case, k1: f64, k2: f64, kc: f64, phi: Option<f64>, relatio
             p("kp", k2, "EEPA k2 = k1/(1 − λp) (Y §1b)"),
             p("kc", kc, "EEPA k_adh, X = 1 (Y §1b)"),
             p("ks", 0.0, "no tangential spring on a normal path"),
-            p("PhiF", phif, "plasticity depth (native); 1.0 when overridden (Y §1b)"),
+            p(
+                "PhiF",
+                phif,
+                "plasticity depth (native); 1.0 when overridden (Y §1b)",
+            ),
             p("G0", g0, "viscous coefficient [N·s/m] (Y §1a)"),
         ],
         relation,
@@ -400,15 +477,31 @@ fn yade_mindlin(case: &Case, k1: f64) -> std::result::Result<Mapping, NoCounterp
             // c_n = 2βn√(m* kn) with kn = 2E*√(R*δ) equals 2√(5/6)|β|√(m* S_n) for βn = √(5/6)|β| (Y §1c).
             (5.0f64 / 6.0).sqrt() * crate::contact::damping::beta(d.restitution).abs()
         }
-        DampingLaw::HertzTsuji => return none("YADE Mindlin always clamps the damped normal force at 0; the case sets limit_force = false"),
-        l => return none(format!("YADE Mindlin damping is the Tsuji/Thornton form, the case uses {l:?}")),
+        DampingLaw::HertzTsuji => {
+            return none(
+                "YADE Mindlin always clamps the damped normal force at 0; the case sets limit_force = false",
+            );
+        }
+        l => {
+            return none(format!(
+                "YADE Mindlin damping is the Tsuji/Thornton form, the case uses {l:?}"
+            ));
+        }
     };
     Ok(Mapping {
         engine: EngineKind::Yade,
         model: EngineModel::YadeMindlin,
-        switches: if is_pp(case) { vec![] } else { vec!["Ig2_Wall_Sphere_ScGeom(hertzian=True)".into()] },
+        switches: if is_pp(case) {
+            vec![]
+        } else {
+            vec!["Ig2_Wall_Sphere_ScGeom(hertzian=True)".into()]
+        },
         params: vec![
-            p("kno", k1, "4/3 E*√R* [N/m^1.5]; YADE young chosen to reproduce it (Y §1c)"),
+            p(
+                "kno",
+                k1,
+                "4/3 E*√R* [N/m^1.5]; YADE young chosen to reproduce it (Y §1c)",
+            ),
             p("betan", betan, "√(5/6)|β|, β = ln e/√(ln²e + π²) (Y §1c)"),
             p("frictionAngle", 0.0, "inert on a normal path"),
         ],
@@ -420,31 +513,59 @@ fn yade_mapping(case: &Case) -> std::result::Result<Mapping, NoCounterpart> {
     let pair = case.pair();
     let k = case.law.normal.constants(&pair);
     match case.law.normal {
-        NormalLaw::Luding(l) => yade_luding(case, l.k1, l.k2, l.k_adh, l.plasticity_depth, Relation::Same { rel_tol: 1e-6 }),
+        NormalLaw::Luding(l) => yade_luding(
+            case,
+            l.k1,
+            l.k2,
+            l.k_adh,
+            l.plasticity_depth,
+            Relation::Same { rel_tol: 1e-6 },
+        ),
         NormalLaw::Hertz(_) => yade_mindlin(case, k.k1),
         NormalLaw::Eepa(e) => {
-            let no_adhesion = matches!(e.adhesion, Adhesion::SurfaceEnergy(g) if g == 0.0) || matches!(e.adhesion, Adhesion::Fixed(k) if k == 0.0);
+            let no_adhesion = matches!(e.adhesion, Adhesion::SurfaceEnergy(g) if g == 0.0)
+                || matches!(e.adhesion, Adhesion::Fixed(k) if k == 0.0);
             if e.n == 1.0 && e.x == 1.0 && e.f0_n == 0.0 {
                 if let Adhesion::Fixed(kadh) = e.adhesion {
-                    return yade_luding(case, k.k1, k.k2, kadh, None, Relation::Same { rel_tol: 1e-6 });
+                    return yade_luding(
+                        case,
+                        k.k1,
+                        k.k2,
+                        kadh,
+                        None,
+                        Relation::Same { rel_tol: 1e-6 },
+                    );
                 }
                 if no_adhesion {
-                    return yade_luding(case, k.k1, k.k2, 0.0, None, Relation::Same { rel_tol: 1e-6 });
+                    return yade_luding(
+                        case,
+                        k.k1,
+                        k.k2,
+                        0.0,
+                        None,
+                        Relation::Same { rel_tol: 1e-6 },
+                    );
                 }
-                return none("YADE Luding has a fixed k_c only; the case derives k_adh from a surface energy");
+                return none(
+                    "YADE Luding has a fixed k_c only; the case derives k_adh from a surface energy",
+                );
             }
             if e.n == 1.5 && e.lambda_p == 0.0 && no_adhesion && e.f0_n == 0.0 {
                 return yade_mindlin(case, k.k1);
             }
             if e.n == 1.5 {
-                return none("YADE has no EEPA with n = 1.5 and plasticity or adhesion (Mindlin is the elastic limit only)");
+                return none(
+                    "YADE has no EEPA with n = 1.5 and plasticity or adhesion (Mindlin is the elastic limit only)",
+                );
             }
             if e.n == 1.0 {
                 return none("YADE Luding has n = X = 1 and no constant pull-off force f0");
             }
             none(format!("YADE has no EEPA with n = {}", e.n))
         }
-        NormalLaw::Linear(_) => none("linear springs are not mapped to YADE (ViscEl combines kn in series)"),
+        NormalLaw::Linear(_) => {
+            none("linear springs are not mapped to YADE (ViscEl combines kn in series)")
+        }
     }
 }
 
@@ -471,7 +592,12 @@ pub fn segments(p: &PathDriver) -> Vec<Segment> {
         let (start, end) = (overlap, w[1]);
         let sign = (end - w[0]).signum();
         let n = ((end - start).abs() / (p.speed_m_s * dt)).round() as u64;
-        out.push(Segment { sign, steps: n, start_m: start, first_step: step });
+        out.push(Segment {
+            sign,
+            steps: n,
+            start_m: start,
+            first_step: step,
+        });
         overlap = start + sign * p.speed_m_s * (n as f64 * dt);
         step += n;
     }
@@ -544,7 +670,8 @@ impl Deck {
 
 /// Builds the deck of a case for an engine.
 pub fn deck(kind: EngineKind, case: &Case) -> Result<Deck> {
-    let m = mapping(kind, case).map_err(|e| Error::Invalid(format!("{}: {kind}: {e}", case.name)))?;
+    let m =
+        mapping(kind, case).map_err(|e| Error::Invalid(format!("{}: {kind}: {e}", case.name)))?;
     Ok(match kind {
         EngineKind::Liggghts => liggghts::deck::build(case, &m),
         EngineKind::Yade => yade::deck::build(case, &m),
@@ -596,11 +723,24 @@ pub fn run_case(kind: EngineKind, case: &Case, out_dir: &Path) -> Result<EngineR
         (Driver::Impact(i), Some(v)) => Some(-v / i.normal_speed_m_s),
         _ => None,
     };
-    crate::io::write_atomic(&out_dir.join(format!("{}.{}.csv", case.name, kind.name())), output.curve.to_csv().as_bytes())?;
-    Ok(EngineRun { deck, dir, output, version, restitution })
+    crate::io::write_atomic(
+        &out_dir.join(format!("{}.{}.csv", case.name, kind.name())),
+        output.curve.to_csv().as_bytes(),
+    )?;
+    Ok(EngineRun {
+        deck,
+        dir,
+        output,
+        version,
+        restitution,
+    })
 }
 
 /// Formats a float for a deck so that it parses back to the same f64.
 pub(crate) fn num(x: f64) -> String {
-    if x == 0.0 { "0".to_string() } else { format!("{x:e}") }
+    if x == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{x:e}")
+    }
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::engine::{parse_output, Deck, EngineKind, EngineOutput};
+use crate::engine::{Deck, EngineKind, EngineOutput, parse_output};
 use crate::error::{Error, Result};
 
 /// Lines of log shown in an error.
@@ -15,17 +15,29 @@ const TAIL_LINES: usize = 25;
 
 /// Finds the engine executable: `$XCHECK_LIGGGHTS` / `$XCHECK_YADE`, else PATH.
 pub fn find_engine(kind: EngineKind) -> Result<PathBuf> {
-    locate(kind, std::env::var_os(kind.env_override()), std::env::var_os("PATH"))
+    locate(
+        kind,
+        std::env::var_os(kind.env_override()),
+        std::env::var_os("PATH"),
+    )
 }
 
 /// [`find_engine`] with the override variable and PATH given explicitly.
-pub fn locate(kind: EngineKind, override_path: Option<std::ffi::OsString>, path: Option<std::ffi::OsString>) -> Result<PathBuf> {
+pub fn locate(
+    kind: EngineKind,
+    override_path: Option<std::ffi::OsString>,
+    path: Option<std::ffi::OsString>,
+) -> Result<PathBuf> {
     if let Some(p) = override_path.filter(|p| !p.is_empty()) {
         let p = PathBuf::from(p);
         return if p.is_file() {
             Ok(p)
         } else {
-            Err(Error::Engine(format!("not run: {kind} not found (${} = {} is not a file)", kind.env_override(), p.display())))
+            Err(Error::Engine(format!(
+                "not run: {kind} not found (${} = {} is not a file)",
+                kind.env_override(),
+                p.display()
+            )))
         };
     }
     let path = path.unwrap_or_default();
@@ -35,7 +47,10 @@ pub fn locate(kind: EngineKind, override_path: Option<std::ffi::OsString>, path:
             return Ok(c);
         }
     }
-    Err(Error::Engine(format!("not run: {kind} not found (not on PATH; set ${} or run scripts/install-engines.sh)", kind.env_override())))
+    Err(Error::Engine(format!(
+        "not run: {kind} not found (not on PATH; set ${} or run scripts/install-engines.sh)",
+        kind.env_override()
+    )))
 }
 
 /// The engine's version string as it prints it (`LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, …)`,
@@ -45,8 +60,15 @@ pub fn version(kind: EngineKind, exe: &Path) -> Result<String> {
         EngineKind::Liggghts => "-h",
         EngineKind::Yade => "--version",
     };
-    let out = Command::new(exe).arg(arg).stdin(Stdio::null()).output().map_err(|e| Error::Engine(format!("{}: {e}", exe.display())))?;
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    // `liggghts -h` writes log.liggghts into its working directory: run it in the temp dir.
+    let out = Command::new(exe)
+        .arg(arg)
+        .current_dir(std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| Error::Engine(format!("{}: {e}", exe.display())))?;
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     let key = match kind {
         EngineKind::Liggghts => "LIGGGHTS (Version",
         EngineKind::Yade => "Yade version",
@@ -54,7 +76,13 @@ pub fn version(kind: EngineKind, exe: &Path) -> Result<String> {
     text.lines()
         .find(|l| l.contains(key))
         .map(|l| l.trim().to_string())
-        .ok_or_else(|| Error::Engine(format!("{}: no version line in `{} {arg}`", exe.display(), exe.display())))
+        .ok_or_else(|| {
+            Error::Engine(format!(
+                "{}: no version line in `{} {arg}`",
+                exe.display(),
+                exe.display()
+            ))
+        })
 }
 
 /// Last `n` lines of a text.
@@ -64,7 +92,9 @@ pub fn tail(text: &str, n: usize) -> String {
 }
 
 fn read_lossy(p: &Path) -> String {
-    std::fs::read(p).map(|b| String::from_utf8_lossy(&b).into_owned()).unwrap_or_default()
+    std::fs::read(p)
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
+        .unwrap_or_default()
 }
 
 /// Runs a deck written in `dir` and parses its output, checking it is complete.
@@ -72,15 +102,28 @@ pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
     let stdout_path = dir.join("engine.stdout");
     let stderr_path = dir.join("engine.stderr");
     let _ = std::fs::remove_file(dir.join(&deck.output));
-    let so = std::fs::File::create(&stdout_path).map_err(|e| Error::Engine(format!("{}: {e}", stdout_path.display())))?;
-    let se = std::fs::File::create(&stderr_path).map_err(|e| Error::Engine(format!("{}: {e}", stderr_path.display())))?;
+    let so = std::fs::File::create(&stdout_path)
+        .map_err(|e| Error::Engine(format!("{}: {e}", stdout_path.display())))?;
+    let se = std::fs::File::create(&stderr_path)
+        .map_err(|e| Error::Engine(format!("{}: {e}", stderr_path.display())))?;
     let deck_path = dir.join(deck.main_file());
     let mut cmd = Command::new(exe);
-    cmd.args(&deck.args).current_dir(dir).stdin(Stdio::null()).stdout(so).stderr(se);
+    cmd.args(&deck.args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(so)
+        .stderr(se);
     if deck.engine == EngineKind::Yade {
         cmd.env("OMP_NUM_THREADS", "1");
     }
-    let mut child = cmd.spawn().map_err(|e| Error::Engine(format!("{}: cannot start {}: {e} (deck {})", deck.engine, exe.display(), deck_path.display())))?;
+    let mut child = cmd.spawn().map_err(|e| {
+        Error::Engine(format!(
+            "{}: cannot start {}: {e} (deck {})",
+            deck.engine,
+            exe.display(),
+            deck_path.display()
+        ))
+    })?;
     let start = Instant::now();
     let status = loop {
         match child.try_wait() {
@@ -88,7 +131,11 @@ pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
             Ok(None) if start.elapsed() > Duration::from_secs(deck.timeout_s) => {
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(fail(deck, dir, &format!("timed out after {} s", deck.timeout_s)));
+                return Err(fail(
+                    deck,
+                    dir,
+                    &format!("timed out after {} s", deck.timeout_s),
+                ));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(20)),
             Err(e) => return Err(fail(deck, dir, &format!("wait failed: {e}"))),
@@ -105,7 +152,8 @@ pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
         return Err(fail(deck, dir, &format!("exited with {status}")));
     }
     let out_path = dir.join(&deck.output);
-    let text = std::fs::read(&out_path).map_err(|e| fail(deck, dir, &format!("no output {}: {e}", out_path.display())))?;
+    let text = std::fs::read(&out_path)
+        .map_err(|e| fail(deck, dir, &format!("no output {}: {e}", out_path.display())))?;
     let text = String::from_utf8_lossy(&text);
     check_output(deck, dir, &text)
 }
@@ -115,7 +163,14 @@ pub fn check_output(deck: &Deck, dir: &Path, text: &str) -> Result<EngineOutput>
     let parsed = parse_output(deck.engine, text).map_err(|e| fail(deck, dir, &e.to_string()))?;
     let n = parsed.curve.points.len();
     if n < deck.expected_points {
-        return Err(fail(deck, dir, &format!("output stops early: {n} points, the deck's step count predicts {}", deck.expected_points)));
+        return Err(fail(
+            deck,
+            dir,
+            &format!(
+                "output stops early: {n} points, the deck's step count predicts {}",
+                deck.expected_points
+            ),
+        ));
     }
     Ok(parsed)
 }
@@ -126,7 +181,10 @@ fn fail(deck: &Deck, dir: &Path, what: &str) -> Error {
     for name in ["log.liggghts", "engine.stdout", "engine.stderr"] {
         let t = read_lossy(&dir.join(name));
         if !t.trim().is_empty() {
-            log.push_str(&format!("--- {name} (tail) ---\n{}\n", tail(&t, TAIL_LINES)));
+            log.push_str(&format!(
+                "--- {name} (tail) ---\n{}\n",
+                tail(&t, TAIL_LINES)
+            ));
         }
     }
     Error::Engine(format!(
@@ -170,7 +228,8 @@ mod tests {
         run_deck(&exe, &d, t.path())
     }
 
-    const TWO_LINES: &str = "printf '# t\\n50 5e-05 1e-6 0.1\\n100 1e-4 2e-6 0.2\\n' > force_overlap.txt";
+    const TWO_LINES: &str =
+        "printf '# t\\n50 5e-05 1e-6 0.1\\n100 1e-4 2e-6 0.2\\n' > force_overlap.txt";
 
     #[test]
     fn a_complete_output_parses() {
@@ -181,16 +240,26 @@ mod tests {
 
     #[test]
     fn a_missing_engine_says_not_found() {
-        let e = locate(EngineKind::Liggghts, None, Some("/nonexistent-dir".into())).unwrap_err().to_string();
+        let e = locate(EngineKind::Liggghts, None, Some("/nonexistent-dir".into()))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("not run: liggghts not found"), "{e}");
-        let e = locate(EngineKind::Yade, Some("/nonexistent/yade".into()), None).unwrap_err().to_string();
-        assert!(e.contains("not run: yade not found") && e.contains("XCHECK_YADE"), "{e}");
+        let e = locate(EngineKind::Yade, Some("/nonexistent/yade".into()), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("not run: yade not found") && e.contains("XCHECK_YADE"),
+            "{e}"
+        );
     }
 
     #[test]
     fn a_nonzero_exit_names_the_deck_and_the_log_tail() {
         let e = run_fake("echo 'ERROR: Could not locate a fix/property storing value(s) for surfaceEnergy'; exit 3", 2, 10).unwrap_err().to_string();
-        assert!(e.contains("exited with") && e.contains("in.xcheck") && e.contains("surfaceEnergy"), "{e}");
+        assert!(
+            e.contains("exited with") && e.contains("in.xcheck") && e.contains("surfaceEnergy"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -201,14 +270,19 @@ mod tests {
 
     #[test]
     fn nan_in_the_output_is_an_error() {
-        let e = run_fake("printf '50 5e-05 1e-6 nan\\n' > force_overlap.txt", 1, 10).unwrap_err().to_string();
+        let e = run_fake("printf '50 5e-05 1e-6 nan\\n' > force_overlap.txt", 1, 10)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("non-finite"), "{e}");
     }
 
     #[test]
     fn an_output_that_stops_early_is_an_error() {
         let e = run_fake(TWO_LINES, 10, 10).unwrap_err().to_string();
-        assert!(e.contains("stops early: 2 points") && e.contains("predicts 10"), "{e}");
+        assert!(
+            e.contains("stops early: 2 points") && e.contains("predicts 10"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::case::Case;
 use crate::curve::{Curve, CurvePoint};
-use crate::engine::{mapping, run_case, EngineKind, EngineOutput};
+use crate::engine::{EngineKind, EngineOutput, mapping, run_case};
 use crate::error::{Error, Result};
 
 /// Manifest file name.
@@ -59,7 +59,8 @@ pub fn folder(root: &Path, kind: EngineKind) -> PathBuf {
 /// Reads a manifest.
 pub fn read_manifest(dir: &Path) -> Result<Manifest> {
     let p = dir.join(MANIFEST);
-    let t = std::fs::read_to_string(&p).map_err(|e| Error::Invalid(format!("{}: cannot read: {e}", p.display())))?;
+    let t = std::fs::read_to_string(&p)
+        .map_err(|e| Error::Invalid(format!("{}: cannot read: {e}", p.display())))?;
     serde_json::from_str(&t).map_err(|e| Error::Invalid(format!("{}: {e}", p.display())))
 }
 
@@ -79,7 +80,13 @@ pub fn parse_columns(text: &str, producer: &str) -> Result<EngineOutput> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let bad = |m: String| Error::Engine(format!("{producer} output line {}: {m}: `{}`", i + 1, line.chars().take(80).collect::<String>()));
+        let bad = |m: String| {
+            Error::Engine(format!(
+                "{producer} output line {}: {m}: `{}`",
+                i + 1,
+                line.chars().take(80).collect::<String>()
+            ))
+        };
         let f: Vec<&str> = line.split_whitespace().collect();
         if f.len() != 4 && f.len() != 5 {
             return Err(bad(format!("expected 4 or 5 columns, found {}", f.len())));
@@ -90,27 +97,50 @@ pub fn parse_columns(text: &str, producer: &str) -> Result<EngineOutput> {
         };
         let mut v = [0.0f64; 4];
         for k in 1..f.len() {
-            let x: f64 = f[k].parse().map_err(|_| bad(format!("column {} is not a number", k + 1)))?;
+            let x: f64 = f[k]
+                .parse()
+                .map_err(|_| bad(format!("column {} is not a number", k + 1)))?;
             if !x.is_finite() {
-                return Err(bad(format!("non-finite value in column {} (NaN or inf)", k + 1)));
+                return Err(bad(format!(
+                    "non-finite value in column {} (NaN or inf)",
+                    k + 1
+                )));
             }
             v[k - 1] = x;
         }
         if f.len() == 5 {
             vrel = Some(v[3]);
         }
-        points.push(CurvePoint { step, time_s: v[0], overlap_m: v[1], force_n: v[2], branch: None });
+        points.push(CurvePoint {
+            step,
+            time_s: v[0],
+            overlap_m: v[1],
+            force_n: v[2],
+            branch: None,
+        });
     }
     if points.is_empty() {
-        return Err(Error::Engine(format!("{producer} output has no data lines")));
+        return Err(Error::Engine(format!(
+            "{producer} output has no data lines"
+        )));
     }
-    Ok(EngineOutput { curve: Curve { producer: producer.to_string(), points }, final_relative_velocity_m_s: vrel })
+    Ok(EngineOutput {
+        curve: Curve {
+            producer: producer.to_string(),
+            points,
+        },
+        final_relative_velocity_m_s: vrel,
+    })
 }
 
 /// The case files of a folder (`*.toml`, sorted).
 pub fn case_files(cases_dir: &Path) -> Result<Vec<PathBuf>> {
-    let rd = std::fs::read_dir(cases_dir).map_err(|e| Error::Invalid(format!("{}: {e}", cases_dir.display())))?;
-    let mut v: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    let rd = std::fs::read_dir(cases_dir)
+        .map_err(|e| Error::Invalid(format!("{}: {e}", cases_dir.display())))?;
+    let mut v: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
     v.sort();
     Ok(v)
 }
@@ -129,7 +159,10 @@ fn utc_now() -> String {
 /// every case succeeded (the lead exposes it as `xcheck reference regenerate`).
 pub fn regenerate(cases_dir: &Path, out_dir: &Path) -> Result<()> {
     let files = case_files(cases_dir)?;
-    let cases = files.iter().map(|f| crate::case::load(f).map_err(Error::from)).collect::<Result<Vec<Case>>>()?;
+    let cases = files
+        .iter()
+        .map(|f| crate::case::load(f).map_err(Error::from))
+        .collect::<Result<Vec<Case>>>()?;
     crate::io::ensure_dir(out_dir)?;
     let staging = out_dir.join(format!(".staging-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&staging);
@@ -144,12 +177,18 @@ pub fn regenerate(cases_dir: &Path, out_dir: &Path) -> Result<()> {
             for (case, file) in cases.iter().zip(&files) {
                 let Ok(m) = mapping(kind, case) else { continue };
                 let run = run_case(kind, case, &work)?;
-                crate::io::write_atomic(&dest.join(format!("{}.csv", case.name)), run.output.curve.to_csv().as_bytes())?;
+                crate::io::write_atomic(
+                    &dest.join(format!("{}.csv", case.name)),
+                    run.output.curve.to_csv().as_bytes(),
+                )?;
                 entries.insert(
                     case.name.clone(),
                     ManifestEntry {
                         case: case.name.clone(),
-                        case_file: format!("fixtures/cases/{}", file.file_name().unwrap_or_default().to_string_lossy()),
+                        case_file: format!(
+                            "fixtures/cases/{}",
+                            file.file_name().unwrap_or_default().to_string_lossy()
+                        ),
                         case_sha256: case.sha256.clone(),
                         deck_sha256: run.deck.sha256(),
                         model: m.model.keyword().to_string(),
@@ -166,7 +205,9 @@ pub fn regenerate(cases_dir: &Path, out_dir: &Path) -> Result<()> {
                 date: utc_now(),
                 cases: entries,
             };
-            let json = serde_json::to_string_pretty(&manifest).map_err(|e| Error::Invalid(e.to_string()))? + "\n";
+            let json = serde_json::to_string_pretty(&manifest)
+                .map_err(|e| Error::Invalid(e.to_string()))?
+                + "\n";
             crate::io::write_atomic(&dest.join(MANIFEST), json.as_bytes())?;
             done.push((kind, dest));
         }
@@ -177,7 +218,10 @@ pub fn regenerate(cases_dir: &Path, out_dir: &Path) -> Result<()> {
             for (kind, src) in done {
                 let dst = folder(out_dir, kind);
                 let _ = std::fs::remove_dir_all(&dst);
-                std::fs::rename(&src, &dst).map_err(|e| Error::Output { path: dst.clone(), message: e.to_string() })?;
+                std::fs::rename(&src, &dst).map_err(|e| Error::Output {
+                    path: dst.clone(),
+                    message: e.to_string(),
+                })?;
             }
             let _ = std::fs::remove_dir_all(&staging);
             Ok(())

@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use dem_xcheck::case::{self, Case};
-use dem_xcheck::compare::{monotone_segments, Check};
+use dem_xcheck::compare::{Check, monotone_segments};
 use dem_xcheck::curve::Curve;
-use dem_xcheck::engine::{mapping, reference, EngineKind};
+use dem_xcheck::engine::{EngineKind, mapping, reference};
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -25,16 +25,24 @@ pub fn load(name: &str) -> Case {
 }
 
 pub fn all_cases() -> Vec<Case> {
-    reference::case_files(&cases_dir()).unwrap().iter().map(|f| case::load(f).unwrap_or_else(|e| panic!("{e}"))).collect()
+    reference::case_files(&cases_dir())
+        .unwrap()
+        .iter()
+        .map(|f| case::load(f).unwrap_or_else(|e| panic!("{e}")))
+        .collect()
 }
 
 /// Cases with a counterpart on `kind`.
 pub fn mapped(kind: EngineKind) -> Vec<Case> {
-    all_cases().into_iter().filter(|c| mapping(kind, c).is_ok()).collect()
+    all_cases()
+        .into_iter()
+        .filter(|c| mapping(kind, c).is_ok())
+        .collect()
 }
 
 pub fn recorded(kind: EngineKind, name: &str) -> Curve {
-    reference::load_curve(&reference::folder(&reference_root(), kind), kind, name).unwrap_or_else(|e| panic!("{e}"))
+    reference::load_curve(&reference::folder(&reference_root(), kind), kind, name)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 pub fn recorded_restitution(kind: EngineKind, name: &str) -> Option<f64> {
@@ -43,7 +51,11 @@ pub fn recorded_restitution(kind: EngineKind, name: &str) -> Option<f64> {
 }
 
 pub fn failures(rows: &[Check]) -> String {
-    rows.iter().filter(|r| !r.pass).map(|r| r.line()).collect::<Vec<_>>().join("\n")
+    rows.iter()
+        .filter(|r| !r.pass)
+        .map(|r| r.line())
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 pub fn rust_curve(c: &Case) -> Curve {
@@ -67,20 +79,30 @@ pub fn force_at(c: &Curve, seg: usize, x: f64) -> f64 {
 }
 
 pub fn min_force(c: &Curve) -> f64 {
-    c.points.iter().map(|p| p.force_n).fold(f64::INFINITY, f64::min)
+    c.points
+        .iter()
+        .map(|p| p.force_n)
+        .fold(f64::INFINITY, f64::min)
 }
 
 pub fn max_abs_diff(a: &Curve, b: &Curve) -> f64 {
     let rows = dem_xcheck::compare::compare_curves("x", a, b, f64::INFINITY, "diff");
-    rows.iter().find(|r| r.quantity == "max_err[all]").map(|r| r.got).unwrap()
+    rows.iter()
+        .find(|r| r.quantity == "max_err[all]")
+        .map(|r| r.got)
+        .unwrap()
 }
 
 pub fn with_variant(c: &Case, thakur: bool) -> Case {
-    use dem_xcheck::contact::normal::{ContactRadius, EepaVariant};
     use dem_xcheck::contact::NormalLaw;
+    use dem_xcheck::contact::normal::{ContactRadius, EepaVariant};
     let mut c = c.clone();
     if let NormalLaw::Eepa(mut e) = c.law.normal {
-        e.variant = if thakur { EepaVariant::Thakur } else { EepaVariant::Liggghts };
+        e.variant = if thakur {
+            EepaVariant::Thakur
+        } else {
+            EepaVariant::Liggghts
+        };
         if !thakur {
             e.contact_radius = ContactRadius::Geometric;
         }

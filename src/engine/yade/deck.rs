@@ -16,7 +16,7 @@ use std::fmt::Write;
 
 use crate::case::{Case, Driver};
 use crate::contact::Body;
-use crate::engine::{num, segments, Deck, EngineKind, EngineModel, Mapping, HARNESS_VERSION};
+use crate::engine::{Deck, EngineKind, EngineModel, HARNESS_VERSION, Mapping, num, segments};
 
 /// Name of the script's output file.
 pub const OUTPUT: &str = "force_overlap.txt";
@@ -106,25 +106,58 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
     let rj = case.body_j.radius_m().unwrap_or(0.0);
     let (mi, mj) = (case.body_i.material(), case.body_j.material());
     let mut s = String::new();
-    let _ = writeln!(s, "# dem-xcheck {HARNESS_VERSION}: YADE 2023.02a script for case `{}`", case.name);
+    let _ = writeln!(
+        s,
+        "# dem-xcheck {HARNESS_VERSION}: YADE 2023.02a script for case `{}`",
+        case.name
+    );
     let _ = writeln!(s, "# case sha256 {}", case.sha256);
     let _ = writeln!(s, "# law {} {}", m.model.keyword(), m.switches.join(" "));
-    let _ = writeln!(s, "# Output {OUTPUT}: '#' comment lines, then whitespace-separated columns");
-    let _ = writeln!(s, "#   step time_s overlap_m force_n [relative_velocity_m_s]   (force_n > 0 repulsive, SI)");
+    let _ = writeln!(
+        s,
+        "# Output {OUTPUT}: '#' comment lines, then whitespace-separated columns"
+    );
+    let _ = writeln!(
+        s,
+        "#   step time_s overlap_m force_n [relative_velocity_m_s]   (force_n > 0 repulsive, SI)"
+    );
     let _ = writeln!(s, "# Run: yade -n -j1 -x xcheck.py");
-    let law = if m.model == EngineModel::YadeMindlin { "mindlin" } else { "luding" };
+    let law = if m.model == EngineModel::YadeMindlin {
+        "mindlin"
+    } else {
+        "luding"
+    };
     let _ = writeln!(s, "LAW = '{law}'");
-    let _ = writeln!(s, "OVERRIDE = {}", if m.model == EngineModel::YadeLudingOverride { "True" } else { "False" });
+    let _ = writeln!(
+        s,
+        "OVERRIDE = {}",
+        if m.model == EngineModel::YadeLudingOverride {
+            "True"
+        } else {
+            "False"
+        }
+    );
     let _ = writeln!(s, "WALL = {}", if wall { "True" } else { "False" });
     let _ = writeln!(s, "OUTPUT = '{OUTPUT}'");
     let _ = writeln!(s, "RI = {}\nRJ = {}", num(ri), num(rj));
-    let _ = writeln!(s, "RHO_I = {}\nRHO_J = {}", num(mi.density_kg_m3), num(mj.density_kg_m3));
-    let _ = writeln!(s, "NU_I = {}\nNU_J = {}", num(mi.poisson_ratio), num(mj.poisson_ratio));
+    let _ = writeln!(
+        s,
+        "RHO_I = {}\nRHO_J = {}",
+        num(mi.density_kg_m3),
+        num(mj.density_kg_m3)
+    );
+    let _ = writeln!(
+        s,
+        "NU_I = {}\nNU_J = {}",
+        num(mi.poisson_ratio),
+        num(mj.poisson_ratio)
+    );
     // Mindlin: kno = 4/3 E*√R* (Y §1c). Pick equal Young's moduli giving the case's k1:
     // E* = E/[(1 − νi²) + (1 − νj²)]  ⇒  E = (3 k1 / (4√R*))·[(1 − νi²) + (1 − νj²)].
     let r_star = case.pair().r_star;
     let k1 = m.param("kno").unwrap_or(0.0);
-    let young = 3.0 * k1 / (4.0 * r_star.sqrt()) * ((1.0 - mi.poisson_ratio.powi(2)) + (1.0 - mj.poisson_ratio.powi(2)));
+    let young = 3.0 * k1 / (4.0 * r_star.sqrt())
+        * ((1.0 - mi.poisson_ratio.powi(2)) + (1.0 - mj.poisson_ratio.powi(2)));
     let _ = writeln!(s, "YOUNG_I = {}\nYOUNG_J = {}", num(young), num(young));
     let _ = writeln!(s, "BETAN = {}", num(m.param("betan").unwrap_or(0.0)));
     for name in ["k1", "kp", "kc", "PhiF", "G0"] {
@@ -135,7 +168,11 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         "# dem-xcheck {HARNESS_VERSION} case {} sha256 {} | step time_s overlap_m force_n{}",
         case.name,
         case.sha256,
-        if matches!(case.driver, Driver::Impact(_)) { " relative_velocity_m_s" } else { "" }
+        if matches!(case.driver, Driver::Impact(_)) {
+            " relative_velocity_m_s"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(s, "TITLE = {title:?}");
     let expected_points;
@@ -143,20 +180,48 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         Driver::Path(p) => {
             let segs = segments(p);
             let total: u64 = segs.iter().map(|g| g.steps).sum();
-            let _ = writeln!(s, "DRIVER = 'path'\nDT = {}\nNOUT = {}\nNSTEPS = {total}\nV0 = 0.0", num(p.time_step_s), p.output_every);
+            let _ = writeln!(
+                s,
+                "DRIVER = 'path'\nDT = {}\nNOUT = {}\nNSTEPS = {total}\nV0 = 0.0",
+                num(p.time_step_s),
+                p.output_every
+            );
             // Body 1 position: pp on +x (moves −x to load), wall case on −x (moves +x).
-            let x1 = if wall { -(ri - p.waypoints_m[0]) } else { ri + rj - p.waypoints_m[0] };
+            let x1 = if wall {
+                -(ri - p.waypoints_m[0])
+            } else {
+                ri + rj - p.waypoints_m[0]
+            };
             let _ = writeln!(s, "X1 = {}", num(x1));
             let dir = if wall { 1.0 } else { -1.0 };
-            let rows: Vec<String> =
-                segs.iter().map(|g| format!("({}, {}, {})", g.first_step, g.first_step + g.steps, num(dir * g.sign * p.speed_m_s))).collect();
+            let rows: Vec<String> = segs
+                .iter()
+                .map(|g| {
+                    format!(
+                        "({}, {}, {})",
+                        g.first_step,
+                        g.first_step + g.steps,
+                        num(dir * g.sign * p.speed_m_s)
+                    )
+                })
+                .collect();
             let _ = writeln!(s, "SCHED = [{}]", rows.join(", "));
             expected_points = (total / p.output_every + 1) as usize;
         }
         Driver::Impact(i) => {
             let n = crate::engine::impact_steps(case);
-            let _ = writeln!(s, "DRIVER = 'impact'\nDT = {}\nNOUT = {}\nNSTEPS = {n}\nV0 = {}", num(i.time_step_s), i.output_every, num(i.normal_speed_m_s));
-            let x1 = if wall { -(ri + i.initial_gap_m) } else { ri + rj + i.initial_gap_m };
+            let _ = writeln!(
+                s,
+                "DRIVER = 'impact'\nDT = {}\nNOUT = {}\nNSTEPS = {n}\nV0 = {}",
+                num(i.time_step_s),
+                i.output_every,
+                num(i.normal_speed_m_s)
+            );
+            let x1 = if wall {
+                -(ri + i.initial_gap_m)
+            } else {
+                ri + rj + i.initial_gap_m
+            };
             let _ = writeln!(s, "X1 = {}\nSCHED = []", num(x1));
             expected_points = (n / i.output_every + 1) as usize;
         }
@@ -168,7 +233,10 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         case_sha256: case.sha256.clone(),
         files: vec![("xcheck.py".to_string(), s)],
         output: OUTPUT.to_string(),
-        args: ["-n", "-j1", "-x", "xcheck.py"].iter().map(|s| s.to_string()).collect(),
+        args: ["-n", "-j1", "-x", "xcheck.py"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
         expected_points,
         timeout_s: 120,
     }
