@@ -2,9 +2,9 @@
 //!
 //! Two curves are split into monotone segments of the overlap (a prescribed path
 //! has one per waypoint leg; an impact has a loading and an unloading one). Within
-//! segment k, the second curve is linearly interpolated at the overlaps of the
-//! first (the common grid: both engines write the same steps as `pair::path`, so
-//! the grids coincide). Errors are normalised by max |F| of the first curve and
+//! segment k, the second curve is taken at the same step when it has one at the
+//! same overlap (the decks write the same steps as `pair::path`, so the grids
+//! coincide), else linearly interpolated at the overlaps of the first. Errors are normalised by max |F| of the first curve and
 //! reported per branch (the branch is taken from the Rust curve). Key points:
 //! peak force, δp (zero crossing on unloading), pull-off force and its overlap,
 //! and the separation overlap.
@@ -212,6 +212,10 @@ pub fn compare_curves(case: &str, a: &Curve, b: &Curve, rel_tol: f64, source: &s
     ));
     let mut per_branch: std::collections::BTreeMap<String, (f64, f64, usize)> = Default::default();
     let mut compared = 0usize;
+    // Steps identify samples in time: the turning point between two output steps can
+    // fall on either side of a near-tie in overlap, so look steps up in the whole curve.
+    let by_step: std::collections::HashMap<u64, &CurvePoint> =
+        b.points.iter().map(|q| (q.step, q)).collect();
     for (k, &(i0, i1)) in sa.iter().enumerate() {
         let Some(&(j0, j1)) = sb.get(k) else { break };
         let seg_b = &b.points[j0..=j1];
@@ -220,7 +224,14 @@ pub fn compare_curves(case: &str, a: &Curve, b: &Curve, rel_tol: f64, source: &s
             if p.overlap_m.abs() <= 1e-12 * omax {
                 continue;
             }
-            let Some(fb) = interpolate(seg_b, p.overlap_m) else {
+            // Same step at the same overlap: compare directly. Interpolating is
+            // ill-conditioned next to a turning point between two output steps, where
+            // two samples have almost the same overlap but different branches.
+            let same = by_step
+                .get(&p.step)
+                .filter(|q| (q.overlap_m - p.overlap_m).abs() <= 1e-9 * omax)
+                .map(|q| q.force_n);
+            let Some(fb) = same.or_else(|| interpolate(seg_b, p.overlap_m)) else {
                 continue;
             };
             let e = (fb - p.force_n).abs();
@@ -542,4 +553,88 @@ fn expected_differences(case: &Case, rust: &Curve, engine: &Curve, label: &str) 
         });
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::Branch;
+
+    fn pt(step: u64, overlap_m: f64, force_n: f64, branch: Option<Branch>) -> CurvePoint {
+        CurvePoint {
+            step,
+            time_s: step as f64 * 1e-7,
+            overlap_m,
+            force_n,
+            branch,
+        }
+    }
+
+    /// Fuzz regression (fixtures/fuzz-regressions/fuzz_*_2_20, _1_10): a turning point
+    /// between two output steps, where the engine's near-tie in overlap is flipped.
+    #[test]
+    fn a_turning_point_between_output_steps_compares_by_step() {
+        let d = 1.0e-5;
+        let a = Curve {
+            producer: "rust".into(),
+            points: vec![
+                pt(0, 0.0, 0.0, Some(Branch::Separated)),
+                pt(10, 0.5 * d, 0.3, Some(Branch::Loading)),
+                pt(20, d, 1.0, Some(Branch::Loading)),
+                pt(30, d - 2e-20, 0.6, Some(Branch::Unloading)),
+                pt(40, 0.5 * d, 0.1, Some(Branch::Unloading)),
+            ],
+        };
+        let mut b = a.clone();
+        b.producer = "engine".into();
+        b.points[3].overlap_m = d + 2e-20; // the near-tie flips: the turn moves one sample
+        for p in &mut b.points {
+            p.branch = None;
+        }
+        let rows = compare_curves("t", &a, &b, 1e-12, "test");
+        let bad: Vec<_> = rows.iter().filter(|r| !r.pass).map(|r| r.line()).collect();
+        assert!(bad.is_empty(), "{bad:#?}");
+    }
+
+    #[test]
+    fn a_real_difference_fails_and_names_its_branch() {
+        let a = Curve {
+            producer: "rust".into(),
+            points: (0..50)
+                .map(|i| pt(i, i as f64 * 1e-7, i as f64 * 1e-3, Some(Branch::Loading)))
+                .collect(),
+        };
+        let mut b = a.clone();
+        b.points[25].force_n *= 1.01;
+        let rows = compare_curves("t", &a, &b, 1e-6, "test");
+        let r = rows
+            .iter()
+            .find(|r| r.quantity == "max_err[loading]")
+            .unwrap();
+        assert!(
+            !r.pass && (r.rel_err - 0.01 * 25e-3 / 49e-3).abs() < 1e-12,
+            "{}",
+            r.line()
+        );
+    }
+
+    #[test]
+    fn key_points_of_an_adhesive_cycle() {
+        let c = Curve {
+            producer: "x".into(),
+            points: vec![
+                pt(0, 0.0, 0.0, None),
+                pt(1, 2.0, 4.0, None),
+                pt(2, 1.0, 0.0 - 1.0, None),
+                pt(3, 0.5, -2.0, None),
+                pt(4, 0.0, 0.0, None),
+            ],
+        };
+        let k = key_points(&c);
+        assert_eq!(k.peak_force_n, 4.0);
+        assert_eq!(k.pull_off_force_n, Some(-2.0));
+        assert_eq!(k.pull_off_overlap_m, Some(0.5));
+        assert!((k.plastic_overlap_m.unwrap() - 1.2).abs() < 1e-12); // 2 − 4/(4+1)·1
+        assert_eq!(k.separation_overlap_m, Some(0.5));
+    }
 }

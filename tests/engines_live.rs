@@ -93,3 +93,53 @@ fn liggghts_live_reproduces_the_reference_and_the_rust_curves() {
 fn yade_live_reproduces_the_reference_and_the_rust_curves() {
     live(EngineKind::Yade);
 }
+
+/// Every shrunk disagreement ever found by the differential fuzzer agrees now.
+#[test]
+fn fuzz_regression_cases_agree() {
+    let dir = root().join("fixtures/fuzz-regressions");
+    let tmp = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_suffix(".case.input") else {
+            continue;
+        };
+        let kind = if stem.contains("_yade_") {
+            EngineKind::Yade
+        } else {
+            EngineKind::Liggghts
+        };
+        let case = dem_xcheck::case::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        let run = run_case(kind, &case, tmp.path()).unwrap_or_else(|e| panic!("{e}"));
+        let f = failures(&check_engine(
+            &case,
+            kind,
+            &run.output.curve,
+            run.restitution,
+        ));
+        assert!(f.is_empty(), "{stem}:\n{f}");
+        n += 1;
+    }
+    assert!(n >= 2);
+}
+
+/// A short differential fuzzing campaign per engine: no disagreement beyond the
+/// policy that no known quirk explains.
+#[test]
+fn differential_fuzzing_finds_no_unexplained_disagreement() {
+    for kind in EngineKind::ALL {
+        let tmp = tempfile::tempdir().unwrap();
+        let r = dem_xcheck::engine::fuzz::fuzz_engines(kind, 3, 20261212, tmp.path())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.cases_run, 3);
+        let unexplained: Vec<String> = r
+            .disagreements
+            .iter()
+            .filter(|d| d.known_quirk.is_none())
+            .map(|d| format!("{}:\n{}", d.case, failures(&d.failures)))
+            .collect();
+        assert!(unexplained.is_empty(), "{}", unexplained.join("\n"));
+    }
+}

@@ -9,6 +9,7 @@
 //! "L §x") and `/work/shared/notes/yade.md` (YADE, cited as "Y §x").
 
 pub mod cli;
+pub mod fuzz;
 pub mod liggghts;
 pub mod process;
 pub mod reference;
