@@ -143,3 +143,34 @@ fn differential_fuzzing_finds_no_unexplained_disagreement() {
         assert!(unexplained.is_empty(), "{}", unexplained.join("\n"));
     }
 }
+
+/// `engine::reference::regenerate` (the lead's `xcheck reference regenerate`):
+/// writes both engine folders with manifests, and leaves the output untouched when
+/// a case fails.
+#[test]
+fn regenerate_writes_both_folders_and_is_all_or_nothing() {
+    let cases = tempfile::tempdir().unwrap();
+    let out = tempfile::tempdir().unwrap();
+    for name in ["engine_luding_wall_native", "engine_hertz_pp"] {
+        std::fs::copy(
+            cases_dir().join(format!("{name}.toml")),
+            cases.path().join(format!("{name}.toml")),
+        )
+        .unwrap();
+    }
+    dem_xcheck::engine::reference::regenerate(cases.path(), out.path())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let l =
+        dem_xcheck::engine::reference::read_manifest(&out.path().join("liggghts-3.8.0")).unwrap();
+    let y =
+        dem_xcheck::engine::reference::read_manifest(&out.path().join("yade-2023.02a")).unwrap();
+    assert_eq!(l.cases.keys().collect::<Vec<_>>(), ["engine_hertz_pp"]);
+    assert_eq!(y.cases.len(), 2);
+    let before = std::fs::read(out.path().join("yade-2023.02a/manifest.json")).unwrap();
+    std::fs::write(cases.path().join("broken.toml"), "[case]\nname = 1\n").unwrap();
+    assert!(dem_xcheck::engine::reference::regenerate(cases.path(), out.path()).is_err());
+    assert_eq!(
+        std::fs::read(out.path().join("yade-2023.02a/manifest.json")).unwrap(),
+        before
+    );
+}

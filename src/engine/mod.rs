@@ -433,7 +433,7 @@ fn yade_luding(
     phi: Option<f64>,
     relation: Relation,
 ) -> std::result::Result<Mapping, NoCounterpart> {
-    if !(k2 > k1) {
+    if k2.is_nan() || k2 <= k1 {
         return none("YADE Luding needs kp > k1 (\"k1 have to be less as kp!\"), i.e. λp > 0");
     }
     let g0 = yade_g0(case)?;

@@ -152,8 +152,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
     };
     let ttl = title(case, impact);
     let _ = writeln!(s, "variable stp equal step\nvariable t equal step*dt");
-    let expected_points;
-    match (&case.driver, wall) {
+    let expected_points = match (&case.driver, wall) {
         (Driver::Path(p), false) => {
             let _ = writeln!(
                 s,
@@ -196,7 +195,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
                     g.steps
                 );
             }
-            expected_points = (segs.iter().map(|g| g.steps).sum::<u64>() / nout) as usize;
+            (segs.iter().map(|g| g.steps).sum::<u64>() / nout) as usize
         }
         (Driver::Path(p), true) => {
             files.push(("plane_x.stl".to_string(), plane_stl(2.0 * ri)));
@@ -250,7 +249,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
                 );
                 xw += v * (g.steps as f64 * p.time_step_s);
             }
-            expected_points = (segs.iter().map(|g| g.steps).sum::<u64>() / nout) as usize;
+            (segs.iter().map(|g| g.steps).sum::<u64>() / nout) as usize
         }
         (Driver::Impact(i), _) => {
             let n = crate::engine::impact_steps(case);
@@ -313,9 +312,9 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
                 "fix out all print {nout} \"${{stp}} ${{t}} ${{delta}} ${{fn}} ${{vrel}}\" file {OUTPUT} screen no title \"{ttl}\""
             );
             let _ = writeln!(s, "run {n}");
-            expected_points = (n / nout) as usize;
+            (n / nout) as usize
         }
-    }
+    };
     debug_assert!(matches!(
         m.model,
         EngineModel::Edinburgh

@@ -175,8 +175,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         }
     );
     let _ = writeln!(s, "TITLE = {title:?}");
-    let expected_points;
-    match &case.driver {
+    let expected_points = match &case.driver {
         Driver::Path(p) => {
             let segs = segments(p);
             let total: u64 = segs.iter().map(|g| g.steps).sum();
@@ -206,7 +205,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
                 })
                 .collect();
             let _ = writeln!(s, "SCHED = [{}]", rows.join(", "));
-            expected_points = (total / p.output_every + 1) as usize;
+            (total / p.output_every + 1) as usize
         }
         Driver::Impact(i) => {
             let n = crate::engine::impact_steps(case);
@@ -223,9 +222,9 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
                 ri + rj + i.initial_gap_m
             };
             let _ = writeln!(s, "X1 = {}\nSCHED = []", num(x1));
-            expected_points = (n / i.output_every + 1) as usize;
+            (n / i.output_every + 1) as usize
         }
-    }
+    };
     s.push_str(SCRIPT_BODY);
     Deck {
         engine: EngineKind::Yade,
