@@ -341,6 +341,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         .map(|s| s.to_string())
         .collect(),
         expected_points,
-        timeout_s: 60,
+        // Two-particle decks run ≈ 1e5 steps/s (L §2.2: 48 000 steps in 0.4–0.6 s), ×4 margin.
+        timeout_s: 60 + expected_points as u64 * nout / 25_000,
     }
 }

@@ -22,16 +22,18 @@ use crate::engine::{Deck, EngineKind, EngineModel, HARNESS_VERSION, Mapping, num
 pub const OUTPUT: &str = "force_overlap.txt";
 
 const SCRIPT_BODY: &str = r#"
-import math
-
+# ---- fixed part of the script (dem-xcheck); parameters above ----
 O.reset()
 O.dt = DT
 if LAW == 'mindlin':
+    # Hertz-Mindlin: kno = 4/3 E* sqrt(R*), c_n = 2 betan sqrt(m* kn) (yade note 1c)
     mi = O.materials.append(FrictMat(young=YOUNG_I, poisson=NU_I, frictionAngle=0.0, density=RHO_I))
     mj = O.materials.append(FrictMat(young=YOUNG_J, poisson=NU_J, frictionAngle=0.0, density=RHO_J))
     ip2 = Ip2_FrictMat_FrictMat_MindlinPhys(betan=BETAN, betas=BETAN) if BETAN > 0 else Ip2_FrictMat_FrictMat_MindlinPhys()
     law = Law2_ScGeom_MindlinPhys_Mindlin()
 else:
+    # Luding: identical k1/kp/kc/PhiF/G0 in both materials, so the Ip2 harmonic mean
+    # 2 p1 p2/(p1 + p2) returns the material values (yade note 1a)
     def lud(rho):
         return LudingMat(k1=K1, kp=KP, kc=KC, ks=0.0, PhiF=PHIF, G0=G0, frictionAngle=0.0, density=rho)
     mi = O.materials.append(lud(RHO_I))
@@ -65,11 +67,14 @@ def overlap():
 
 
 def control():
+    # 1) read this step's force (InteractionLoop already ran), 2) set the velocity
+    # NewtonIntegrator integrates for step i -> i+1 (yade note 2)
     i = O.iter
     fn = 0.0
     if O.interactions.has(0, 1) and O.interactions[0, 1].isReal:
         I = O.interactions[0, 1]
         if OVERRIDE and I.phys.DeltPNull < 1.0:
+            # per-contact override: k2 == kp, uncapped plastic overlap (yade note 1b)
             I.phys.DeltPMax = 1e-30
             I.phys.DeltPNull = 1e30
         fn = SIGN * O.forces.f(1)[0]
@@ -86,13 +91,14 @@ def control():
         O.bodies[1].state.vel = Vector3(v, 0, 0)
 
 
+# hertzian=True gives the wall R = 1e8 R, i.e. R* = R (yade note 4 G2)
 ig2 = [Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(hertzian=True) if LAW == 'mindlin' else Ig2_Wall_Sphere_ScGeom()]
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
     InteractionLoop(ig2, [ip2], [law]),
     PyRunner(command='control()', iterPeriod=1, initRun=True),
-    NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
+    NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),  # no Cundall damping (yade note 4 G4)
 ]
 O.run(NSTEPS + 1, True)
 out.close()
@@ -175,6 +181,10 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
         }
     );
     let _ = writeln!(s, "TITLE = {title:?}");
+    let nout = match &case.driver {
+        Driver::Path(p) => p.output_every,
+        Driver::Impact(i) => i.output_every,
+    };
     let expected_points = match &case.driver {
         Driver::Path(p) => {
             let segs = segments(p);
@@ -237,6 +247,7 @@ pub fn build(case: &Case, m: &Mapping) -> Deck {
             .map(|s| s.to_string())
             .collect(),
         expected_points,
-        timeout_s: 120,
+        // ≈ 35 k steps/s with the per-step PyRunner (yade note §2), ×4 margin, plus start-up.
+        timeout_s: 120 + expected_points as u64 * nout / 10_000,
     }
 }
