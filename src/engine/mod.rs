@@ -745,3 +745,127 @@ pub(crate) fn num(x: f64) -> String {
         format!("{x:e}")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(name: &str) -> Case {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/cases")
+            .join(format!("{name}.toml"));
+        crate::case::load(&p).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn eepa_maps_to_edinburgh_with_the_note_parameters() {
+        let m = mapping(EngineKind::Liggghts, &load("eepa_pp_cycle")).unwrap();
+        assert_eq!(m.model, EngineModel::Edinburgh);
+        assert_eq!(m.param("UnloadingStiffness"), Some(2.0)); // 1/(1 − 0.5)
+        assert_eq!(m.param("coefficientRestitution"), Some(1.0)); // damping none
+        assert_eq!(m.param("surfaceEnergy"), Some(10.0));
+        assert_eq!(m.switches, ["fixKc off", "limitForce on"]);
+        assert_eq!(m.relation, Relation::Same { rel_tol: 1e-6 });
+        let d = deck(EngineKind::Liggghts, &load("eepa_pp_cycle")).unwrap();
+        assert!(
+            d.files[0].1.contains("soft_particles yes") && !d.files[0].1.contains("hard_particles")
+        );
+        assert!(d.files[0].1.contains(&load("eepa_pp_cycle").sha256));
+        assert_eq!(d.expected_points, 48_000 / 50);
+    }
+
+    #[test]
+    fn fixed_kadh_maps_to_fixkc_on_limitforce_off() {
+        let case = load("engine_fixkc_n1_liggghts");
+        let m = mapping(EngineKind::Liggghts, &case).unwrap();
+        assert_eq!(m.model, EngineModel::EdinburghStiffness);
+        assert_eq!(m.switches, ["fixKc on", "limitForce off"]);
+        assert_eq!(m.param("coefficientAdhesionStiffness"), Some(0.5)); // 5e3/1e4
+        assert_eq!(m.param("LoadingStiffness"), Some(1e4));
+        let y = mapping(EngineKind::Yade, &case).unwrap();
+        assert_eq!(y.model, EngineModel::YadeLudingOverride);
+        assert_eq!(
+            (y.param("k1"), y.param("kp"), y.param("kc")),
+            (Some(1e4), Some(2e4), Some(5e3))
+        );
+        let d = deck(EngineKind::Liggghts, &case).unwrap();
+        assert!(d.files[0].1.contains("hard_particles yes"), "E = 70 GPa");
+    }
+
+    #[test]
+    fn thakur_gets_the_deck_with_an_expected_difference() {
+        let m = mapping(
+            EngineKind::Liggghts,
+            &load("engine_pw_wall_adhesion_thakur"),
+        )
+        .unwrap();
+        assert_eq!(m.model, EngineModel::EdinburghStiffness);
+        assert!(matches!(
+            m.relation,
+            Relation::ExpectedDifference {
+                difference: Difference::Variant,
+                ..
+            }
+        ));
+        let d = deck(
+            EngineKind::Liggghts,
+            &load("engine_pw_wall_adhesion_thakur"),
+        )
+        .unwrap();
+        assert_eq!(d.files[1].0, "plane_x.stl");
+        assert!(d.files[0].1.contains("move/mesh"));
+    }
+
+    #[test]
+    fn no_counterpart_reasons() {
+        let reason = |k, c: &str| mapping(k, &load(c)).unwrap_err().reason;
+        assert!(
+            reason(EngineKind::Yade, "eepa_pp_cycle").contains("YADE has no EEPA with n = 1.5")
+        );
+        assert!(
+            reason(EngineKind::Liggghts, "engine_luding_pp_override")
+                .contains("always interpolates k2")
+        );
+        assert!(reason(EngineKind::Yade, "engine_collision_edinburgh_e05").contains("LinearK1"));
+        assert!(
+            reason(EngineKind::Yade, "engine_collision_hertz_e05_noclip").contains("always clamps")
+        );
+    }
+
+    #[test]
+    fn native_luding_and_mindlin_on_yade() {
+        assert_eq!(
+            mapping(EngineKind::Yade, &load("engine_luding_pp_native"))
+                .unwrap()
+                .model,
+            EngineModel::YadeLudingNative
+        );
+        let m = mapping(EngineKind::Yade, &load("engine_eepa_elastic_pw")).unwrap();
+        assert_eq!(m.model, EngineModel::YadeMindlin);
+        let c = load("engine_collision_hertz_e05");
+        let b = mapping(EngineKind::Yade, &c)
+            .unwrap()
+            .param("betan")
+            .unwrap();
+        // √(5/6)|β|, β = ln 0.5/√(ln²0.5 + π²) = −0.21545 (Y §1c)
+        assert!(
+            (b - (5.0f64 / 6.0).sqrt() * 0.215_455).abs() < 1e-6,
+            "{b}"
+        );
+    }
+
+    #[test]
+    fn segments_follow_pair_path() {
+        let case = load("eepa_pp_cycle");
+        let Driver::Path(p) = &case.driver else {
+            panic!()
+        };
+        let s = segments(p);
+        assert_eq!(
+            s.iter().map(|g| g.steps).collect::<Vec<_>>(),
+            [12_000, 7_000, 12_000, 17_000]
+        );
+        let run = crate::pair::run(&case);
+        assert_eq!(run.samples.last().unwrap().step, 48_000);
+    }
+}
