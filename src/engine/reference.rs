@@ -185,10 +185,7 @@ pub fn regenerate(cases_dir: &Path, out_dir: &Path) -> Result<()> {
                     case.name.clone(),
                     ManifestEntry {
                         case: case.name.clone(),
-                        case_file: format!(
-                            "fixtures/cases/{}",
-                            file.file_name().unwrap_or_default().to_string_lossy()
-                        ),
+                        case_file: file.display().to_string(),
                         case_sha256: case.sha256.clone(),
                         deck_sha256: run.deck.sha256(),
                         model: m.model.keyword().to_string(),
