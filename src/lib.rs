@@ -12,9 +12,11 @@
 pub mod calibrate;
 pub mod case;
 pub mod cli;
+pub mod compare;
 pub mod contact;
 pub mod curve;
 pub mod doe;
+pub mod engine;
 pub mod error;
 pub mod gap;
 pub mod io;

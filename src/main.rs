@@ -3,6 +3,12 @@
 use clap::Parser;
 
 fn main() {
+    // Die quietly on a closed pipe (`xcheck cases | head`) instead of panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default SIGPIPE disposition at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = dem_xcheck::cli::Cli::parse();
     let code = match dem_xcheck::cli::run(cli) {
         Ok(code) => code,

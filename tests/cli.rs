@@ -123,7 +123,13 @@ fn cases_lists_the_catalogue() {
                 .is_some_and(|x| x == "toml")
         })
         .count();
-    assert_eq!(String::from_utf8_lossy(&r.stdout).lines().count(), n);
+    let out = String::from_utf8_lossy(&r.stdout);
+    // One line per case plus one per engine (its model keyword or "no counterpart: reason").
+    assert_eq!(out.lines().count(), 3 * n);
+    assert!(
+        out.contains("liggghts-3.8.0  edinburgh") && out.contains("no counterpart: "),
+        "{out}"
+    );
 }
 
 #[test]

@@ -41,3 +41,23 @@ fn check_table() {
         verify::catalogue(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/cases")).unwrap();
     insta::assert_snapshot!("check_table", checks_text(&verify::run_suite(&cases)));
 }
+
+#[test]
+fn engine_comparison_table() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cases = verify::catalogue(&root.join("fixtures/cases")).unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let e = verify::engines::compare_engines(
+        &cases,
+        verify::engines::EngineMode::Recorded,
+        &root.join("reference"),
+        work.path(),
+    )
+    .unwrap();
+    assert!(
+        e.checks.iter().all(|c| c.pass),
+        "{}",
+        checks_text(&e.checks)
+    );
+    insta::assert_snapshot!("engine_table", checks_text(&e.checks));
+}

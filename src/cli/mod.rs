@@ -28,6 +28,17 @@ pub enum Command {
     Verify(verify::VerifyArgs),
     /// List the case catalogue, one line each.
     Cases(verify::CasesArgs),
+    /// Write the LIGGGHTS or YADE deck of a two-particle case.
+    Deck(crate::engine::cli::DeckArgs),
+    /// Write the deck, run the engine, parse its output into DIR/<case>.<engine>.csv.
+    Run(crate::engine::cli::RunArgs),
+    /// Compare two curve CSV files (per-branch and key-point errors); exit 1 if a row fails.
+    Compare(crate::engine::cli::CompareArgs),
+    /// Recorded engine references.
+    #[command(subcommand)]
+    Reference(ReferenceCommand),
+    /// Differential testing of the Rust law against an engine on random valid cases.
+    FuzzEngines(crate::engine::cli::FuzzArgs),
     /// Calibration campaign: screening, response surface, desirability, verification.
     Calibrate(crate::calibrate::cli::CalibrateArgs),
     /// Sim-to-real gap diagnosis: where the gap lies, which effect explains it, how far it shrinks.
@@ -36,6 +47,13 @@ pub enum Command {
     /// Design of experiments: designs, fits with ANOVA, desirability optimisation.
     #[command(subcommand)]
     Doe(crate::doe::cli::DoeCommand),
+}
+
+/// `xcheck reference …`
+#[derive(Debug, Subcommand)]
+pub enum ReferenceCommand {
+    /// Regenerate reference/ from the engines (all-or-nothing).
+    Regenerate(crate::engine::cli::RegenerateArgs),
 }
 
 /// Default case catalogue: `fixtures/cases` of the working directory, else of the source tree.
@@ -54,6 +72,11 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Pair(a) => pair::run(&a),
         Command::Verify(a) => verify::run(&a),
         Command::Cases(a) => verify::cases(&a),
+        Command::Deck(a) => crate::engine::cli::deck(&a),
+        Command::Run(a) => crate::engine::cli::run(&a),
+        Command::Compare(a) => crate::engine::cli::compare(&a),
+        Command::Reference(ReferenceCommand::Regenerate(a)) => crate::engine::cli::regenerate(&a),
+        Command::FuzzEngines(a) => crate::engine::cli::fuzz(&a),
         Command::Calibrate(a) => crate::calibrate::cli::run(&a),
         Command::Gap(c) => crate::gap::cli::run(&c),
         Command::Doe(c) => Ok(crate::doe::cli::run(&c)?),

@@ -6,8 +6,10 @@ use clap::Args;
 
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+use crate::report::plot::stack_svg;
 use crate::report::table::checks_text;
 use crate::verify;
+use crate::verify::engines::{EngineMode, compare_engines, difference_chart, overlay_chart};
 
 /// Arguments of `xcheck verify`.
 #[derive(Debug, Args)]
@@ -21,6 +23,12 @@ pub struct VerifyArgs {
     /// Print the checks as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Add the cross-engine rows: curves recorded in reference/, or run live now.
+    #[arg(long, value_enum, default_value = "none")]
+    pub engines: EngineMode,
+    /// Reference root for `--engines recorded`.
+    #[arg(long, default_value = "reference")]
+    pub reference: PathBuf,
 }
 
 /// Arguments of `xcheck cases`.
@@ -36,33 +44,77 @@ pub fn run(a: &VerifyArgs) -> Result<i32> {
     let dir = a.cases.clone().unwrap_or_else(super::default_cases_dir);
     let cases = verify::catalogue(&dir)?;
     let runs = verify::Runs::new(&cases);
-    let checks: Vec<_> = cases
+    let mut checks: Vec<_> = cases
         .iter()
         .flat_map(|c| verify::check_case(c, &runs))
         .collect();
+    let work = tempdir_for_engines(a)?;
+    let engines = compare_engines(&cases, a.engines, &a.reference, &work)?;
+    checks.extend(engines.checks.iter().cloned());
     let json = serde_json::to_string_pretty(&checks).map_err(|e| Error::Invalid(e.to_string()))?;
     if let Some(out) = &a.out {
-        for c in &cases {
-            super::pair::write_case_outputs(c, runs.get(&c.name).expect("run exists"), out)?;
-        }
+        write_report(out, &cases, &runs, &checks, &engines)?;
         write_atomic(&out.join("checks.json"), json.as_bytes())?;
-        let mut md = String::from("# dem-xcheck verification report\n\n```\n");
-        md.push_str(&checks_text(&checks));
-        md.push_str("```\n\n");
-        for c in &cases {
-            md.push_str(&format!(
-                "## {}\n\n{}\n\n![{0}]({0}.svg)\n\n",
-                c.name, c.description
-            ));
-        }
-        write_atomic(&out.join("report.md"), md.as_bytes())?;
     }
     if a.json {
         println!("{json}");
     } else {
         print!("{}", checks_text(&checks));
+        for (case, engine, why) in &engines.no_counterpart {
+            println!("no counterpart: {case} in {engine}: {why}");
+        }
     }
     Ok(if checks.iter().all(|c| c.pass) { 0 } else { 1 })
+}
+
+/// Working directory of live engine runs: `<out>/engines`, else a fresh temporary one.
+fn tempdir_for_engines(a: &VerifyArgs) -> Result<PathBuf> {
+    let dir = match &a.out {
+        Some(o) => o.join("engines"),
+        None => std::env::temp_dir().join(format!("xcheck-engines-{}", std::process::id())),
+    };
+    if a.engines == EngineMode::Live {
+        crate::io::ensure_dir(&dir)?;
+    }
+    Ok(dir)
+}
+
+fn write_report(
+    out: &std::path::Path,
+    cases: &[crate::case::Case],
+    runs: &verify::Runs,
+    checks: &[verify::Check],
+    engines: &verify::engines::EngineComparison,
+) -> Result<()> {
+    let mut md = String::from("# dem-xcheck verification report\n\n```\n");
+    md.push_str(&checks_text(checks));
+    md.push_str("```\n\n");
+    if !engines.no_counterpart.is_empty() {
+        md.push_str("## Cases without an engine counterpart\n\n");
+        for (case, engine, why) in &engines.no_counterpart {
+            md.push_str(&format!("- `{case}` in {engine}: {why}\n"));
+        }
+        md.push('\n');
+    }
+    for c in cases {
+        let rust = super::pair::write_case_outputs(c, runs.get(&c.name).expect("run exists"), out)?;
+        md.push_str(&format!(
+            "## {}\n\n{}\n\n![{0}]({0}.svg)\n\n",
+            c.name, c.description
+        ));
+        if let Some(curves) = engines.curves.get(&c.name) {
+            let svg = stack_svg(&[
+                overlay_chart(&c.name, &rust, curves),
+                difference_chart(&c.name, &rust, curves),
+            ]);
+            write_atomic(&out.join(format!("{}.engines.svg", c.name)), svg.as_bytes())?;
+            md.push_str(&format!(
+                "![{0} against the engines]({0}.engines.svg)\n\n",
+                c.name
+            ));
+        }
+    }
+    write_atomic(&out.join("report.md"), md.as_bytes())
 }
 
 /// Lists the catalogue.
@@ -89,6 +141,12 @@ pub fn cases(a: &CasesArgs) -> Result<i32> {
             c.expect.len(),
             c.description
         );
+        for kind in crate::engine::EngineKind::ALL {
+            match crate::engine::mapping(kind, &c) {
+                Ok(m) => println!("    {:<15} {}", kind.label(), m.model.keyword()),
+                Err(e) => println!("    {:<15} no counterpart: {}", kind.label(), e.reason),
+            }
+        }
     }
     Ok(0)
 }

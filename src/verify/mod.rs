@@ -4,6 +4,7 @@
 
 pub mod check;
 pub mod closed_form;
+pub mod engines;
 pub mod quantity;
 
 use std::collections::BTreeMap;
