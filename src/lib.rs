@@ -9,6 +9,7 @@
 //! the CLI and file boundaries (`units`).
 #![warn(missing_docs)]
 
+pub mod bulk;
 pub mod case;
 pub mod contact;
 pub mod curve;
@@ -16,6 +17,7 @@ pub mod doe;
 pub mod error;
 pub mod io;
 pub mod pair;
+pub mod protocol;
 pub mod report;
 pub mod units;
 pub mod verify;

@@ -5,7 +5,7 @@
 //! `time_step_s`, `surface_energy_j_m2`, …). See `docs/case-format.md`.
 
 mod locate;
-mod raw;
+pub(crate) mod raw;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -160,18 +160,41 @@ pub fn parse(text: &str, file: &Path, sha256: &str) -> Result<Case, CaseError> {
         line: e.span().map(|s| locate::line_of_offset(text, s.start)).unwrap_or(0),
         message: e.message().trim().to_string(),
     })?;
-    Validator { text, file }.case(raw, sha256)
+    Validator { text, file, law_prefix: "law" }.case(raw, sha256)
+}
+
+/// Validates a table with the `[law]` schema of a case file that sits at the dotted
+/// path `prefix` of `text` (e.g. `law.particle` in a bulk configuration); errors name
+/// `prefix.normal.lambda_p` and its line.
+pub(crate) fn validate_law(text: &str, file: &Path, prefix: &str, raw: &RawLaw) -> Result<ContactLaw, CaseError> {
+    let v = Validator { text, file, law_prefix: prefix };
+    Ok(ContactLaw {
+        normal: v.normal(&raw.normal)?,
+        damping: v.damping(raw.damping.as_ref())?,
+        tangential: v.tangential(raw.tangential.as_ref())?,
+        rolling: v.rolling(raw.rolling.as_ref())?,
+    })
 }
 
 struct Validator<'a> {
     text: &'a str,
     file: &'a Path,
+    /// Where the `[law]` table sits (`law` in a case file).
+    law_prefix: &'a str,
 }
 
 type V<T> = Result<T, CaseError>;
 
 impl Validator<'_> {
     fn err(&self, field: &str, message: impl Into<String>, allowed: impl Into<String>) -> CaseError {
+        let remapped;
+        let field = match field.strip_prefix("law.") {
+            Some(rest) if self.law_prefix != "law" => {
+                remapped = format!("{}.{rest}", self.law_prefix);
+                remapped.as_str()
+            }
+            _ => field,
+        };
         CaseError::Field {
             file: self.file.to_path_buf(),
             line: line_of(self.text, field),

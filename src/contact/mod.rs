@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 pub use damping::{Damping, DampingLaw};
 pub use mixing::{Body, Material, PairParams};
 pub use normal::{NormalConstants, NormalLaw, NormalResponse};
-pub use rolling::{Rolling, RollingModel};
+pub use rolling::{Rolling, RollingInput, RollingModel};
 pub use state::{Branch, ContactState, NormalHistory};
 pub use tangential::{FrictionLimit, Tangential, TangentialModel};
 
@@ -123,14 +123,19 @@ pub fn evaluate(law: &ContactLaw, k: &LawConstants, kin: &Kinematics, state: &mu
             }
         }
     }
-    let rolling_torque = law.rolling.torque(
-        &mut state.rolling_torque,
-        kin.relative_angular_velocity,
-        kin.normal,
-        normal,
-        r.tangent_stiffness,
-        k.pair.r_star,
-        dt,
-    );
+    let rolling_torque = if law.rolling.model == RollingModel::None {
+        DVec3::ZERO
+    } else {
+        let k_t = t.stiffness(k.pair.g_star, k.pair.r_star, kin.overlap, r.tangent_stiffness);
+        let input = RollingInput {
+            omega_rel: kin.relative_angular_velocity,
+            normal: kin.normal,
+            elastic_load: r.force,
+            total_load: normal,
+            k_t,
+            r_star: k.pair.r_star,
+        };
+        law.rolling.torque(&mut state.rolling_torque, &input, dt)
+    };
     ContactForce { normal, hysteretic: r.force, damping, tangential, rolling_torque, branch: Some(r.branch), sliding }
 }

@@ -1,0 +1,1 @@
+//! clap adapters for `xcheck bulk …` and `xcheck bench …` (wired by the lead).

@@ -1,0 +1,229 @@
+//! Neighbour search: a cell list with a Verlet skin (Allen & Tildesley, *Computer
+//! Simulation of Liquids*, 2nd ed., §5.3). Pairs are kept while the surface gap is
+//! below the skin; the list is rebuilt when 2·max particle displacement + max wall
+//! displacement since the last build exceeds the skin, so no contact is missed.
+//!
+//! Pairs come out sorted (i < j, lexicographic) and histories are carried over by a
+//! merge of the old and new sorted lists, so they survive rebuilds and any pair
+//! reordering. All of it is independent of the thread count.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::state::{System, WallKey};
+use crate::contact::ContactState;
+
+/// Per-particle adjacency of the contact lists (compressed rows), rebuilt with the
+/// neighbour list. Entries of one particle are in increasing contact index.
+#[derive(Debug, Clone, Default)]
+pub struct Adjacency {
+    /// Row starts, len = N + 1.
+    pub start: Vec<u32>,
+    /// Pair-contact index ≪ 1 | role (0: the particle is i, 1: it is j).
+    pub entries: Vec<u32>,
+    /// Row starts of the wall contacts of each particle (keys are sorted by particle).
+    pub wall_start: Vec<u32>,
+}
+
+/// True when the neighbour lists must be rebuilt.
+pub fn needs_rebuild(sys: &System) -> bool {
+    let n = sys.particles.len();
+    if sys.positions_at_build.len() != n || sys.wall_offsets_at_build.len() != sys.walls.len() {
+        return true;
+    }
+    let max_p = sys
+        .particles
+        .position
+        .par_iter()
+        .zip(sys.positions_at_build.par_iter())
+        .map(|(a, b)| (*a - *b).length_squared())
+        .reduce(|| 0.0, f64::max)
+        .sqrt();
+    let max_w = sys.walls.iter().zip(&sys.wall_offsets_at_build).map(|(w, o)| (w.offset - *o).length()).fold(0.0, f64::max);
+    2.0 * max_p + max_w > sys.setup.skin_m
+}
+
+/// Rebuilds pair and wall-contact lists, carrying histories over, and the adjacency.
+pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
+    let skin = sys.setup.skin_m;
+    let new_pairs = pairs(&sys.particles.position, &sys.particles.radius, skin);
+    let pc = &mut sys.pair_contacts;
+    pc.states = carry_over(&pc.pairs, &pc.states, &new_pairs);
+    pc.pairs = new_pairs;
+
+    let new_keys = wall_candidates(sys, skin);
+    let wc = &mut sys.wall_contacts;
+    wc.states = carry_over(&wc.keys, &wc.states, &new_keys);
+    wc.keys = new_keys;
+
+    sys.positions_at_build = sys.particles.position.clone();
+    sys.wall_offsets_at_build = sys.walls.iter().map(|w| w.offset).collect();
+    sys.builds += 1;
+    build_adjacency(sys, adj);
+}
+
+/// States for `new` keys: the old state where the key existed, else a fresh one.
+fn carry_over<K: Ord + Copy>(old: &[K], old_states: &[ContactState], new: &[K]) -> Vec<ContactState> {
+    let mut out = Vec::with_capacity(new.len());
+    let mut o = 0;
+    for k in new {
+        while o < old.len() && old[o] < *k {
+            o += 1;
+        }
+        out.push(if o < old.len() && old[o] == *k { old_states[o] } else { ContactState::default() });
+    }
+    out
+}
+
+/// Sorted pairs (i < j) with surface gap < skin, by a cell list.
+pub fn pairs(x: &[DVec3], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let n = x.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let r_max = r.iter().cloned().fold(0.0, f64::max);
+    let (lo, hi) = x.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(l, h), p| (l.min(*p), h.max(*p)));
+    let extent = hi - lo;
+    let mut cell = 2.0 * r_max + skin;
+    // Cap the grid at ~8 cells per particle (a particle far away must not blow it up).
+    let max_cells = (8 * n + 1000) as f64;
+    while ((extent.x / cell).floor() + 1.0) * ((extent.y / cell).floor() + 1.0) * ((extent.z / cell).floor() + 1.0) > max_cells {
+        cell *= 1.5;
+    }
+    let dims = [(extent.x / cell) as usize + 1, (extent.y / cell) as usize + 1, (extent.z / cell) as usize + 1];
+    let coord = |p: DVec3| {
+        let q = (p - lo) / cell;
+        [(q.x as usize).min(dims[0] - 1), (q.y as usize).min(dims[1] - 1), (q.z as usize).min(dims[2] - 1)]
+    };
+    let index = |c: [usize; 3]| (c[2] * dims[1] + c[1]) * dims[0] + c[0];
+    let ncell = dims[0] * dims[1] * dims[2];
+    // Counting sort of particles by cell (ids ascending inside a cell).
+    let cells: Vec<usize> = x.iter().map(|p| index(coord(*p))).collect();
+    let mut start = vec![0u32; ncell + 1];
+    for &c in &cells {
+        start[c + 1] += 1;
+    }
+    for c in 0..ncell {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut members = vec![0u32; n];
+    for (i, &c) in cells.iter().enumerate() {
+        members[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    let per_i: Vec<Vec<u32>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let c = coord(x[i]);
+            let mut js = Vec::new();
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let (cx, cy, cz) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
+                        if cx < 0 || cy < 0 || cz < 0 || cx >= dims[0] as i64 || cy >= dims[1] as i64 || cz >= dims[2] as i64 {
+                            continue;
+                        }
+                        let k = index([cx as usize, cy as usize, cz as usize]);
+                        for &j in &members[start[k] as usize..start[k + 1] as usize] {
+                            let ju = j as usize;
+                            if ju > i {
+                                let cut = r[i] + r[ju] + skin;
+                                if (x[ju] - x[i]).length_squared() < cut * cut {
+                                    js.push(j);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            js.sort_unstable();
+            js
+        })
+        .collect();
+    per_i.into_iter().enumerate().flat_map(|(i, js)| js.into_iter().map(move |j| (i as u32, j))).collect()
+}
+
+/// Sorted (particle, wall, primitive) keys of active walls within the skin.
+fn wall_candidates(sys: &System, skin: f64) -> Vec<WallKey> {
+    let p = &sys.particles;
+    let walls = &sys.walls;
+    let per: Vec<Vec<WallKey>> = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            let mut keys = Vec::new();
+            for (w, wall) in walls.iter().enumerate() {
+                if !wall.active {
+                    continue;
+                }
+                for prim in 0..wall.primitives() {
+                    if wall.near(prim, p.position[i], p.radius[i], skin) {
+                        keys.push((i as u32, w as u32, prim as u32));
+                    }
+                }
+            }
+            keys
+        })
+        .collect();
+    per.into_iter().flatten().collect()
+}
+
+fn build_adjacency(sys: &System, adj: &mut Adjacency) {
+    let n = sys.particles.len();
+    let pairs = &sys.pair_contacts.pairs;
+    adj.start.clear();
+    adj.start.resize(n + 1, 0);
+    for &(i, j) in pairs {
+        adj.start[i as usize + 1] += 1;
+        adj.start[j as usize + 1] += 1;
+    }
+    for k in 0..n {
+        adj.start[k + 1] += adj.start[k];
+    }
+    let mut fill: Vec<u32> = adj.start[..n].to_vec();
+    adj.entries.clear();
+    adj.entries.resize(2 * pairs.len(), 0);
+    for (k, &(i, j)) in pairs.iter().enumerate() {
+        adj.entries[fill[i as usize] as usize] = (k as u32) << 1;
+        fill[i as usize] += 1;
+        adj.entries[fill[j as usize] as usize] = ((k as u32) << 1) | 1;
+        fill[j as usize] += 1;
+    }
+    adj.wall_start.clear();
+    adj.wall_start.resize(n + 1, 0);
+    for &(i, _, _) in &sys.wall_contacts.keys {
+        adj.wall_start[i as usize + 1] += 1;
+    }
+    for k in 0..n {
+        adj.wall_start[k + 1] += adj.wall_start[k];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_list_matches_brute_force() {
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let x: Vec<DVec3> = (0..300).map(|_| DVec3::new(rnd(), rnd(), rnd()) * 0.05).collect();
+        let r: Vec<f64> = (0..300).map(|k| if k % 3 == 0 { 0.0025 } else { 0.0015 }).collect();
+        let got = pairs(&x, &r, 0.001);
+        let mut want = Vec::new();
+        for i in 0..300 {
+            for j in i + 1..300 {
+                let c = r[i] + r[j] + 0.001;
+                if (x[j] - x[i]).length_squared() < c * c {
+                    want.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(got, want);
+    }
+}

@@ -1,0 +1,98 @@
+//! The ordered stage list of one time step (read it like a YADE engine list):
+//!
+//! 1. `integrate::kick_drift`: half kick with the previous forces, drift;
+//! 2. walls: move (prescribed velocity or force control);
+//! 3. `neighbour`: rebuild the cell list if the skin is used up (histories carried);
+//! 4. `forces::pair_forces`: every sphere–sphere contact into its slot;
+//! 5. `forces::wall_forces`: every sphere–wall contact into its slot;
+//! 6. `forces::gather`: ordered per-particle sums, gravity, wall totals;
+//! 7. `integrate::kick`: second half kick;
+//! 8. clock, and every [`QUARANTINE_EVERY`] steps the non-finite check.
+
+use std::time::{Duration, Instant};
+
+use super::forces::{gather, pair_forces, wall_forces};
+use super::integrate::{kick, kick_drift};
+use super::neighbour::{needs_rebuild, rebuild};
+use super::quarantine::{self, NonFinite};
+use super::Solver;
+
+/// Steps between two non-finite checks.
+pub const QUARANTINE_EVERY: u64 = 100;
+
+/// Wall-clock time per stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StageTimers {
+    /// Integration (both halves).
+    pub integrate: Duration,
+    /// Wall motion.
+    pub walls: Duration,
+    /// Neighbour rebuilds.
+    pub neighbour: Duration,
+    /// Pair forces.
+    pub pair_forces: Duration,
+    /// Wall forces.
+    pub wall_forces: Duration,
+    /// Gather.
+    pub gather: Duration,
+}
+
+impl Solver {
+    /// Forces of the current state (after particles or walls were added).
+    pub(crate) fn prime(&mut self) {
+        if self.interactions.stale(&self.system) {
+            self.interactions = super::forces::Interactions::new(&self.system);
+        }
+        rebuild(&mut self.system, &mut self.adjacency);
+        self.forces_only();
+        self.primed = (self.system.particles.len(), self.system.walls.len());
+    }
+
+    fn forces_only(&mut self) {
+        let (pl, wl) = (self.system.setup.particle_law, self.system.setup.wall_law);
+        pair_forces(&mut self.system, &self.interactions, &pl, &mut self.buffers);
+        wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
+        gather(&mut self.system, &self.adjacency, &self.buffers);
+    }
+
+    /// Advances one time step through the stage list.
+    pub fn step(&mut self) -> Result<(), NonFinite> {
+        if self.primed != (self.system.particles.len(), self.system.walls.len()) || self.system.positions_at_build.is_empty() {
+            self.prime();
+        }
+        let dt = self.system.setup.time_step_s;
+        let t0 = Instant::now();
+        kick_drift(&mut self.system.particles, dt);
+        let t1 = Instant::now();
+        for w in &mut self.system.walls {
+            w.advance(dt);
+        }
+        let t2 = Instant::now();
+        if needs_rebuild(&self.system) {
+            rebuild(&mut self.system, &mut self.adjacency);
+        }
+        let t3 = Instant::now();
+        let (pl, wl) = (self.system.setup.particle_law, self.system.setup.wall_law);
+        pair_forces(&mut self.system, &self.interactions, &pl, &mut self.buffers);
+        let t4 = Instant::now();
+        wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
+        let t5 = Instant::now();
+        gather(&mut self.system, &self.adjacency, &self.buffers);
+        let t6 = Instant::now();
+        kick(&mut self.system.particles, dt);
+        let t7 = Instant::now();
+        self.system.step += 1;
+        self.system.time_s += dt;
+        let tm = &mut self.timers;
+        tm.integrate += (t1 - t0) + (t7 - t6);
+        tm.walls += t2 - t1;
+        tm.neighbour += t3 - t2;
+        tm.pair_forces += t4 - t3;
+        tm.wall_forces += t5 - t4;
+        tm.gather += t6 - t5;
+        if self.system.step % QUARANTINE_EVERY == 0 {
+            quarantine::check(&self.system)?;
+        }
+        Ok(())
+    }
+}

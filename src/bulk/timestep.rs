@@ -1,0 +1,79 @@
+//! Time-step limits: the Rayleigh time of the smallest sphere and the
+//! central-difference limit of the stiffest normal branch (k2) of every
+//! interaction. A requested step above the limit is an error.
+
+use super::state::System;
+use crate::case::{stable_time_step, TIME_STEP_SAFETY};
+use crate::contact::{Body, PairParams};
+
+/// Default safety factor on the contact limit (bulk: many simultaneous contacts).
+pub const BULK_SAFETY: f64 = 0.2;
+/// Default fraction of the Rayleigh time.
+pub const RAYLEIGH_FRACTION: f64 = 0.25;
+
+/// Rayleigh time T_R = πR√(ρ/G)/(0.1631ν + 0.8766) [s] (Li, Xu & Thornton 2005,
+/// Powder Technol. 160:219, eq. 1; the EDEM estimate).
+pub fn rayleigh_time(radius_m: f64, density: f64, shear_modulus: f64, poisson: f64) -> f64 {
+    std::f64::consts::PI * radius_m * (density / shear_modulus).sqrt() / (0.1631 * poisson + 0.8766)
+}
+
+/// The limits of one system.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Limits {
+    /// Smallest Rayleigh time [s].
+    pub rayleigh_s: f64,
+    /// Smallest undamped-or-damped central-difference limit over interactions [s],
+    /// k2 tangent at `max_overlap_fraction`·R*, no safety factor.
+    pub critical_s: f64,
+    /// The allowed step: min(RAYLEIGH_FRACTION·T_R, safety·critical) [s].
+    pub allowed_s: f64,
+}
+
+/// Limits for the species and walls of `sys`, with overlaps up to
+/// `max_overlap_fraction`·R* and the safety factor `safety`.
+pub fn limits(sys: &System, max_overlap_fraction: f64, safety: f64) -> Limits {
+    let sp = &sys.setup.species;
+    let rayleigh_s = sp
+        .iter()
+        .map(|s| rayleigh_time(s.radius_m, s.material.density_kg_m3, s.material.shear_modulus_pa(), s.material.poisson_ratio))
+        .fold(f64::INFINITY, f64::min);
+    let mut critical_s = f64::INFINITY;
+    let body = |s: &super::state::Species| Body::Sphere { radius_m: s.radius_m, material: s.material };
+    for a in sp {
+        for b in sp {
+            let pair = PairParams::mix(&body(a), &body(b));
+            let t = stable_time_step(&sys.setup.particle_law, &pair, max_overlap_fraction * pair.r_star) / TIME_STEP_SAFETY;
+            critical_s = critical_s.min(t);
+        }
+        for w in &sys.walls {
+            let pair = PairParams::mix(&body(a), &Body::Wall { material: w.material });
+            let t = stable_time_step(&sys.setup.wall_law, &pair, max_overlap_fraction * pair.r_star) / TIME_STEP_SAFETY;
+            critical_s = critical_s.min(t);
+        }
+    }
+    Limits { rayleigh_s, critical_s, allowed_s: (RAYLEIGH_FRACTION * rayleigh_s).min(safety * critical_s) }
+}
+
+/// Picks the step: `requested` if given and allowed (else an error), or the limit.
+pub fn choose(limits: &Limits, requested: Option<f64>) -> Result<f64, String> {
+    match requested {
+        None => Ok(limits.allowed_s),
+        Some(dt) if dt > 0.0 && dt <= limits.allowed_s => Ok(dt),
+        Some(dt) => Err(format!(
+            "time step {dt:e} s is above the limit {:.4e} s (Rayleigh {:.4e} s × {RAYLEIGH_FRACTION}, stiffest branch {:.4e} s × safety)",
+            limits.allowed_s, limits.rayleigh_s, limits.critical_s
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rayleigh_time_of_the_settle_case() {
+        // perf-settle CASE.md: r = 2.5 mm, ρ = 1251, G = 1.3043e6, ν = 0.38 → 2.59e-4 s.
+        let t = rayleigh_time(2.5e-3, 1251.0, 1.3043e6, 0.38);
+        assert!((t / 2.59e-4 - 1.0).abs() < 5e-3, "{t}");
+    }
+}

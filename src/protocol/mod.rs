@@ -1,0 +1,1 @@
+//! Bulk test protocols on the native solver.
