@@ -1,0 +1,174 @@
+//! Bulk solver checks against closed forms: resting spheres (plane, STL mesh, cone
+//! flank), elastic momentum/energy balance, and bitwise determinism 1 vs 2 threads.
+
+use dem_xcheck::bulk::insert::{insert, Region, Xoshiro256StarStar};
+use dem_xcheck::bulk::{diagnostics, timestep, Setup, Solver, Species, System, Wall};
+use dem_xcheck::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Hertz, Stiffness};
+use dem_xcheck::contact::{ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel, Tangential, TangentialModel};
+use glam::DVec3;
+
+fn soil() -> Material {
+    Material::from_shear_modulus(1.3e6, 0.38, 1251.0)
+}
+
+fn hertz(e: f64, mu: f64, rolling: Rolling) -> ContactLaw {
+    ContactLaw {
+        normal: NormalLaw::Hertz(Hertz { k1: Stiffness::FromModulus }),
+        damping: Damping { normal: DampingLaw::HertzTsuji, tangential: DampingLaw::HertzTsuji, restitution: e, ..Default::default() },
+        tangential: Tangential { model: if mu > 0.0 { TangentialModel::Mindlin } else { TangentialModel::None }, friction: mu, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal },
+        rolling,
+    }
+}
+
+fn eepa() -> ContactLaw {
+    ContactLaw {
+        normal: NormalLaw::Eepa(Eepa {
+            variant: EepaVariant::Liggghts,
+            k1: Stiffness::FromModulus,
+            lambda_p: 0.543,
+            n: 1.5,
+            x: 1.75,
+            f0_n: 0.0,
+            adhesion: Adhesion::SurfaceEnergy(7.32),
+            contact_radius: ContactRadius::Geometric,
+        }),
+        damping: Damping { normal: DampingLaw::LinearK1, tangential: DampingLaw::LinearK1, restitution: 0.4, ..Default::default() },
+        tangential: Tangential { model: TangentialModel::Linear, friction: 0.55, stiffness_factor: 0.575, friction_limit: FrictionLimit::TotalNormal },
+        rolling: Rolling { model: RollingModel::Epsd2, friction: 0.35 },
+    }
+}
+
+fn system(radius: &[f64], law: ContactLaw, gravity: f64) -> System {
+    let species = radius.iter().map(|&r| Species { radius_m: r, material: soil() }).collect();
+    System::new(Setup { species, particle_law: law, wall_law: law, gravity: DVec3::new(0.0, 0.0, -gravity), time_step_s: 1.0, skin_m: 1e-3 })
+}
+
+fn set_dt(sys: &mut System) -> f64 {
+    let lim = timestep::limits(sys, 0.05, timestep::BULK_SAFETY);
+    sys.setup.time_step_s = lim.allowed_s;
+    lim.allowed_s
+}
+
+/// k1 = (4/3)E*√R* against a wall of the same material (Hertz 1882).
+fn hertz_overlap(load: f64, r: f64) -> f64 {
+    let m = soil();
+    let e_star = 1.0 / (2.0 * (1.0 - m.poisson_ratio.powi(2)) / m.youngs_modulus_pa);
+    (load / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0)
+}
+
+#[test]
+fn sphere_rests_on_a_plane_with_the_hertz_overlap() {
+    let r = 2.5e-3;
+    let mut sys = system(&[r], hertz(0.4, 0.5, Rolling::default()), 9.81);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, soil()));
+    sys.add_particle(0, DVec3::new(0.0, 0.0, r + 1e-4));
+    let dt = set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    s.run((0.15 / dt) as u64).unwrap();
+    let m = s.system.particles.mass[0];
+    let delta = r - s.system.particles.position[0].z;
+    let want = hertz_overlap(m * 9.81, r);
+    assert!((delta / want - 1.0).abs() < 1e-3, "overlap {delta:e} vs Hertz {want:e}");
+    let fw = s.system.walls[0].force;
+    assert!((fw.z / (-m * 9.81) - 1.0).abs() < 1e-3, "wall force {fw}");
+}
+
+#[test]
+fn sphere_on_the_shared_edge_of_an_stl_mesh_is_counted_once() {
+    let r = 2.5e-3;
+    let stl = "solid sq\n facet normal 0 0 1\n  outer loop\n   vertex -0.01 -0.01 0\n   vertex 0.01 -0.01 0\n   vertex 0.01 0.01 0\n  endloop\n endfacet\n facet normal 0 0 1\n  outer loop\n   vertex -0.01 -0.01 0\n   vertex 0.01 0.01 0\n   vertex -0.01 0.01 0\n  endloop\n endfacet\nendsolid sq\n";
+    let tris = dem_xcheck::bulk::stl::parse(stl.as_bytes(), 1.0).unwrap();
+    let mut sys = system(&[r], hertz(0.4, 0.0, Rolling::default()), 9.81);
+    sys.add_wall(Wall::mesh("square", tris, soil()));
+    // On the diagonal: the closest point is on the shared edge of both triangles.
+    sys.add_particle(0, DVec3::new(0.002, 0.002, r + 1e-4));
+    let dt = set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    s.run((0.15 / dt) as u64).unwrap();
+    let m = s.system.particles.mass[0];
+    let delta = r - s.system.particles.position[0].z;
+    let want = hertz_overlap(m * 9.81, r);
+    assert!((delta / want - 1.0).abs() < 1e-3, "overlap {delta:e} vs Hertz {want:e}");
+}
+
+#[test]
+fn sphere_rests_on_a_cone_flank_in_force_balance() {
+    // Cone apex up, flank at θ = 20° to the horizontal; static friction 0.8 > tan θ and
+    // EPSD2 rolling resistance μr = 0.6 > tan θ hold the sphere (Ai et al. 2011).
+    let r = 2.5e-3;
+    let theta = 20f64.to_radians();
+    let roll = Rolling { model: RollingModel::Epsd2, friction: 0.6 };
+    let mut sys = system(&[r], hertz(0.4, 0.8, roll), 9.81);
+    let (h, rb) = (0.02, 0.02 / theta.tan());
+    sys.add_wall(Wall::cone("cone", DVec3::ZERO, DVec3::Z, rb, 0.0, h, soil()));
+    // Surface point at radius ρ0: z = h − ρ0 tanθ; outward surface normal (sinθ, 0, cosθ).
+    let rho0 = 0.02;
+    let surface = DVec3::new(rho0, 0.0, h - rho0 * theta.tan());
+    let n_out = DVec3::new(theta.sin(), 0.0, theta.cos());
+    sys.add_particle(0, surface + n_out * (r - hertz_overlap(1e-6, r)));
+    let dt = set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    s.run((0.3 / dt) as u64).unwrap();
+    let m = s.system.particles.mass[0];
+    let x = s.system.particles.position[0];
+    let delta = r - (x - surface).dot(n_out);
+    let want = hertz_overlap(m * 9.81 * theta.cos(), r);
+    assert!((delta / want - 1.0).abs() < 2e-2, "overlap {delta:e} vs Hertz at mg cosθ {want:e}");
+    let fw = s.system.walls[0].force;
+    assert!((fw - DVec3::new(0.0, 0.0, -m * 9.81)).length() < 1e-3 * m * 9.81, "wall force {fw} vs weight {}", m * 9.81);
+    assert!(s.system.particles.velocity[0].length() < 1e-4);
+}
+
+#[test]
+fn elastic_gas_conserves_momentum_and_energy() {
+    // No gravity, no walls, e = 1, no friction: Σmv exact to round-off; the energy
+    // after all collisions equals the initial energy (Hertz is conservative).
+    let mut sys = system(&[1.5e-3, 2.5e-3], hertz(1.0, 0.0, Rolling::default()), 0.0);
+    let mut rng = Xoshiro256StarStar::seed(7);
+    let region = Region::Box { min: DVec3::ZERO, max: DVec3::splat(0.03) };
+    insert(&mut sys, &region, 60, &[0.5, 0.5], &mut rng, 1000);
+    for v in sys.particles.velocity.iter_mut() {
+        *v = DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * 0.4;
+    }
+    let dt = set_dt(&mut sys);
+    let p0 = diagnostics::momentum(&sys);
+    let e0 = diagnostics::kinetic_energy(&sys);
+    let mut s = Solver::new(sys);
+    s.run((0.02 / dt) as u64).unwrap();
+    let p1 = diagnostics::momentum(&s.system);
+    let e1 = diagnostics::kinetic_energy(&s.system);
+    let scale: f64 = s.system.particles.mass.iter().sum::<f64>() * 0.2;
+    assert!((p1 - p0).length() < 1e-12 * scale, "momentum drift {}", (p1 - p0).length());
+    // Energy stored in contacts still touching is missing from KE; bound it loosely.
+    assert!((e1 / e0 - 1.0).abs() < 5e-3, "energy {e0:e} → {e1:e}");
+}
+
+fn pour(threads: usize) -> Vec<DVec3> {
+    let mut sys = system(&[1.5e-3, 2.5e-3], eepa(), 9.81);
+    let steel = Material::from_shear_modulus(7e10, 0.3, 7850.0);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, steel));
+    sys.add_wall(Wall::cylinder("tube", DVec3::ZERO, DVec3::Z, 0.015, 0.1, steel));
+    let mut rng = Xoshiro256StarStar::seed(42);
+    let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: 0.015, z1: 0.03, r1: 0.015 };
+    insert(&mut sys, &region, 120, &[0.8, 0.2], &mut rng, 2000);
+    for (k, v) in sys.particles.velocity.iter_mut().enumerate() {
+        *v = DVec3::new(((k * 37) % 11) as f64 - 5.0, ((k * 17) % 7) as f64 - 3.0, -2.0) * 0.05;
+    }
+    set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| s.run(2500)).unwrap();
+    assert!(s.system.builds > 1, "neighbour list must be rebuilt during the run");
+    assert!(s.touching_pairs() > 10);
+    s.system.particles.position.clone()
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_positions() {
+    let a = pour(1);
+    let b = pour(2);
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x.to_array().map(f64::to_bits), y.to_array().map(f64::to_bits), "particle {i}: {x} vs {y}");
+    }
+}
