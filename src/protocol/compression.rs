@@ -1,0 +1,199 @@
+//! Sealed uniaxial compression (the paper's Fig. 3 and Eq. 1): a steel cylinder is
+//! filled, the bed settles, a platen descends at a constant rate; h0 is the platen
+//! height when the axial stress first reaches the seating stress; loading continues
+//! until the platen force reaches the target (300 N), then the platen rises at the
+//! same rate until it leaves the sample (force back to zero); h1 is that height.
+//! Axial strain ε = (h0 − h1)/h0 (paper Eq. 1).
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::config::CompressionConfig;
+use super::{fill, new_system, set_time_step, settle};
+use crate::bulk::insert::{Region, Xoshiro256StarStar};
+use crate::bulk::vtk::VtkSeries;
+use crate::bulk::{diagnostics, Motion, Solver, Wall};
+use crate::error::Error;
+
+/// One sample of the stress–strain curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurvePoint {
+    /// Time since the platen started [s].
+    pub time_s: f64,
+    /// Platen height above the floor [m].
+    pub platen_z_m: f64,
+    /// (h0 − z)/h0 (NaN before h0 is known).
+    pub strain: f64,
+    /// Platen force / cylinder cross-section [Pa].
+    pub stress_pa: f64,
+    /// Platen force [N].
+    pub force_n: f64,
+    /// 0 approach, 1 loading, 2 unloading.
+    pub phase: u8,
+}
+
+/// Outcome of one compression run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompressionResult {
+    /// Seed.
+    pub seed: u64,
+    /// Scale.
+    pub scale: f64,
+    /// Particles.
+    pub particles: usize,
+    /// Time step [s].
+    pub time_step_s: f64,
+    /// Height at the seating stress [m].
+    pub h0_m: f64,
+    /// Height when the platen leaves the sample [m].
+    pub h1_m: f64,
+    /// Axial strain (h0 − h1)/h0.
+    pub axial_strain: f64,
+    /// Largest platen force [N].
+    pub peak_force_n: f64,
+    /// Target force at this scale [N].
+    pub target_force_n: f64,
+    /// Solid fraction of the sample at h0 (particle volume / (A·h0)).
+    pub solid_fraction_h0: f64,
+    /// Coordination number at the end of settling.
+    pub coordination_settled: f64,
+    /// Settling time [s].
+    pub settle_time_s: f64,
+    /// Steps in all.
+    pub steps: u64,
+    /// Wall-clock time [s].
+    pub wall_time_s: f64,
+    /// Stress–strain curve.
+    #[serde(skip)]
+    pub curve: Vec<CurvePoint>,
+}
+
+/// Runs the test. `vtk`: a series written during the run (settled state and every
+/// curve sample ×10).
+pub fn run(cfg: &CompressionConfig, seed: u64, scale: f64) -> Result<CompressionResult, Error> {
+    run_with(cfg, seed, scale, None)
+}
+
+/// [`run`] with optional VTK output.
+pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<&mut VtkSeries>) -> Result<CompressionResult, Error> {
+    let clock = std::time::Instant::now();
+    let c = &cfg.common;
+    if !(scale > 0.0 && scale <= 1.0) {
+        return Err(Error::Invalid(format!("scale {scale} is outside (0, 1]")));
+    }
+    let (radius, height) = (0.5 * cfg.inner_diameter_m * scale, cfg.height_m * scale);
+    let area = PI * radius * radius;
+    let target = cfg.target_force_n * scale * scale;
+    let seating = cfg.seating_stress_pa * area;
+    let mut sys = new_system(c);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
+    sys.add_wall(Wall::cylinder("cylinder", DVec3::ZERO, DVec3::Z, radius, height, c.wall_material));
+    // Platen: a plane facing down, parked above the cylinder while filling.
+    let platen = sys.add_wall(Wall::plane("platen", DVec3::new(0.0, 0.0, height), -DVec3::Z, c.wall_material));
+    let lim = set_time_step(&mut sys, c)?;
+    let _ = lim;
+    // Loose random fill; settled solid fraction ≈ 0.6, so the fill is taller by 0.6/φ_insert.
+    let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
+    let mut rng = Xoshiro256StarStar::seed(seed);
+    let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: radius, z1: fill_h, r1: radius };
+    let n = fill(&mut sys, c, &region, &mut rng);
+    let dt = sys.setup.time_step_s;
+    let mut s = Solver::new(sys);
+    let settle_time = settle(&mut s, c, 0.05, c.solver.max_settle_time_s)?;
+    let coordination_settled = diagnostics::Diagnostics::of(&s.system).coordination;
+    if let Some(v) = vtk.as_deref_mut() {
+        v.frame(&s.system)?;
+    }
+    // Approach: start the platen 1 mm (or one skin) above the highest sphere.
+    let top = diagnostics::top_height(&s.system);
+    {
+        let w = &mut s.system.walls[platen];
+        w.offset = DVec3::new(0.0, 0.0, top + c.solver.skin_m.max(1e-3) - height);
+        w.set_motion(Motion::Velocity(DVec3::new(0.0, 0.0, -cfg.rate_m_s)));
+    }
+    s.system.positions_at_build.clear();
+    let platen_z = |s: &Solver| height + s.system.walls[platen].offset.z;
+    let volume: f64 = s.system.particles.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum();
+    let record = ((cfg.record_every_s / dt).round() as u64).max(1);
+    let (mut curve, mut h0, mut h1, mut peak) = (Vec::new(), f64::NAN, f64::NAN, 0.0f64);
+    let mut phase = 0u8;
+    let t_start = s.system.time_s;
+    // Longest plausible run: the full stroke down and up, twice over.
+    let max_steps = (4.0 * height / cfg.rate_m_s / dt) as u64 + 1000;
+    let mut k = 0u64;
+    let mut err = None;
+    let mut frames = 0u64;
+    while k < max_steps {
+        if let Err(e) = s.step() {
+            err = Some(e);
+            break;
+        }
+        k += 1;
+        let f = s.system.walls[platen].force.z; // particles push the platen up
+        peak = peak.max(f);
+        let z = platen_z(&s);
+        match phase {
+            0 | 1 if f >= seating && h0.is_nan() => {
+                h0 = z;
+                phase = 1;
+            }
+            _ => {}
+        }
+        if phase == 1 && f >= target {
+            phase = 2;
+            s.system.walls[platen].set_motion(Motion::Velocity(DVec3::new(0.0, 0.0, cfg.rate_m_s)));
+        }
+        let leaving = phase == 2 && f <= 0.0;
+        if k % record == 0 || leaving || (phase == 2 && curve.last().is_some_and(|p: &CurvePoint| p.phase == 1)) {
+            curve.push(CurvePoint { time_s: s.system.time_s - t_start, platen_z_m: z, strain: (h0 - z) / h0, stress_pa: f / area, force_n: f, phase });
+            frames += 1;
+            if let Some(v) = vtk.as_deref_mut() {
+                if frames % 10 == 0 {
+                    v.frame(&s.system)?;
+                }
+            }
+        }
+        if leaving {
+            h1 = z;
+            break;
+        }
+    }
+    if let Some(e) = err {
+        return Err(Error::Invalid(format!("{}: {e}", c.name)));
+    }
+    if h0.is_nan() || h1.is_nan() {
+        return Err(Error::Invalid(format!(
+            "{}: the platen never {} (peak force {peak:.3} N, target {target:.3} N)",
+            c.name,
+            if h0.is_nan() { "reached the seating stress" } else { "left the sample" }
+        )));
+    }
+    Ok(CompressionResult {
+        seed,
+        scale,
+        particles: n,
+        time_step_s: dt,
+        h0_m: h0,
+        h1_m: h1,
+        axial_strain: (h0 - h1) / h0,
+        peak_force_n: peak,
+        target_force_n: target,
+        solid_fraction_h0: volume / (area * h0),
+        coordination_settled,
+        settle_time_s: settle_time,
+        steps: s.system.step,
+        wall_time_s: clock.elapsed().as_secs_f64(),
+        curve,
+    })
+}
+
+/// The curve as CSV (SI units).
+pub fn curve_csv(curve: &[CurvePoint]) -> String {
+    let mut s = String::from("time_s,platen_z_m,strain,stress_pa,force_n,phase\n");
+    for p in curve {
+        s += &format!("{:e},{:e},{:e},{:e},{:e},{}\n", p.time_s, p.platen_z_m, p.strain, p.stress_pa, p.force_n, p.phase);
+    }
+    s
+}

@@ -1,0 +1,1 @@
+//! The perf-settle throughput case (`/work/shared/notes/perf-settle/CASE.md`).
