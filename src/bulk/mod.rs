@@ -70,7 +70,18 @@ impl Solver {
     /// Runs up to `max_steps` steps while `keep_going(&System)` holds (checked after
     /// every step). Returns the number of steps taken. Prints progress when
     /// `progress_every_s` is set.
-    pub fn run_while(&mut self, max_steps: u64, mut keep_going: impl FnMut(&System) -> bool) -> Result<u64, NonFinite> {
+    ///
+    /// The loop runs on a rayon worker (`rayon::scope`), so small systems, whose
+    /// parallel loops are a single chunk, do not cross threads at every stage.
+    pub fn run_while(&mut self, max_steps: u64, keep_going: impl FnMut(&System) -> bool + Send) -> Result<u64, NonFinite> {
+        if rayon::current_thread_index().is_some() {
+            self.run_loop(max_steps, keep_going)
+        } else {
+            rayon::scope(|_| self.run_loop(max_steps, keep_going))
+        }
+    }
+
+    fn run_loop(&mut self, max_steps: u64, mut keep_going: impl FnMut(&System) -> bool) -> Result<u64, NonFinite> {
         let start = Instant::now();
         let mut last = start;
         let mut last_step = 0u64;

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{NormalConstants, NormalResponse, Stiffness};
+use super::{pw, NormalConstants, NormalResponse, Stiffness};
 use crate::contact::mixing::PairParams;
 use crate::contact::state::{Branch, NormalHistory};
 
@@ -29,7 +29,7 @@ impl Hertz {
         h.max_overlap = h.max_overlap.max(d);
         let branch = if d >= h.max_overlap { Branch::Loading } else { Branch::k2_branch(d, h.prev_overlap) };
         NormalResponse {
-            force: k.k1 * d.powf(1.5),
+            force: k.k1 * pw(d, 1.5),
             f0: 0.0,
             branch,
             k_adh: 0.0,
