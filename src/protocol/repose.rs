@@ -3,7 +3,7 @@
 //! outlet is opened, the soil discharges onto the plate and settles. The angle is
 //! read from the heap's surface profile: in each of `azimuths` wedges the surface
 //! height (highest sphere top per radial bin) is fitted by least squares over the
-//! flank (between 20 % and 80 % of the heap height) and the angle is atan(−slope);
+//! flank (from the summit outwards, between 10 % and 90 % of the heap height) and the angle is atan(−slope);
 //! the paper averages 5 protractor readings. The lifting-cylinder variant fills a
 //! cylinder standing on the plate and lifts it.
 
@@ -139,7 +139,7 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
         }
     }
     let discharged = s.system.particles.position.iter().filter(|x| x.z < z_out).count() as f64 / n.max(1) as f64;
-    let (angles, height) = heap_angles(&s.system, cfg.azimuths, d_max);
+    let (angles, height) = heap_angles(&s.system, cfg.azimuths, 0.5 * d_max);
     let finite: Vec<f64> = angles.iter().cloned().filter(|a| a.is_finite()).collect();
     let (m, sd) = if finite.is_empty() { (f64::NAN, f64::NAN) } else { mean_sd(&finite) };
     Ok(ReposeMetrics {
@@ -159,8 +159,7 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
 }
 
 /// Heap angles [°] in `azimuths` wedges around the z axis and the heap height [m].
-/// Only spheres resting on the heap (below 0.5 m, centre within 1 m) count; radial
-/// bins are one largest diameter wide.
+/// The heap height counts spheres slower than 5 cm/s; radial bins are `bin_m` wide.
 pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64) {
     let p = &sys.particles;
     let height = (0..p.len()).filter(|&i| p.velocity[i].length() < 0.05).map(|i| p.position[i].z + p.radius[i]).fold(0.0, f64::max);
@@ -186,9 +185,11 @@ pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64)
                 }
                 bins[b] = bins[b].max(x.z + p.radius[i]);
             }
-            // Flank: bins whose surface is between 20 % and 80 % of the heap height.
-            let pts: Vec<(f64, f64)> = bins.iter().enumerate().filter(|(_, z)| **z >= 0.2 * height && **z <= 0.8 * height).map(|(b, z)| ((b as f64 + 0.5) * bin_m, *z)).collect();
-            if pts.len() < 3 {
+            // Flank: from the highest bin outwards, bins whose surface lies between 10 %
+            // and 90 % of the heap height (empty bins skipped).
+            let peak = bins.iter().enumerate().fold((0, f64::NEG_INFINITY), |a, (b, z)| if *z > a.1 { (b, *z) } else { a }).0;
+            let pts: Vec<(f64, f64)> = bins.iter().enumerate().skip(peak).filter(|(_, z)| **z >= 0.1 * height && **z <= 0.9 * height).map(|(b, z)| ((b as f64 + 0.5) * bin_m, *z)).collect();
+            if pts.len() < 2 {
                 return f64::NAN;
             }
             let n = pts.len() as f64;
