@@ -101,6 +101,7 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
     let n = fill(&mut sys, c, &region, &mut rng);
     let dt = sys.setup.time_step_s;
     let mut s = Solver::new(sys);
+    s.progress_every_s = c.solver.progress_every_s;
     let settle_time = settle(&mut s, c, 0.05, c.solver.max_settle_time_s)?;
     let coordination_settled = diagnostics::Diagnostics::of(&s.system).coordination;
     if let Some(v) = vtk.as_deref_mut() {

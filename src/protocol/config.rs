@@ -120,6 +120,8 @@ pub struct SolverConfig {
     pub max_settle_time_s: f64,
     /// Solid fraction of the random insertion.
     pub insert_fraction: f64,
+    /// Progress line interval [s of wall time] (CLI only, not in the file).
+    pub progress_every_s: Option<f64>,
 }
 
 /// Particles, walls and laws shared by the bulk tests.
@@ -266,6 +268,7 @@ impl Ctx<'_> {
             settle_velocity_m_s: opt("solver.settle_velocity_m_s", s.settle_velocity_m_s, 0.005)?,
             max_settle_time_s: opt("solver.max_settle_time_s", s.max_settle_time_s, 2.0)?,
             insert_fraction: opt("solver.insert_fraction", s.insert_fraction, 0.3)?,
+            progress_every_s: None,
         };
         if solver.safety > 1.0 {
             return Err(self.err("solver.safety", format!("{} is above 1", solver.safety), "0 < safety <= 1"));

@@ -103,6 +103,7 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
     let n = sys.particles.len();
     let dt = sys.setup.time_step_s;
     let mut s = Solver::new(sys);
+    s.progress_every_s = c.solver.progress_every_s;
     settle(&mut s, c, 0.05, c.solver.max_settle_time_s)?;
     if let Some(v) = vtk.as_deref_mut() {
         v.frame(&s.system)?;
