@@ -172,3 +172,22 @@ fn one_and_two_threads_give_bit_identical_positions() {
         assert_eq!(x.to_array().map(f64::to_bits), y.to_array().map(f64::to_bits), "particle {i}: {x} vs {y}");
     }
 }
+
+#[test]
+fn sphere_squeezed_between_two_walls_is_held_by_friction() {
+    // Two vertical planes squeeze the sphere by δ each; with μ·2F_n > mg it sticks and
+    // the two walls carry its weight through friction, upwards on the sphere.
+    let r = 1.5e-3;
+    let mut sys = system(&[r], hertz(0.4, 0.5, Rolling::default()), 9.81);
+    let d = 2e-5;
+    sys.add_wall(Wall::plane("left", DVec3::new(-(r - d), 0.0, 0.0), DVec3::X, soil()));
+    sys.add_wall(Wall::plane("right", DVec3::new(r - d, 0.0, 0.0), -DVec3::X, soil()));
+    sys.add_particle(0, DVec3::new(0.0, 0.0, 0.01));
+    let dt = set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    s.run((0.1 / dt) as u64).unwrap();
+    let m = s.system.particles.mass[0];
+    let fz: f64 = s.system.walls.iter().map(|w| w.force.z).sum();
+    assert!((fz / (-m * 9.81) - 1.0).abs() < 1e-3, "walls carry {fz} N, weight {} N", m * 9.81);
+    assert!((s.system.particles.position[0].z - 0.01).abs() < 1e-4, "sphere slid to z = {}", s.system.particles.position[0].z);
+}

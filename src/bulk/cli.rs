@@ -210,6 +210,9 @@ fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
     for &n in &a.cores {
         let r = settle::run_native(&c, n, a.progress)?;
         println!("{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}", r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination);
+        if let Some(st) = r.stages_s {
+            println!("  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather {:.2}", st[0], st[1], st[2], st[3], st[4], st[5]);
+        }
         rows.push(r);
         if !a.no_liggghts {
             let l = settle::run_liggghts(&c, n, &dir.join(format!("liggghts_np{n}")))?;

@@ -112,60 +112,72 @@ pub fn pairs(x: &[DVec3], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
         members[fill[c] as usize] = i as u32;
         fill[c] += 1;
     }
-    let per_i: Vec<Vec<u32>> = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let c = coord(x[i]);
-            let mut js = Vec::new();
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (cx, cy, cz) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
-                        if cx < 0 || cy < 0 || cz < 0 || cx >= dims[0] as i64 || cy >= dims[1] as i64 || cz >= dims[2] as i64 {
-                            continue;
-                        }
-                        let k = index([cx as usize, cy as usize, cz as usize]);
-                        for &j in &members[start[k] as usize..start[k + 1] as usize] {
-                            let ju = j as usize;
-                            if ju > i {
-                                let cut = r[i] + r[ju] + skin;
-                                if (x[ju] - x[i]).length_squared() < cut * cut {
+    // Chunks of consecutive i; concatenating the chunks in order keeps the list sorted
+    // whatever the split.
+    let ids: Vec<u32> = (0..n as u32).collect();
+    let chunks: Vec<Vec<(u32, u32)>> = ids
+        .par_chunks(512)
+        .map(|chunk| {
+            let mut out = Vec::with_capacity(chunk.len() * 8);
+            let mut js: Vec<u32> = Vec::with_capacity(64);
+            for &iu in chunk {
+                let i = iu as usize;
+                let (xi, ri) = (x[i], r[i]);
+                let c = coord(xi);
+                js.clear();
+                let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(dims[2] - 1));
+                let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(dims[1] - 1));
+                let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims[0] - 1));
+                for cz in z0..=z1 {
+                    for cy in y0..=y1 {
+                        // Cells (x0..=x1, cy, cz) are contiguous in the cell index.
+                        let (k0, k1) = (index([x0, cy, cz]), index([x1, cy, cz]));
+                        for &j in &members[start[k0] as usize..start[k1 + 1] as usize] {
+                            if j > iu {
+                                let ju = j as usize;
+                                let cut = ri + r[ju] + skin;
+                                if (x[ju] - xi).length_squared() < cut * cut {
                                     js.push(j);
                                 }
                             }
                         }
                     }
                 }
+                js.sort_unstable();
+                out.extend(js.iter().map(|&j| (iu, j)));
             }
-            js.sort_unstable();
-            js
+            out
         })
         .collect();
-    per_i.into_iter().enumerate().flat_map(|(i, js)| js.into_iter().map(move |j| (i as u32, j))).collect()
+    chunks.concat()
 }
 
 /// Sorted (particle, wall, primitive) keys of active walls within the skin.
 fn wall_candidates(sys: &System, skin: f64) -> Vec<WallKey> {
     let p = &sys.particles;
     let walls = &sys.walls;
-    let per: Vec<Vec<WallKey>> = (0..p.len())
-        .into_par_iter()
-        .map(|i| {
+    let ids: Vec<u32> = (0..p.len() as u32).collect();
+    let per: Vec<Vec<WallKey>> = ids
+        .par_chunks(512)
+        .map(|chunk| {
             let mut keys = Vec::new();
-            for (w, wall) in walls.iter().enumerate() {
-                if !wall.active {
-                    continue;
-                }
-                for prim in 0..wall.primitives() {
-                    if wall.near(prim, p.position[i], p.radius[i], skin) {
-                        keys.push((i as u32, w as u32, prim as u32));
+            for &i in chunk {
+                let iu = i as usize;
+                for (w, wall) in walls.iter().enumerate() {
+                    if !wall.active {
+                        continue;
+                    }
+                    for prim in 0..wall.primitives() {
+                        if wall.near(prim, p.position[iu], p.radius[iu], skin) {
+                            keys.push((i, w as u32, prim as u32));
+                        }
                     }
                 }
             }
             keys
         })
         .collect();
-    per.into_iter().flatten().collect()
+    per.concat()
 }
 
 fn build_adjacency(sys: &System, adj: &mut Adjacency) {

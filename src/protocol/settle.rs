@@ -108,6 +108,8 @@ pub struct BenchRun {
     pub z_cm_m: f64,
     /// Final coordination number.
     pub coordination: f64,
+    /// Per-stage wall time [s] (Rust only): integrate, walls, neighbour, pair forces, wall forces, gather.
+    pub stages_s: Option<[f64; 6]>,
 }
 
 /// Runs the case natively on a local pool of `threads`.
@@ -122,7 +124,11 @@ pub fn run_native(c: &SettleCase, threads: usize, progress: bool) -> Result<Benc
     let loop_s = t.elapsed().as_secs_f64();
     let d = diagnostics::Diagnostics::of(&s.system);
     let n = s.system.particles.len();
-    Ok(BenchRun { engine: "rust".into(), cores: threads, particles: n, steps: c.steps, loop_s, particle_steps_per_s: n as f64 * c.steps as f64 / loop_s, z_cm_m: d.z_centre_of_mass_m, coordination: d.coordination })
+    Ok(BenchRun { engine: "rust".into(), cores: threads, particles: n, steps: c.steps, loop_s, particle_steps_per_s: n as f64 * c.steps as f64 / loop_s, z_cm_m: d.z_centre_of_mass_m, coordination: d.coordination, stages_s: Some(stages(&s.timers)) })
+}
+
+fn stages(t: &crate::bulk::StageTimers) -> [f64; 6] {
+    [t.integrate, t.walls, t.neighbour, t.pair_forces, t.wall_forces, t.gather].map(|d| d.as_secs_f64())
 }
 
 /// LIGGGHTS `read_data` file of the initial state (atom_style granular:
@@ -220,5 +226,5 @@ pub fn parse_log(text: &str, ranks: usize, n: usize, steps: u64) -> Option<Bench
         }
     }
     let (z_cm_m, coordination) = last.unwrap_or((f64::NAN, f64::NAN));
-    Some(BenchRun { engine: "liggghts".into(), cores: ranks, particles: n, steps, loop_s, particle_steps_per_s: n as f64 * steps as f64 / loop_s, z_cm_m, coordination })
+    Some(BenchRun { engine: "liggghts".into(), cores: ranks, particles: n, steps, loop_s, particle_steps_per_s: n as f64 * steps as f64 / loop_s, z_cm_m, coordination, stages_s: None })
 }
