@@ -10,7 +10,9 @@
 #![warn(missing_docs)]
 
 pub mod bulk;
+pub mod calibrate;
 pub mod case;
+pub mod cli;
 pub mod contact;
 pub mod curve;
 pub mod doe;
@@ -19,5 +21,6 @@ pub mod io;
 pub mod pair;
 pub mod protocol;
 pub mod report;
+pub mod tillage;
 pub mod units;
 pub mod verify;

@@ -4,18 +4,40 @@
 //! K between 0.3 and 1 (Janssen 1895; Nedderman, *Statics and Kinematics of
 //! Granular Materials*, 1992, §3.2).
 
-use dem_xcheck::bulk::insert::{insert, Region, Xoshiro256StarStar};
-use dem_xcheck::bulk::{diagnostics, timestep, Motion, Setup, Solver, Species, System, Wall};
+use dem_xcheck::bulk::insert::{Region, Xoshiro256StarStar, insert};
+use dem_xcheck::bulk::{Motion, Setup, Solver, Species, System, Wall, diagnostics, timestep};
 use dem_xcheck::contact::normal::{Hertz, Stiffness};
-use dem_xcheck::contact::{ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel, Tangential, TangentialModel};
+use dem_xcheck::contact::{
+    ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel,
+    Tangential, TangentialModel,
+};
 use glam::DVec3;
 
 fn law(mu: f64) -> ContactLaw {
     ContactLaw {
-        normal: NormalLaw::Hertz(Hertz { k1: Stiffness::FromModulus }),
-        damping: Damping { normal: DampingLaw::HertzTsuji, tangential: DampingLaw::HertzTsuji, restitution: 0.3, ..Default::default() },
-        tangential: Tangential { model: if mu > 0.0 { TangentialModel::Mindlin } else { TangentialModel::None }, friction: mu, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal },
-        rolling: Rolling { model: RollingModel::Epsd2, friction: 0.2 },
+        normal: NormalLaw::Hertz(Hertz {
+            k1: Stiffness::FromModulus,
+        }),
+        damping: Damping {
+            normal: DampingLaw::HertzTsuji,
+            tangential: DampingLaw::HertzTsuji,
+            restitution: 0.3,
+            ..Default::default()
+        },
+        tangential: Tangential {
+            model: if mu > 0.0 {
+                TangentialModel::Mindlin
+            } else {
+                TangentialModel::None
+            },
+            friction: mu,
+            stiffness_factor: 0.0,
+            friction_limit: FrictionLimit::TotalNormal,
+        },
+        rolling: Rolling {
+            model: RollingModel::Epsd2,
+            friction: 0.2,
+        },
     }
 }
 
@@ -24,7 +46,10 @@ fn law(mu: f64) -> ContactLaw {
 fn column(mu_wall: f64) -> (f64, f64) {
     let soil = Material::from_shear_modulus(1.3e6, 0.38, 1251.0);
     let mut sys = System::new(Setup {
-        species: vec![Species { radius_m: 1.5e-3, material: soil }],
+        species: vec![Species {
+            radius_m: 1.5e-3,
+            material: soil,
+        }],
         particle_law: law(0.5),
         wall_law: law(mu_wall),
         gravity: DVec3::new(0.0, 0.0, -9.81),
@@ -32,9 +57,22 @@ fn column(mu_wall: f64) -> (f64, f64) {
         skin_m: 6e-4,
     });
     let floor = sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, soil));
-    let tube = sys.add_wall(Wall::cylinder("tube", DVec3::ZERO, DVec3::Z, 0.01, 0.2, soil));
+    let tube = sys.add_wall(Wall::cylinder(
+        "tube",
+        DVec3::ZERO,
+        DVec3::Z,
+        0.01,
+        0.2,
+        soil,
+    ));
     let mut rng = Xoshiro256StarStar::seed(11);
-    let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: 0.01, z1: 0.05, r1: 0.01 };
+    let region = Region::Frustum {
+        axis: DVec3::ZERO,
+        z0: 0.0,
+        r0: 0.01,
+        z1: 0.05,
+        r1: 0.01,
+    };
     insert(&mut sys, &region, 300, &[1.0], &mut rng, 5000);
     sys.setup.time_step_s = timestep::limits(&sys, 0.05, timestep::BULK_SAFETY).allowed_s;
     let dt = sys.setup.time_step_s;
@@ -55,7 +93,10 @@ fn column(mu_wall: f64) -> (f64, f64) {
 #[test]
 fn floor_load_follows_janssen_bounds() {
     let (frictionless, _) = column(0.0);
-    assert!((frictionless - 1.0).abs() < 0.02, "frictionless walls: floor/weight = {frictionless}");
+    assert!(
+        (frictionless - 1.0).abs() < 0.02,
+        "frictionless walls: floor/weight = {frictionless}"
+    );
     let mu = 0.5;
     let (fraction, h) = column(mu);
     let janssen = |k: f64| {
@@ -63,6 +104,12 @@ fn floor_load_follows_janssen_bounds() {
         lambda / h * (1.0 - (-h / lambda).exp())
     };
     let (janssen_min, janssen_max) = (janssen(1.0), janssen(0.3));
-    assert!(fraction < janssen_max, "floor/weight {fraction} above Janssen's K = 0.3 value {janssen_max} (H = {h} m)");
-    assert!(fraction > janssen_min, "floor/weight {fraction} below Janssen's K = 1 limit {janssen_min} (H = {h} m)");
+    assert!(
+        fraction < janssen_max,
+        "floor/weight {fraction} above Janssen's K = 0.3 value {janssen_max} (H = {h} m)"
+    );
+    assert!(
+        fraction > janssen_min,
+        "floor/weight {fraction} below Janssen's K = 1 limit {janssen_min} (H = {h} m)"
+    );
 }

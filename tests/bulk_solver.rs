@@ -1,10 +1,13 @@
 //! Bulk solver checks against closed forms: resting spheres (plane, STL mesh, cone
 //! flank), elastic momentum/energy balance, and bitwise determinism 1 vs 2 threads.
 
-use dem_xcheck::bulk::insert::{insert, Region, Xoshiro256StarStar};
-use dem_xcheck::bulk::{diagnostics, timestep, Setup, Solver, Species, System, Wall};
+use dem_xcheck::bulk::insert::{Region, Xoshiro256StarStar, insert};
+use dem_xcheck::bulk::{Setup, Solver, Species, System, Wall, diagnostics, timestep};
 use dem_xcheck::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Hertz, Stiffness};
-use dem_xcheck::contact::{ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel, Tangential, TangentialModel};
+use dem_xcheck::contact::{
+    ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel,
+    Tangential, TangentialModel,
+};
 use glam::DVec3;
 
 fn soil() -> Material {
@@ -13,9 +16,25 @@ fn soil() -> Material {
 
 fn hertz(e: f64, mu: f64, rolling: Rolling) -> ContactLaw {
     ContactLaw {
-        normal: NormalLaw::Hertz(Hertz { k1: Stiffness::FromModulus }),
-        damping: Damping { normal: DampingLaw::HertzTsuji, tangential: DampingLaw::HertzTsuji, restitution: e, ..Default::default() },
-        tangential: Tangential { model: if mu > 0.0 { TangentialModel::Mindlin } else { TangentialModel::None }, friction: mu, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal },
+        normal: NormalLaw::Hertz(Hertz {
+            k1: Stiffness::FromModulus,
+        }),
+        damping: Damping {
+            normal: DampingLaw::HertzTsuji,
+            tangential: DampingLaw::HertzTsuji,
+            restitution: e,
+            ..Default::default()
+        },
+        tangential: Tangential {
+            model: if mu > 0.0 {
+                TangentialModel::Mindlin
+            } else {
+                TangentialModel::None
+            },
+            friction: mu,
+            stiffness_factor: 0.0,
+            friction_limit: FrictionLimit::TotalNormal,
+        },
         rolling,
     }
 }
@@ -32,15 +51,41 @@ fn eepa() -> ContactLaw {
             adhesion: Adhesion::SurfaceEnergy(7.32),
             contact_radius: ContactRadius::Geometric,
         }),
-        damping: Damping { normal: DampingLaw::LinearK1, tangential: DampingLaw::LinearK1, restitution: 0.4, ..Default::default() },
-        tangential: Tangential { model: TangentialModel::Linear, friction: 0.55, stiffness_factor: 0.575, friction_limit: FrictionLimit::TotalNormal },
-        rolling: Rolling { model: RollingModel::Epsd2, friction: 0.35 },
+        damping: Damping {
+            normal: DampingLaw::LinearK1,
+            tangential: DampingLaw::LinearK1,
+            restitution: 0.4,
+            ..Default::default()
+        },
+        tangential: Tangential {
+            model: TangentialModel::Linear,
+            friction: 0.55,
+            stiffness_factor: 0.575,
+            friction_limit: FrictionLimit::TotalNormal,
+        },
+        rolling: Rolling {
+            model: RollingModel::Epsd2,
+            friction: 0.35,
+        },
     }
 }
 
 fn system(radius: &[f64], law: ContactLaw, gravity: f64) -> System {
-    let species = radius.iter().map(|&r| Species { radius_m: r, material: soil() }).collect();
-    System::new(Setup { species, particle_law: law, wall_law: law, gravity: DVec3::new(0.0, 0.0, -gravity), time_step_s: 1.0, skin_m: 1e-3 })
+    let species = radius
+        .iter()
+        .map(|&r| Species {
+            radius_m: r,
+            material: soil(),
+        })
+        .collect();
+    System::new(Setup {
+        species,
+        particle_law: law,
+        wall_law: law,
+        gravity: DVec3::new(0.0, 0.0, -gravity),
+        time_step_s: 1.0,
+        skin_m: 1e-3,
+    })
 }
 
 fn set_dt(sys: &mut System) -> f64 {
@@ -68,7 +113,10 @@ fn sphere_rests_on_a_plane_with_the_hertz_overlap() {
     let m = s.system.particles.mass[0];
     let delta = r - s.system.particles.position[0].z;
     let want = hertz_overlap(m * 9.81, r);
-    assert!((delta / want - 1.0).abs() < 1e-3, "overlap {delta:e} vs Hertz {want:e}");
+    assert!(
+        (delta / want - 1.0).abs() < 1e-3,
+        "overlap {delta:e} vs Hertz {want:e}"
+    );
     let fw = s.system.walls[0].force;
     assert!((fw.z / (-m * 9.81) - 1.0).abs() < 1e-3, "wall force {fw}");
 }
@@ -88,7 +136,10 @@ fn sphere_on_the_shared_edge_of_an_stl_mesh_is_counted_once() {
     let m = s.system.particles.mass[0];
     let delta = r - s.system.particles.position[0].z;
     let want = hertz_overlap(m * 9.81, r);
-    assert!((delta / want - 1.0).abs() < 1e-3, "overlap {delta:e} vs Hertz {want:e}");
+    assert!(
+        (delta / want - 1.0).abs() < 1e-3,
+        "overlap {delta:e} vs Hertz {want:e}"
+    );
 }
 
 #[test]
@@ -97,10 +148,21 @@ fn sphere_rests_on_a_cone_flank_in_force_balance() {
     // EPSD2 rolling resistance μr = 0.6 > tan θ hold the sphere (Ai et al. 2011).
     let r = 2.5e-3;
     let theta = 20f64.to_radians();
-    let roll = Rolling { model: RollingModel::Epsd2, friction: 0.6 };
+    let roll = Rolling {
+        model: RollingModel::Epsd2,
+        friction: 0.6,
+    };
     let mut sys = system(&[r], hertz(0.4, 0.8, roll), 9.81);
     let (h, rb) = (0.02, 0.02 / theta.tan());
-    sys.add_wall(Wall::cone("cone", DVec3::ZERO, DVec3::Z, rb, 0.0, h, soil()));
+    sys.add_wall(Wall::cone(
+        "cone",
+        DVec3::ZERO,
+        DVec3::Z,
+        rb,
+        0.0,
+        h,
+        soil(),
+    ));
     // Surface point at radius ρ0: z = h − ρ0 tanθ; outward surface normal (sinθ, 0, cosθ).
     let rho0 = 0.02;
     let surface = DVec3::new(rho0, 0.0, h - rho0 * theta.tan());
@@ -113,9 +175,16 @@ fn sphere_rests_on_a_cone_flank_in_force_balance() {
     let x = s.system.particles.position[0];
     let delta = r - (x - surface).dot(n_out);
     let want = hertz_overlap(m * 9.81 * theta.cos(), r);
-    assert!((delta / want - 1.0).abs() < 2e-2, "overlap {delta:e} vs Hertz at mg cosθ {want:e}");
+    assert!(
+        (delta / want - 1.0).abs() < 2e-2,
+        "overlap {delta:e} vs Hertz at mg cosθ {want:e}"
+    );
     let fw = s.system.walls[0].force;
-    assert!((fw - DVec3::new(0.0, 0.0, -m * 9.81)).length() < 1e-3 * m * 9.81, "wall force {fw} vs weight {}", m * 9.81);
+    assert!(
+        (fw - DVec3::new(0.0, 0.0, -m * 9.81)).length() < 1e-3 * m * 9.81,
+        "wall force {fw} vs weight {}",
+        m * 9.81
+    );
     assert!(s.system.particles.velocity[0].length() < 1e-4);
 }
 
@@ -125,10 +194,17 @@ fn elastic_gas_conserves_momentum_and_energy() {
     // after all collisions equals the initial energy (Hertz is conservative).
     let mut sys = system(&[1.5e-3, 2.5e-3], hertz(1.0, 0.0, Rolling::default()), 0.0);
     let mut rng = Xoshiro256StarStar::seed(7);
-    let region = Region::Box { min: DVec3::ZERO, max: DVec3::splat(0.03) };
+    let region = Region::Box {
+        min: DVec3::ZERO,
+        max: DVec3::splat(0.03),
+    };
     insert(&mut sys, &region, 60, &[0.5, 0.5], &mut rng, 1000);
     for v in sys.particles.velocity.iter_mut() {
-        *v = DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * 0.4;
+        *v = DVec3::new(
+            rng.uniform() - 0.5,
+            rng.uniform() - 0.5,
+            rng.uniform() - 0.5,
+        ) * 0.4;
     }
     let dt = set_dt(&mut sys);
     let p0 = diagnostics::momentum(&sys);
@@ -138,7 +214,11 @@ fn elastic_gas_conserves_momentum_and_energy() {
     let p1 = diagnostics::momentum(&s.system);
     let e1 = diagnostics::kinetic_energy(&s.system);
     let scale: f64 = s.system.particles.mass.iter().sum::<f64>() * 0.2;
-    assert!((p1 - p0).length() < 1e-12 * scale, "momentum drift {}", (p1 - p0).length());
+    assert!(
+        (p1 - p0).length() < 1e-12 * scale,
+        "momentum drift {}",
+        (p1 - p0).length()
+    );
     // Energy stored in contacts still touching is missing from KE; bound it loosely.
     assert!((e1 / e0 - 1.0).abs() < 5e-3, "energy {e0:e} → {e1:e}");
 }
@@ -147,18 +227,41 @@ fn pour(threads: usize) -> Vec<DVec3> {
     let mut sys = system(&[1.5e-3, 2.5e-3], eepa(), 9.81);
     let steel = Material::from_shear_modulus(7e10, 0.3, 7850.0);
     sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, steel));
-    sys.add_wall(Wall::cylinder("tube", DVec3::ZERO, DVec3::Z, 0.015, 0.1, steel));
+    sys.add_wall(Wall::cylinder(
+        "tube",
+        DVec3::ZERO,
+        DVec3::Z,
+        0.015,
+        0.1,
+        steel,
+    ));
     let mut rng = Xoshiro256StarStar::seed(42);
-    let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: 0.015, z1: 0.03, r1: 0.015 };
+    let region = Region::Frustum {
+        axis: DVec3::ZERO,
+        z0: 0.0,
+        r0: 0.015,
+        z1: 0.03,
+        r1: 0.015,
+    };
     insert(&mut sys, &region, 120, &[0.8, 0.2], &mut rng, 2000);
     for (k, v) in sys.particles.velocity.iter_mut().enumerate() {
-        *v = DVec3::new(((k * 37) % 11) as f64 - 5.0, ((k * 17) % 7) as f64 - 3.0, -2.0) * 0.05;
+        *v = DVec3::new(
+            ((k * 37) % 11) as f64 - 5.0,
+            ((k * 17) % 7) as f64 - 3.0,
+            -2.0,
+        ) * 0.05;
     }
     set_dt(&mut sys);
     let mut s = Solver::new(sys);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| s.run(2500)).unwrap();
-    assert!(s.system.builds > 1, "neighbour list must be rebuilt during the run");
+    assert!(
+        s.system.builds > 1,
+        "neighbour list must be rebuilt during the run"
+    );
     assert!(s.touching_pairs() > 10);
     s.system.particles.position.clone()
 }
@@ -169,7 +272,11 @@ fn one_and_two_threads_give_bit_identical_positions() {
     let b = pour(2);
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(&b).enumerate() {
-        assert_eq!(x.to_array().map(f64::to_bits), y.to_array().map(f64::to_bits), "particle {i}: {x} vs {y}");
+        assert_eq!(
+            x.to_array().map(f64::to_bits),
+            y.to_array().map(f64::to_bits),
+            "particle {i}: {x} vs {y}"
+        );
     }
 }
 
@@ -180,14 +287,32 @@ fn sphere_squeezed_between_two_walls_is_held_by_friction() {
     let r = 1.5e-3;
     let mut sys = system(&[r], hertz(0.4, 0.5, Rolling::default()), 9.81);
     let d = 2e-5;
-    sys.add_wall(Wall::plane("left", DVec3::new(-(r - d), 0.0, 0.0), DVec3::X, soil()));
-    sys.add_wall(Wall::plane("right", DVec3::new(r - d, 0.0, 0.0), -DVec3::X, soil()));
+    sys.add_wall(Wall::plane(
+        "left",
+        DVec3::new(-(r - d), 0.0, 0.0),
+        DVec3::X,
+        soil(),
+    ));
+    sys.add_wall(Wall::plane(
+        "right",
+        DVec3::new(r - d, 0.0, 0.0),
+        -DVec3::X,
+        soil(),
+    ));
     sys.add_particle(0, DVec3::new(0.0, 0.0, 0.01));
     let dt = set_dt(&mut sys);
     let mut s = Solver::new(sys);
     s.run((0.1 / dt) as u64).unwrap();
     let m = s.system.particles.mass[0];
     let fz: f64 = s.system.walls.iter().map(|w| w.force.z).sum();
-    assert!((fz / (-m * 9.81) - 1.0).abs() < 1e-3, "walls carry {fz} N, weight {} N", m * 9.81);
-    assert!((s.system.particles.position[0].z - 0.01).abs() < 1e-4, "sphere slid to z = {}", s.system.particles.position[0].z);
+    assert!(
+        (fz / (-m * 9.81) - 1.0).abs() < 1e-3,
+        "walls carry {fz} N, weight {} N",
+        m * 9.81
+    );
+    assert!(
+        (s.system.particles.position[0].z - 0.01).abs() < 1e-4,
+        "sphere slid to z = {}",
+        s.system.particles.position[0].z
+    );
 }

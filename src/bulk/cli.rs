@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::protocol::plot::{line_plot, Series};
+use crate::protocol::plot::{Series, line_plot};
 use crate::protocol::{compression, config, mean_sd, repose, settle, write_file};
 
 /// `xcheck bulk repose CONFIG.toml --out DIR [--scale S] [--seeds N] [--vtk]`.
@@ -108,7 +108,10 @@ pub struct BenchCompressionArgs {
 }
 
 fn mkdir(p: &Path) -> Result<()> {
-    std::fs::create_dir_all(p).map_err(|e| Error::Output { path: p.to_path_buf(), message: e.to_string() })
+    std::fs::create_dir_all(p).map_err(|e| Error::Output {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 fn json_text(v: &serde_json::Value) -> String {
@@ -129,9 +132,19 @@ pub fn repose(args: &ReposeArgs) -> Result<i32> {
     mkdir(&args.out)?;
     let mut runs = Vec::new();
     for seed in 1..=args.seeds.max(1) {
-        let mut vtk = if args.vtk { Some(super::vtk::VtkSeries::new(&args.out.join("vtk"), &format!("repose_seed{seed}"))?) } else { None };
+        let mut vtk = if args.vtk {
+            Some(super::vtk::VtkSeries::new(
+                &args.out.join("vtk"),
+                &format!("repose_seed{seed}"),
+            )?)
+        } else {
+            None
+        };
         let m = repose::run_with(&cfg, seed, args.scale, vtk.as_mut())?;
-        eprintln!("repose seed {seed}: angle {:.2}° ± {:.2}° ({} particles, {:.1} s)", m.angle_deg, m.angle_sd_deg, m.particles, m.wall_time_s);
+        eprintln!(
+            "repose seed {seed}: angle {:.2}° ± {:.2}° ({} particles, {:.1} s)",
+            m.angle_deg, m.angle_sd_deg, m.particles, m.wall_time_s
+        );
         runs.push(m);
     }
     let angles: Vec<f64> = runs.iter().map(|m| m.angle_deg).collect();
@@ -165,14 +178,43 @@ pub fn compression(args: &CompressionArgs) -> Result<i32> {
     let mut runs = Vec::new();
     let mut series = Vec::new();
     for seed in 1..=args.seeds.max(1) {
-        let mut vtk = if args.vtk { Some(super::vtk::VtkSeries::new(&args.out.join("vtk"), &format!("compression_seed{seed}"))?) } else { None };
+        let mut vtk = if args.vtk {
+            Some(super::vtk::VtkSeries::new(
+                &args.out.join("vtk"),
+                &format!("compression_seed{seed}"),
+            )?)
+        } else {
+            None
+        };
         let r = compression::run_with(&cfg, seed, args.scale, vtk.as_mut())?;
-        eprintln!("compression seed {seed}: strain {:.4} (h0 {:.4} m, h1 {:.4} m, {} particles, {:.1} s)", r.axial_strain, r.h0_m, r.h1_m, r.particles, r.wall_time_s);
-        write_file(&args.out.join(format!("curve_seed{seed}.csv")), &compression::curve_csv(&r.curve))?;
-        series.push(Series { label: format!("seed {seed}"), points: r.curve.iter().filter(|p| p.strain.is_finite()).map(|p| (100.0 * p.strain, p.stress_pa / 1e3)).collect() });
+        eprintln!(
+            "compression seed {seed}: strain {:.4} (h0 {:.4} m, h1 {:.4} m, {} particles, {:.1} s)",
+            r.axial_strain, r.h0_m, r.h1_m, r.particles, r.wall_time_s
+        );
+        write_file(
+            &args.out.join(format!("curve_seed{seed}.csv")),
+            &compression::curve_csv(&r.curve),
+        )?;
+        series.push(Series {
+            label: format!("seed {seed}"),
+            points: r
+                .curve
+                .iter()
+                .filter(|p| p.strain.is_finite())
+                .map(|p| (100.0 * p.strain, p.stress_pa / 1e3))
+                .collect(),
+        });
         runs.push(r);
     }
-    write_file(&args.out.join("stress_strain.svg"), &line_plot(&format!("{}: axial stress vs strain", cfg.common.name), "axial strain [%]", "axial stress [kPa]", &series))?;
+    write_file(
+        &args.out.join("stress_strain.svg"),
+        &line_plot(
+            &format!("{}: axial stress vs strain", cfg.common.name),
+            "axial strain [%]",
+            "axial stress [kPa]",
+            &series,
+        ),
+    )?;
     let strains: Vec<f64> = runs.iter().map(|r| r.axial_strain).collect();
     let doc = json!({
         "test": "sealed_uniaxial_compression",
@@ -199,43 +241,85 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
 }
 
 fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
-    let c = settle::SettleCase { steps: a.steps, ..Default::default() };
+    let c = settle::SettleCase {
+        steps: a.steps,
+        ..Default::default()
+    };
     let dir = match &a.out {
         Some(d) => d.clone(),
         None => std::env::temp_dir().join(format!("xcheck-bench-settle-{}", std::process::id())),
     };
     let mut rows = Vec::new();
-    println!("settle: {} spheres, {} steps, dt {:e} s", c.n_side.pow(3), c.steps, c.time_step_s);
-    println!("{:<9} {:>5} {:>10} {:>16} {:>10} {:>8}", "engine", "cores", "loop [s]", "particle-steps/s", "z_cm [m]", "coord");
+    println!(
+        "settle: {} spheres, {} steps, dt {:e} s",
+        c.n_side.pow(3),
+        c.steps,
+        c.time_step_s
+    );
+    println!(
+        "{:<9} {:>5} {:>10} {:>16} {:>10} {:>8}",
+        "engine", "cores", "loop [s]", "particle-steps/s", "z_cm [m]", "coord"
+    );
     for &n in &a.cores {
         let r = settle::run_native(&c, n, a.progress)?;
-        println!("{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}", r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination);
+        println!(
+            "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}",
+            r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination
+        );
         if let Some(st) = r.stages_s {
-            println!("  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather {:.2}", st[0], st[1], st[2], st[3], st[4], st[5]);
+            println!(
+                "  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather {:.2}",
+                st[0], st[1], st[2], st[3], st[4], st[5]
+            );
         }
         rows.push(r);
         if !a.no_liggghts {
             let l = settle::run_liggghts(&c, n, &dir.join(format!("liggghts_np{n}")))?;
-            println!("{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}", l.engine, l.cores, l.loop_s, l.particle_steps_per_s, l.z_cm_m, l.coordination);
-            println!("  ratio rust/liggghts at {n} cores: {:.2}", rows.last().map(|r| r.particle_steps_per_s).unwrap_or(0.0) / l.particle_steps_per_s);
+            println!(
+                "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}",
+                l.engine, l.cores, l.loop_s, l.particle_steps_per_s, l.z_cm_m, l.coordination
+            );
+            println!(
+                "  ratio rust/liggghts at {n} cores: {:.2}",
+                rows.last().map(|r| r.particle_steps_per_s).unwrap_or(0.0) / l.particle_steps_per_s
+            );
             rows.push(l);
         }
     }
     let rust: Vec<&settle::BenchRun> = rows.iter().filter(|r| r.engine == "rust").collect();
-    if let (Some(one), Some(two)) = (rust.iter().find(|r| r.cores == 1), rust.iter().find(|r| r.cores == 2)) {
-        println!("  rust speed-up 1 → 2 threads: {:.2}", two.particle_steps_per_s / one.particle_steps_per_s);
+    if let (Some(one), Some(two)) = (
+        rust.iter().find(|r| r.cores == 1),
+        rust.iter().find(|r| r.cores == 2),
+    ) {
+        println!(
+            "  rust speed-up 1 → 2 threads: {:.2}",
+            two.particle_steps_per_s / one.particle_steps_per_s
+        );
     }
     mkdir(&dir)?;
-    write_file(&dir.join("bench.json"), &json_text(&json!({ "case": c, "runs": rows })))?;
+    write_file(
+        &dir.join("bench.json"),
+        &json_text(&json!({ "case": c, "runs": rows })),
+    )?;
     Ok(0)
 }
 
 fn bench_compression(a: &BenchCompressionArgs) -> Result<i32> {
     let cfg = config::load_compression(&a.config)?;
     for &n in &a.cores {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| Error::Invalid(e.to_string()))?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Error::Invalid(e.to_string()))?;
         let r = pool.install(|| compression::run(&cfg, 1, a.scale))?;
-        println!("compression scale {} threads {n}: {} particles, {} steps, {:.2} s, {:.4e} particle-steps/s", a.scale, r.particles, r.steps, r.wall_time_s, r.particles as f64 * r.steps as f64 / r.wall_time_s);
+        println!(
+            "compression scale {} threads {n}: {} particles, {} steps, {:.2} s, {:.4e} particle-steps/s",
+            a.scale,
+            r.particles,
+            r.steps,
+            r.wall_time_s,
+            r.particles as f64 * r.steps as f64 / r.wall_time_s
+        );
     }
     Ok(0)
 }

@@ -41,15 +41,29 @@ impl Diagnostics {
             mz += p.mass[i] * p.position[i].z;
             m += p.mass[i];
         }
-        let pair_contacts = sys.pair_contacts.states.iter().filter(|s| s.normal.evaluations > 0).count();
-        let wall_contacts = sys.wall_contacts.states.iter().filter(|s| s.normal.evaluations > 0).count();
+        let pair_contacts = sys
+            .pair_contacts
+            .states
+            .iter()
+            .filter(|s| s.normal.evaluations > 0)
+            .count();
+        let wall_contacts = sys
+            .wall_contacts
+            .states
+            .iter()
+            .filter(|s| s.normal.evaluations > 0)
+            .count();
         Self {
             time_s: sys.time_s,
             kinetic_energy_j: ke,
             rotational_energy_j: rke,
             pair_contacts,
             wall_contacts,
-            coordination: if p.is_empty() { 0.0 } else { 2.0 * pair_contacts as f64 / p.len() as f64 },
+            coordination: if p.is_empty() {
+                0.0
+            } else {
+                2.0 * pair_contacts as f64 / p.len() as f64
+            },
             z_centre_of_mass_m: if m > 0.0 { mz / m } else { 0.0 },
             wall_forces_n: sys.walls.iter().map(|w| w.force).collect(),
         }
@@ -59,20 +73,33 @@ impl Diagnostics {
 /// Total kinetic energy (translational + rotational) [J].
 pub fn kinetic_energy(sys: &System) -> f64 {
     let p = &sys.particles;
-    (0..p.len()).map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared() + 0.5 * p.inertia(i) * p.angular_velocity[i].length_squared()).sum()
+    (0..p.len())
+        .map(|i| {
+            0.5 * p.mass[i] * p.velocity[i].length_squared()
+                + 0.5 * p.inertia(i) * p.angular_velocity[i].length_squared()
+        })
+        .sum()
 }
 
 /// Highest sphere top max(z + r) [m] (−∞ without particles).
 pub fn top_height(sys: &System) -> f64 {
     let p = &sys.particles;
-    (0..p.len()).map(|i| p.position[i].z + p.radius[i]).fold(f64::NEG_INFINITY, f64::max)
+    (0..p.len())
+        .map(|i| p.position[i].z + p.radius[i])
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Solid fraction of the vertical cylinder (axis through `centre`, radius `radius`)
 /// between heights `z0` and `z1`: sphere volumes whose centres lie inside, divided by
 /// the cylinder volume (a centre-counting estimate; exact for a bulk far from walls
 /// on average).
-pub fn packing_fraction_cylinder(sys: &System, centre: DVec3, radius: f64, z0: f64, z1: f64) -> f64 {
+pub fn packing_fraction_cylinder(
+    sys: &System,
+    centre: DVec3,
+    radius: f64,
+    z0: f64,
+    z1: f64,
+) -> f64 {
     let p = &sys.particles;
     let mut v = 0.0;
     for i in 0..p.len() {

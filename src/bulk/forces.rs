@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::neighbour::Adjacency;
 use super::state::{Species, System};
 use super::wall::{Feature, Shape, WallHit};
-use crate::contact::{evaluate, Body, ContactLaw, Kinematics, LawConstants, PairParams};
+use crate::contact::{Body, ContactLaw, Kinematics, LawConstants, PairParams, evaluate};
 
 /// Law constants per species pair and per (wall, species), computed once
 /// (the role of YADE's Ip2 functors and LIGGGHTS' type-pair matrices).
@@ -22,7 +22,10 @@ pub struct Interactions {
 }
 
 fn sphere(s: &Species) -> Body {
-    Body::Sphere { radius_m: s.radius_m, material: s.material }
+    Body::Sphere {
+        radius_m: s.radius_m,
+        material: s.material,
+    }
 }
 
 impl Interactions {
@@ -33,16 +36,30 @@ impl Interactions {
         let mut pp = Vec::with_capacity(ns * ns);
         for a in sp {
             for b in sp {
-                pp.push(sys.setup.particle_law.constants(PairParams::mix(&sphere(a), &sphere(b))));
+                pp.push(
+                    sys.setup
+                        .particle_law
+                        .constants(PairParams::mix(&sphere(a), &sphere(b))),
+                );
             }
         }
         let mut pw = Vec::with_capacity(ns * sys.walls.len());
         for w in &sys.walls {
             for a in sp {
-                pw.push(sys.setup.wall_law.constants(PairParams::mix(&sphere(a), &Body::Wall { material: w.material })));
+                pw.push(sys.setup.wall_law.constants(PairParams::mix(
+                    &sphere(a),
+                    &Body::Wall {
+                        material: w.material,
+                    },
+                )));
             }
         }
-        Self { n_species: ns, walls: sys.walls.len(), pp, pw }
+        Self {
+            n_species: ns,
+            walls: sys.walls.len(),
+            pp,
+            pw,
+        }
     }
 
     /// True when the tables no longer match the system (walls added).
@@ -101,104 +118,185 @@ pub struct ForceBuffers {
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
 /// as the two-particle drivers).
 #[inline]
-fn kinematics(overlap: f64, n: DVec3, vi: DVec3, wi: DVec3, ri: f64, vj: DVec3, wj: DVec3, rj: f64) -> Kinematics {
+fn kinematics(
+    overlap: f64,
+    n: DVec3,
+    vi: DVec3,
+    wi: DVec3,
+    ri: f64,
+    vj: DVec3,
+    wj: DVec3,
+    rj: f64,
+) -> Kinematics {
     let vc = (vi + wi.cross(n * ri)) - (vj + wj.cross(-n * rj));
     let rate = vc.dot(n);
-    Kinematics { overlap, overlap_rate: rate, normal: n, tangential_velocity: vc - n * rate, relative_angular_velocity: wi - wj }
+    Kinematics {
+        overlap,
+        overlap_rate: rate,
+        normal: n,
+        tangential_velocity: vc - n * rate,
+        relative_angular_velocity: wi - wj,
+    }
 }
 
 /// Evaluates every sphere–sphere contact into `buf.pair`.
-pub fn pair_forces(sys: &mut System, inter: &Interactions, law: &ContactLaw, buf: &mut ForceBuffers) {
+pub fn pair_forces(
+    sys: &mut System,
+    inter: &Interactions,
+    law: &ContactLaw,
+    buf: &mut ForceBuffers,
+) {
     let dt = sys.setup.time_step_s;
     let p = &sys.particles;
     let pc = &mut sys.pair_contacts;
     buf.pair.resize(pc.pairs.len(), PairLoad::default());
-    pc.pairs.par_iter().zip(pc.states.par_iter_mut()).zip(buf.pair.par_iter_mut()).with_min_len(256).for_each(|((&(i, j), st), out)| {
-        let (iu, ju) = (i as usize, j as usize);
-        let d = p.position[ju] - p.position[iu];
-        let (ri, rj) = (p.radius[iu], p.radius[ju]);
-        let dist2 = d.length_squared();
-        let sum = ri + rj;
-        if dist2 >= sum * sum {
-            if st.normal.evaluations != 0 {
-                st.reset();
+    pc.pairs
+        .par_iter()
+        .zip(pc.states.par_iter_mut())
+        .zip(buf.pair.par_iter_mut())
+        .with_min_len(256)
+        .for_each(|((&(i, j), st), out)| {
+            let (iu, ju) = (i as usize, j as usize);
+            let d = p.position[ju] - p.position[iu];
+            let (ri, rj) = (p.radius[iu], p.radius[ju]);
+            let dist2 = d.length_squared();
+            let sum = ri + rj;
+            if dist2 >= sum * sum {
+                if st.normal.evaluations != 0 {
+                    st.reset();
+                }
+                *out = PairLoad::default();
+                return;
             }
-            *out = PairLoad::default();
-            return;
-        }
-        let dist = dist2.sqrt();
-        let n = d / dist;
-        let kin = kinematics(sum - dist, n, p.velocity[iu], p.angular_velocity[iu], ri, p.velocity[ju], p.angular_velocity[ju], rj);
-        let k = inter.pair(p.species[iu], p.species[ju]);
-        let f = evaluate(law, k, &kin, st, dt);
-        let cross = n.cross(f.tangential);
-        *out = PairLoad {
-            force: f.tangential - n * f.normal,
-            torque_i: cross * ri + f.rolling_torque,
-            torque_j: cross * rj - f.rolling_torque,
-            normal_n: f.normal,
-            touching: true,
-        };
-    });
+            let dist = dist2.sqrt();
+            let n = d / dist;
+            let kin = kinematics(
+                sum - dist,
+                n,
+                p.velocity[iu],
+                p.angular_velocity[iu],
+                ri,
+                p.velocity[ju],
+                p.angular_velocity[ju],
+                rj,
+            );
+            let k = inter.pair(p.species[iu], p.species[ju]);
+            let f = evaluate(law, k, &kin, st, dt);
+            let cross = n.cross(f.tangential);
+            *out = PairLoad {
+                force: f.tangential - n * f.normal,
+                torque_i: cross * ri + f.rolling_torque,
+                torque_j: cross * rj - f.rolling_torque,
+                normal_n: f.normal,
+                touching: true,
+            };
+        });
 }
 
 /// Evaluates every sphere–wall contact into `buf.wall`. Mesh contacts of one
 /// particle with one mesh are de-duplicated: an edge/vertex contact is dropped when
 /// a face of the same mesh touches, or when an earlier edge/vertex contact has the
 /// same closest point (the shared edge of two triangles).
-pub fn wall_forces(sys: &mut System, inter: &Interactions, law: &ContactLaw, buf: &mut ForceBuffers) {
+pub fn wall_forces(
+    sys: &mut System,
+    inter: &Interactions,
+    law: &ContactLaw,
+    buf: &mut ForceBuffers,
+) {
     let dt = sys.setup.time_step_s;
     let p = &sys.particles;
     let walls = &sys.walls;
     let wc = &mut sys.wall_contacts;
     let keys = &wc.keys;
-    buf.hits.resize(keys.len(), WallHit { overlap: 0.0, normal: DVec3::Z, point: DVec3::ZERO, feature: Feature::Face });
+    buf.hits.resize(
+        keys.len(),
+        WallHit {
+            overlap: 0.0,
+            normal: DVec3::Z,
+            point: DVec3::ZERO,
+            feature: Feature::Face,
+        },
+    );
     buf.skip.resize(keys.len(), false);
     buf.wall.resize(keys.len(), WallLoad::default());
-    buf.hits.par_iter_mut().zip(keys.par_iter()).with_min_len(256).for_each(|(h, &(i, w, prim))| {
-        *h = walls[w as usize].hit(prim as usize, p.position[i as usize], p.radius[i as usize]);
-    });
+    buf.hits
+        .par_iter_mut()
+        .zip(keys.par_iter())
+        .with_min_len(256)
+        .for_each(|(h, &(i, w, prim))| {
+            *h = walls[w as usize].hit(prim as usize, p.position[i as usize], p.radius[i as usize]);
+        });
     let hits = &buf.hits;
-    buf.skip.par_iter_mut().enumerate().with_min_len(256).for_each(|(k, s)| {
-        let (i, w, _) = keys[k];
-        let wall = &walls[w as usize];
-        *s = !wall.active;
-        if *s || !matches!(wall.shape, Shape::Mesh { .. }) || hits[k].overlap <= 0.0 || hits[k].feature == Feature::Face {
-            return;
-        }
-        let tol = 1e-6 * p.radius[i as usize];
-        let same = |m: usize| keys[m].0 == i && keys[m].1 == w;
-        let mut m = k;
-        while m > 0 && same(m - 1) {
-            m -= 1;
-        }
-        while m < keys.len() && same(m) {
-            let o = &hits[m];
-            if m != k && o.overlap > 0.0 && (o.feature == Feature::Face || (m < k && (o.point - hits[k].point).length() < tol)) {
-                *s = true;
+    buf.skip
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(k, s)| {
+            let (i, w, _) = keys[k];
+            let wall = &walls[w as usize];
+            *s = !wall.active;
+            if *s
+                || !matches!(wall.shape, Shape::Mesh { .. })
+                || hits[k].overlap <= 0.0
+                || hits[k].feature == Feature::Face
+            {
                 return;
             }
-            m += 1;
-        }
-    });
-    let skip = &buf.skip;
-    wc.states.par_iter_mut().zip(buf.wall.par_iter_mut()).enumerate().with_min_len(256).for_each(|(k, (st, out))| {
-        let (i, w, _) = keys[k];
-        let h = &hits[k];
-        if skip[k] || h.overlap <= 0.0 {
-            if st.normal.evaluations != 0 {
-                st.reset();
+            let tol = 1e-6 * p.radius[i as usize];
+            let same = |m: usize| keys[m].0 == i && keys[m].1 == w;
+            let mut m = k;
+            while m > 0 && same(m - 1) {
+                m -= 1;
             }
-            *out = WallLoad::default();
-            return;
-        }
-        let iu = i as usize;
-        let wall = &walls[w as usize];
-        let ri = p.radius[iu];
-        let kin = kinematics(h.overlap, h.normal, p.velocity[iu], p.angular_velocity[iu], ri, wall.velocity, DVec3::ZERO, 0.0);
-        let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, dt);
-        *out = WallLoad { force: f.tangential - h.normal * f.normal, torque: h.normal.cross(f.tangential) * ri + f.rolling_torque, touching: true };
-    });
+            while m < keys.len() && same(m) {
+                let o = &hits[m];
+                if m != k
+                    && o.overlap > 0.0
+                    && (o.feature == Feature::Face
+                        || (m < k && (o.point - hits[k].point).length() < tol))
+                {
+                    *s = true;
+                    return;
+                }
+                m += 1;
+            }
+        });
+    let skip = &buf.skip;
+    wc.states
+        .par_iter_mut()
+        .zip(buf.wall.par_iter_mut())
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(k, (st, out))| {
+            let (i, w, _) = keys[k];
+            let h = &hits[k];
+            if skip[k] || h.overlap <= 0.0 {
+                if st.normal.evaluations != 0 {
+                    st.reset();
+                }
+                *out = WallLoad::default();
+                return;
+            }
+            let iu = i as usize;
+            let wall = &walls[w as usize];
+            let ri = p.radius[iu];
+            let kin = kinematics(
+                h.overlap,
+                h.normal,
+                p.velocity[iu],
+                p.angular_velocity[iu],
+                ri,
+                wall.velocity,
+                DVec3::ZERO,
+                0.0,
+            );
+            let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, dt);
+            *out = WallLoad {
+                force: f.tangential - h.normal * f.normal,
+                torque: h.normal.cross(f.tangential) * ri + f.rolling_torque,
+                touching: true,
+            };
+        });
 }
 
 /// Gathers forces and torques per particle (gravity included) in a fixed order,
@@ -207,26 +305,32 @@ pub fn gather(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers) {
     let g = sys.setup.gravity;
     let p = &mut sys.particles;
     let (pair, wall) = (&buf.pair, &buf.wall);
-    p.force.par_iter_mut().zip(p.torque.par_iter_mut()).zip(p.mass.par_iter()).enumerate().with_min_len(256).for_each(|(i, ((f, t), m))| {
-        let mut fs = g * *m;
-        let mut ts = DVec3::ZERO;
-        for &e in &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize] {
-            let l = &pair[(e >> 1) as usize];
-            if e & 1 == 0 {
-                fs += l.force;
-                ts += l.torque_i;
-            } else {
-                fs -= l.force;
-                ts += l.torque_j;
+    p.force
+        .par_iter_mut()
+        .zip(p.torque.par_iter_mut())
+        .zip(p.mass.par_iter())
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(i, ((f, t), m))| {
+            let mut fs = g * *m;
+            let mut ts = DVec3::ZERO;
+            for &e in &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize] {
+                let l = &pair[(e >> 1) as usize];
+                if e & 1 == 0 {
+                    fs += l.force;
+                    ts += l.torque_i;
+                } else {
+                    fs -= l.force;
+                    ts += l.torque_j;
+                }
             }
-        }
-        for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
-            fs += l.force;
-            ts += l.torque;
-        }
-        *f = fs;
-        *t = ts;
-    });
+            for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
+                fs += l.force;
+                ts += l.torque;
+            }
+            *f = fs;
+            *t = ts;
+        });
     for w in sys.walls.iter_mut() {
         w.force = DVec3::ZERO;
     }

@@ -27,7 +27,9 @@ impl Xoshiro256StarStar {
             x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             x ^ (x >> 31)
         };
-        Self { s: [next(), next(), next(), next()] }
+        Self {
+            s: [next(), next(), next(), next()],
+        }
     }
 
     /// Next 64 random bits.
@@ -79,9 +81,18 @@ impl Region {
     pub fn bounds(&self) -> (DVec3, DVec3) {
         match *self {
             Region::Box { min, max } => (min, max),
-            Region::Frustum { axis, z0, r0, z1, r1 } => {
+            Region::Frustum {
+                axis,
+                z0,
+                r0,
+                z1,
+                r1,
+            } => {
                 let r = r0.max(r1);
-                (DVec3::new(axis.x - r, axis.y - r, z0), DVec3::new(axis.x + r, axis.y + r, z1))
+                (
+                    DVec3::new(axis.x - r, axis.y - r, z0),
+                    DVec3::new(axis.x + r, axis.y + r, z1),
+                )
             }
         }
     }
@@ -89,8 +100,16 @@ impl Region {
     /// True when a sphere of radius `r` at `x` lies entirely inside (conservatively).
     pub fn contains(&self, x: DVec3, r: f64) -> bool {
         match *self {
-            Region::Box { min, max } => (x - min).min_element() >= r && (max - x).min_element() >= r,
-            Region::Frustum { axis, z0, r0, z1, r1 } => {
+            Region::Box { min, max } => {
+                (x - min).min_element() >= r && (max - x).min_element() >= r
+            }
+            Region::Frustum {
+                axis,
+                z0,
+                r0,
+                z1,
+                r1,
+            } => {
                 if x.z < z0 + r || x.z > z1 - r {
                     return false;
                 }
@@ -107,14 +126,22 @@ impl Region {
     pub fn volume(&self) -> f64 {
         match *self {
             Region::Box { min, max } => (max - min).x * (max - min).y * (max - min).z,
-            Region::Frustum { z0, r0, z1, r1, .. } => std::f64::consts::PI / 3.0 * (z1 - z0) * (r0 * r0 + r0 * r1 + r1 * r1),
+            Region::Frustum { z0, r0, z1, r1, .. } => {
+                std::f64::consts::PI / 3.0 * (z1 - z0) * (r0 * r0 + r0 * r1 + r1 * r1)
+            }
         }
     }
 }
 
 /// Number fractions from mass fractions: n_k ∝ f_k / m_k.
 pub fn number_fractions(sys: &System, mass_fractions: &[f64]) -> Vec<f64> {
-    let w: Vec<f64> = sys.setup.species.iter().zip(mass_fractions).map(|(s, f)| f / s.mass_kg()).collect();
+    let w: Vec<f64> = sys
+        .setup
+        .species
+        .iter()
+        .zip(mass_fractions)
+        .map(|(s, f)| f / s.mass_kg())
+        .collect();
     let t: f64 = w.iter().sum();
     w.iter().map(|x| x / t).collect()
 }
@@ -123,10 +150,28 @@ pub fn number_fractions(sys: &System, mass_fractions: &[f64]) -> Vec<f64> {
 /// uniformly random positions inside `region` that overlap no existing sphere.
 /// Gives up after `max_attempts` rejected positions in a row per sphere. Returns
 /// how many were inserted.
-pub fn insert(sys: &mut System, region: &Region, count: usize, number_fractions: &[f64], rng: &mut Xoshiro256StarStar, max_attempts: usize) -> usize {
-    let r_max = sys.setup.species.iter().map(|s| s.radius_m).fold(0.0, f64::max);
+pub fn insert(
+    sys: &mut System,
+    region: &Region,
+    count: usize,
+    number_fractions: &[f64],
+    rng: &mut Xoshiro256StarStar,
+    max_attempts: usize,
+) -> usize {
+    let r_max = sys
+        .setup
+        .species
+        .iter()
+        .map(|s| s.radius_m)
+        .fold(0.0, f64::max);
     let cell = 2.0 * r_max;
-    let key = |x: DVec3| ((x.x / cell).floor() as i64, (x.y / cell).floor() as i64, (x.z / cell).floor() as i64);
+    let key = |x: DVec3| {
+        (
+            (x.x / cell).floor() as i64,
+            (x.y / cell).floor() as i64,
+            (x.z / cell).floor() as i64,
+        )
+    };
     let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
     for (i, x) in sys.particles.position.iter().enumerate() {
         grid.entry(key(*x)).or_default().push(i as u32);

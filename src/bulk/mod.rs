@@ -73,7 +73,11 @@ impl Solver {
     ///
     /// The loop runs on a rayon worker (`rayon::scope`), so small systems, whose
     /// parallel loops are a single chunk, do not cross threads at every stage.
-    pub fn run_while(&mut self, max_steps: u64, keep_going: impl FnMut(&System) -> bool + Send) -> Result<u64, NonFinite> {
+    pub fn run_while(
+        &mut self,
+        max_steps: u64,
+        keep_going: impl FnMut(&System) -> bool + Send,
+    ) -> Result<u64, NonFinite> {
         if rayon::current_thread_index().is_some() {
             self.run_loop(max_steps, keep_going)
         } else {
@@ -81,7 +85,11 @@ impl Solver {
         }
     }
 
-    fn run_loop(&mut self, max_steps: u64, mut keep_going: impl FnMut(&System) -> bool) -> Result<u64, NonFinite> {
+    fn run_loop(
+        &mut self,
+        max_steps: u64,
+        mut keep_going: impl FnMut(&System) -> bool,
+    ) -> Result<u64, NonFinite> {
         let start = Instant::now();
         let mut last = start;
         let mut last_step = 0u64;
@@ -116,6 +124,11 @@ impl Solver {
 
     /// Number of sphere–sphere contacts currently touching.
     pub fn touching_pairs(&self) -> usize {
-        self.system.pair_contacts.states.iter().filter(|s| s.normal.evaluations > 0).count()
+        self.system
+            .pair_contacts
+            .states
+            .iter()
+            .filter(|s| s.normal.evaluations > 0)
+            .count()
     }
 }

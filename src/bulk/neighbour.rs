@@ -39,7 +39,12 @@ pub fn needs_rebuild(sys: &System) -> bool {
         .map(|(a, b)| (*a - *b).length_squared())
         .reduce(|| 0.0, f64::max)
         .sqrt();
-    let max_w = sys.walls.iter().zip(&sys.wall_offsets_at_build).map(|(w, o)| (w.offset - *o).length()).fold(0.0, f64::max);
+    let max_w = sys
+        .walls
+        .iter()
+        .zip(&sys.wall_offsets_at_build)
+        .map(|(w, o)| (w.offset - *o).length())
+        .fold(0.0, f64::max);
     2.0 * max_p + max_w > sys.setup.skin_m
 }
 
@@ -63,14 +68,22 @@ pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
 }
 
 /// States for `new` keys: the old state where the key existed, else a fresh one.
-fn carry_over<K: Ord + Copy>(old: &[K], old_states: &[ContactState], new: &[K]) -> Vec<ContactState> {
+fn carry_over<K: Ord + Copy>(
+    old: &[K],
+    old_states: &[ContactState],
+    new: &[K],
+) -> Vec<ContactState> {
     let mut out = Vec::with_capacity(new.len());
     let mut o = 0;
     for k in new {
         while o < old.len() && old[o] < *k {
             o += 1;
         }
-        out.push(if o < old.len() && old[o] == *k { old_states[o] } else { ContactState::default() });
+        out.push(if o < old.len() && old[o] == *k {
+            old_states[o]
+        } else {
+            ContactState::default()
+        });
     }
     out
 }
@@ -82,18 +95,33 @@ pub fn pairs(x: &[DVec3], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
         return Vec::new();
     }
     let r_max = r.iter().cloned().fold(0.0, f64::max);
-    let (lo, hi) = x.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(l, h), p| (l.min(*p), h.max(*p)));
+    let (lo, hi) = x.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(l, h), p| (l.min(*p), h.max(*p)),
+    );
     let extent = hi - lo;
     let mut cell = 2.0 * r_max + skin;
     // Cap the grid at ~8 cells per particle (a particle far away must not blow it up).
     let max_cells = (8 * n + 1000) as f64;
-    while ((extent.x / cell).floor() + 1.0) * ((extent.y / cell).floor() + 1.0) * ((extent.z / cell).floor() + 1.0) > max_cells {
+    while ((extent.x / cell).floor() + 1.0)
+        * ((extent.y / cell).floor() + 1.0)
+        * ((extent.z / cell).floor() + 1.0)
+        > max_cells
+    {
         cell *= 1.5;
     }
-    let dims = [(extent.x / cell) as usize + 1, (extent.y / cell) as usize + 1, (extent.z / cell) as usize + 1];
+    let dims = [
+        (extent.x / cell) as usize + 1,
+        (extent.y / cell) as usize + 1,
+        (extent.z / cell) as usize + 1,
+    ];
     let coord = |p: DVec3| {
         let q = (p - lo) / cell;
-        [(q.x as usize).min(dims[0] - 1), (q.y as usize).min(dims[1] - 1), (q.z as usize).min(dims[2] - 1)]
+        [
+            (q.x as usize).min(dims[0] - 1),
+            (q.y as usize).min(dims[1] - 1),
+            (q.z as usize).min(dims[2] - 1),
+        ]
     };
     let index = |c: [usize; 3]| (c[2] * dims[1] + c[1]) * dims[0] + c[0];
     let ncell = dims[0] * dims[1] * dims[2];
@@ -224,8 +252,12 @@ mod tests {
             s ^= s << 17;
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let x: Vec<DVec3> = (0..300).map(|_| DVec3::new(rnd(), rnd(), rnd()) * 0.05).collect();
-        let r: Vec<f64> = (0..300).map(|k| if k % 3 == 0 { 0.0025 } else { 0.0015 }).collect();
+        let x: Vec<DVec3> = (0..300)
+            .map(|_| DVec3::new(rnd(), rnd(), rnd()) * 0.05)
+            .collect();
+        let r: Vec<f64> = (0..300)
+            .map(|k| if k % 3 == 0 { 0.0025 } else { 0.0015 })
+            .collect();
         let got = pairs(&x, &r, 0.001);
         let mut want = Vec::new();
         for i in 0..300 {

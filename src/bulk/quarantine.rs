@@ -22,7 +22,11 @@ pub struct NonFinite {
 /// Checks positions, velocities and angular velocities.
 pub fn check(sys: &System) -> Result<(), NonFinite> {
     let p = &sys.particles;
-    let bad = (0..p.len()).into_par_iter().find_first(|&i| !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()));
+    let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+        !(p.position[i].is_finite()
+            && p.velocity[i].is_finite()
+            && p.angular_velocity[i].is_finite())
+    });
     match bad {
         None => Ok(()),
         Some(i) => {
@@ -33,7 +37,12 @@ pub fn check(sys: &System) -> Result<(), NonFinite> {
             } else {
                 "angular velocity"
             };
-            Err(NonFinite { step: sys.step, time_s: sys.time_s, particle: i, what })
+            Err(NonFinite {
+                step: sys.step,
+                time_s: sys.time_s,
+                particle: i,
+                what,
+            })
         }
     }
 }

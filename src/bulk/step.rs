@@ -11,11 +11,11 @@
 
 use std::time::{Duration, Instant};
 
+use super::Solver;
 use super::forces::{gather, pair_forces, wall_forces};
 use super::integrate::{kick, kick_drift};
 use super::neighbour::{needs_rebuild, rebuild};
 use super::quarantine::{self, NonFinite};
-use super::Solver;
 
 /// Steps between two non-finite checks.
 pub const QUARANTINE_EVERY: u64 = 100;
@@ -57,7 +57,9 @@ impl Solver {
 
     /// Advances one time step through the stage list.
     pub fn step(&mut self) -> Result<(), NonFinite> {
-        if self.primed != (self.system.particles.len(), self.system.walls.len()) || self.system.positions_at_build.is_empty() {
+        if self.primed != (self.system.particles.len(), self.system.walls.len())
+            || self.system.positions_at_build.is_empty()
+        {
             self.prime();
         }
         let dt = self.system.setup.time_step_s;

@@ -9,8 +9,15 @@ use crate::error::CaseError;
 /// Reads an STL file; vertex coordinates are multiplied by `unit_m` (1 for metres,
 /// 1e-3 for a file in millimetres).
 pub fn read(path: &Path, unit_m: f64) -> Result<Vec<[DVec3; 3]>, CaseError> {
-    let bytes = std::fs::read(path).map_err(|e| CaseError::Io { file: path.to_path_buf(), message: e.to_string() })?;
-    parse(&bytes, unit_m).map_err(|message| CaseError::Syntax { file: path.to_path_buf(), line: 0, message })
+    let bytes = std::fs::read(path).map_err(|e| CaseError::Io {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse(&bytes, unit_m).map_err(|message| CaseError::Syntax {
+        file: path.to_path_buf(),
+        line: 0,
+        message,
+    })
 }
 
 /// Parses STL bytes (binary when the size matches 84 + 50·count, else ASCII).
@@ -18,17 +25,22 @@ pub fn parse(bytes: &[u8], unit_m: f64) -> Result<Vec<[DVec3; 3]>, String> {
     if bytes.len() >= 84 {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         if bytes.len() == 84 + 50 * n {
-            let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+            let f = |o: usize| {
+                f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64
+            };
             return Ok((0..n)
                 .map(|k| {
                     let o = 84 + 50 * k + 12;
-                    let v = |m: usize| DVec3::new(f(o + 12 * m), f(o + 12 * m + 4), f(o + 12 * m + 8)) * unit_m;
+                    let v = |m: usize| {
+                        DVec3::new(f(o + 12 * m), f(o + 12 * m + 4), f(o + 12 * m + 8)) * unit_m
+                    };
                     [v(0), v(1), v(2)]
                 })
                 .collect());
         }
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| "neither binary STL nor UTF-8 ASCII STL".to_string())?;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|_| "neither binary STL nor UTF-8 ASCII STL".to_string())?;
     let mut tris = Vec::new();
     let mut cur = Vec::with_capacity(3);
     for (no, line) in text.lines().enumerate() {
@@ -57,7 +69,10 @@ pub fn to_ascii(name: &str, tris: &[[DVec3; 3]]) -> String {
     let mut s = format!("solid {name}\n");
     for t in tris {
         let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
-        s += &format!(" facet normal {:e} {:e} {:e}\n  outer loop\n", n.x, n.y, n.z);
+        s += &format!(
+            " facet normal {:e} {:e} {:e}\n  outer loop\n",
+            n.x, n.y, n.z
+        );
         for v in t {
             s += &format!("   vertex {:e} {:e} {:e}\n", v.x, v.y, v.z);
         }

@@ -3,7 +3,7 @@
 //! interaction. A requested step above the limit is an error.
 
 use super::state::System;
-use crate::case::{stable_time_step, TIME_STEP_SAFETY};
+use crate::case::{TIME_STEP_SAFETY, stable_time_step};
 use crate::contact::{Body, PairParams};
 
 /// Default safety factor on the contact limit (bulk: many simultaneous contacts).
@@ -35,23 +35,50 @@ pub fn limits(sys: &System, max_overlap_fraction: f64, safety: f64) -> Limits {
     let sp = &sys.setup.species;
     let rayleigh_s = sp
         .iter()
-        .map(|s| rayleigh_time(s.radius_m, s.material.density_kg_m3, s.material.shear_modulus_pa(), s.material.poisson_ratio))
+        .map(|s| {
+            rayleigh_time(
+                s.radius_m,
+                s.material.density_kg_m3,
+                s.material.shear_modulus_pa(),
+                s.material.poisson_ratio,
+            )
+        })
         .fold(f64::INFINITY, f64::min);
     let mut critical_s = f64::INFINITY;
-    let body = |s: &super::state::Species| Body::Sphere { radius_m: s.radius_m, material: s.material };
+    let body = |s: &super::state::Species| Body::Sphere {
+        radius_m: s.radius_m,
+        material: s.material,
+    };
     for a in sp {
         for b in sp {
             let pair = PairParams::mix(&body(a), &body(b));
-            let t = stable_time_step(&sys.setup.particle_law, &pair, max_overlap_fraction * pair.r_star) / TIME_STEP_SAFETY;
+            let t = stable_time_step(
+                &sys.setup.particle_law,
+                &pair,
+                max_overlap_fraction * pair.r_star,
+            ) / TIME_STEP_SAFETY;
             critical_s = critical_s.min(t);
         }
         for w in &sys.walls {
-            let pair = PairParams::mix(&body(a), &Body::Wall { material: w.material });
-            let t = stable_time_step(&sys.setup.wall_law, &pair, max_overlap_fraction * pair.r_star) / TIME_STEP_SAFETY;
+            let pair = PairParams::mix(
+                &body(a),
+                &Body::Wall {
+                    material: w.material,
+                },
+            );
+            let t = stable_time_step(
+                &sys.setup.wall_law,
+                &pair,
+                max_overlap_fraction * pair.r_star,
+            ) / TIME_STEP_SAFETY;
             critical_s = critical_s.min(t);
         }
     }
-    Limits { rayleigh_s, critical_s, allowed_s: (RAYLEIGH_FRACTION * rayleigh_s).min(safety * critical_s) }
+    Limits {
+        rayleigh_s,
+        critical_s,
+        allowed_s: (RAYLEIGH_FRACTION * rayleigh_s).min(safety * critical_s),
+    }
 }
 
 /// Picks the step: `requested` if given and allowed (else an error), or the limit.

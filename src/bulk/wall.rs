@@ -115,27 +115,88 @@ pub struct WallHit {
 
 impl Wall {
     fn new(name: &str, shape: Shape, material: Material) -> Self {
-        Self { name: name.to_string(), shape, material, motion: Motion::Fixed, offset: DVec3::ZERO, velocity: DVec3::ZERO, active: true, force: DVec3::ZERO }
+        Self {
+            name: name.to_string(),
+            shape,
+            material,
+            motion: Motion::Fixed,
+            offset: DVec3::ZERO,
+            velocity: DVec3::ZERO,
+            active: true,
+            force: DVec3::ZERO,
+        }
     }
 
     /// Infinite plane through `point` with unit `normal` towards the particles.
     pub fn plane(name: &str, point: DVec3, normal: DVec3, material: Material) -> Self {
-        Self::new(name, Shape::Plane { point, normal: normal.normalize() }, material)
+        Self::new(
+            name,
+            Shape::Plane {
+                point,
+                normal: normal.normalize(),
+            },
+            material,
+        )
     }
 
     /// Disc of radius `radius`.
     pub fn disc(name: &str, centre: DVec3, normal: DVec3, radius: f64, material: Material) -> Self {
-        Self::new(name, Shape::Disc { centre, normal: normal.normalize(), radius }, material)
+        Self::new(
+            name,
+            Shape::Disc {
+                centre,
+                normal: normal.normalize(),
+                radius,
+            },
+            material,
+        )
     }
 
     /// Finite cylinder of radius `radius` from `base` along `axis` for `height`.
-    pub fn cylinder(name: &str, base: DVec3, axis: DVec3, radius: f64, height: f64, material: Material) -> Self {
-        Self::new(name, Shape::Revolution { base, axis: axis.normalize(), s0: 0.0, r0: radius, s1: height, r1: radius }, material)
+    pub fn cylinder(
+        name: &str,
+        base: DVec3,
+        axis: DVec3,
+        radius: f64,
+        height: f64,
+        material: Material,
+    ) -> Self {
+        Self::new(
+            name,
+            Shape::Revolution {
+                base,
+                axis: axis.normalize(),
+                s0: 0.0,
+                r0: radius,
+                s1: height,
+                r1: radius,
+            },
+            material,
+        )
     }
 
     /// Cone frustum: radius `r_base` at `base`, `r_top` at `base + height·axis`.
-    pub fn cone(name: &str, base: DVec3, axis: DVec3, r_base: f64, r_top: f64, height: f64, material: Material) -> Self {
-        Self::new(name, Shape::Revolution { base, axis: axis.normalize(), s0: 0.0, r0: r_base, s1: height, r1: r_top }, material)
+    pub fn cone(
+        name: &str,
+        base: DVec3,
+        axis: DVec3,
+        r_base: f64,
+        r_top: f64,
+        height: f64,
+        material: Material,
+    ) -> Self {
+        Self::new(
+            name,
+            Shape::Revolution {
+                base,
+                axis: axis.normalize(),
+                s0: 0.0,
+                r0: r_base,
+                s1: height,
+                r1: r_top,
+            },
+            material,
+        )
     }
 
     /// Triangle mesh.
@@ -169,7 +230,11 @@ impl Wall {
     /// Advances the wall by one step of `dt` [s] (called with the force of the
     /// previous step, so force control lags one step, as LIGGGHTS' servo does).
     pub fn advance(&mut self, dt: f64) {
-        if let Motion::StopAtForce { velocity, target_force_n } = self.motion {
+        if let Motion::StopAtForce {
+            velocity,
+            target_force_n,
+        } = self.motion
+        {
             let dir = velocity.normalize_or_zero();
             if -self.force.dot(dir) >= target_force_n {
                 self.motion = Motion::Fixed;
@@ -201,16 +266,39 @@ impl Wall {
             Shape::Plane { point, normal } => {
                 // One-sided: the overlap is measured along the normal even behind the plane.
                 let d = (p - *point).dot(*normal);
-                return WallHit { overlap: r - d, normal: -*normal, point: c - *normal * d, feature: Feature::Face };
+                return WallHit {
+                    overlap: r - d,
+                    normal: -*normal,
+                    point: c - *normal * d,
+                    feature: Feature::Face,
+                };
             }
-            Shape::Disc { centre, normal, radius } => {
+            Shape::Disc {
+                centre,
+                normal,
+                radius,
+            } => {
                 let v = p - *centre;
                 let inplane = v - *normal * v.dot(*normal);
                 let l = inplane.length();
-                let q = if l > *radius { *centre + inplane * (*radius / l) } else { *centre + inplane };
+                let q = if l > *radius {
+                    *centre + inplane * (*radius / l)
+                } else {
+                    *centre + inplane
+                };
                 (q, Feature::Face)
             }
-            Shape::Revolution { base, axis, s0, r0, s1, r1 } => (revolution_closest(p, *base, *axis, *s0, *r0, *s1, *r1), Feature::Face),
+            Shape::Revolution {
+                base,
+                axis,
+                s0,
+                r0,
+                s1,
+                r1,
+            } => (
+                revolution_closest(p, *base, *axis, *s0, *r0, *s1, *r1),
+                Feature::Face,
+            ),
             Shape::Mesh { triangles } => {
                 let t = &triangles[prim];
                 closest_on_triangle(p, t[0], t[1], t[2])
@@ -219,18 +307,35 @@ impl Wall {
         let v = point - p;
         let d = v.length();
         let normal = if d > 0.0 { v / d } else { DVec3::Z };
-        WallHit { overlap: r - d, normal, point: point + self.offset, feature }
+        WallHit {
+            overlap: r - d,
+            normal,
+            point: point + self.offset,
+            feature,
+        }
     }
 }
 
 /// Closest point of the surface of revolution to `p`: the closest point of the
 /// meridian segment in the (s, ρ) half-plane, lifted back to 3-D.
-fn revolution_closest(p: DVec3, base: DVec3, axis: DVec3, s0: f64, r0: f64, s1: f64, r1: f64) -> DVec3 {
+fn revolution_closest(
+    p: DVec3,
+    base: DVec3,
+    axis: DVec3,
+    s0: f64,
+    r0: f64,
+    s1: f64,
+    r1: f64,
+) -> DVec3 {
     let v = p - base;
     let s = v.dot(axis);
     let radial = v - axis * s;
     let rho = radial.length();
-    let e_rho = if rho > 0.0 { radial / rho } else { axis.any_orthonormal_vector() };
+    let e_rho = if rho > 0.0 {
+        radial / rho
+    } else {
+        axis.any_orthonormal_vector()
+    };
     // Segment A = (s0, r0), B = (s1, r1); projection parameter t ∈ [0, 1].
     let (ds, dr) = (s1 - s0, r1 - r0);
     let t = (((s - s0) * ds + (rho - r0) * dr) / (ds * ds + dr * dr)).clamp(0.0, 1.0);
@@ -271,7 +376,10 @@ pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, Fe
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), Feature::EdgeOrVertex);
+        return (
+            b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))),
+            Feature::EdgeOrVertex,
+        );
     }
     let denom = 1.0 / (va + vb + vc);
     (a + ab * (vb * denom) + ac * (vc * denom), Feature::Face)
@@ -305,8 +413,17 @@ mod tests {
     #[test]
     fn triangle_regions() {
         let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        assert_eq!(closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c), (DVec3::new(0.2, 0.2, 0.0), Feature::Face));
-        assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c).0, a);
-        assert_eq!(closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c).0, DVec3::new(0.5, 0.0, 0.0));
+        assert_eq!(
+            closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c),
+            (DVec3::new(0.2, 0.2, 0.0), Feature::Face)
+        );
+        assert_eq!(
+            closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c).0,
+            a
+        );
+        assert_eq!(
+            closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c).0,
+            DVec3::new(0.5, 0.0, 0.0)
+        );
     }
 }

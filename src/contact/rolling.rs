@@ -38,7 +38,10 @@ pub struct Rolling {
 
 impl Default for Rolling {
     fn default() -> Self {
-        Self { model: RollingModel::None, friction: 0.0 }
+        Self {
+            model: RollingModel::None,
+            friction: 0.0,
+        }
     }
 }
 
@@ -69,7 +72,8 @@ impl Rolling {
             RollingModel::Cdt => {
                 let l = inp.omega_rel.length();
                 if l > 0.0 {
-                    let t = inp.omega_rel * (self.friction * inp.elastic_load.abs() * inp.r_star / l);
+                    let t =
+                        inp.omega_rel * (self.friction * inp.elastic_load.abs() * inp.r_star / l);
                     -(t - n * t.dot(n))
                 } else {
                     DVec3::ZERO
@@ -96,12 +100,22 @@ mod tests {
     use super::*;
 
     fn input(omega: DVec3) -> RollingInput {
-        RollingInput { omega_rel: omega, normal: DVec3::Z, elastic_load: 2.0, total_load: 3.0, k_t: 1000.0, r_star: 0.01 }
+        RollingInput {
+            omega_rel: omega,
+            normal: DVec3::Z,
+            elastic_load: 2.0,
+            total_load: 3.0,
+            k_t: 1000.0,
+            r_star: 0.01,
+        }
     }
 
     #[test]
     fn cdt_magnitude_is_mu_r_r_f_and_opposes_rolling() {
-        let r = Rolling { model: RollingModel::Cdt, friction: 0.35 };
+        let r = Rolling {
+            model: RollingModel::Cdt,
+            friction: 0.35,
+        };
         let t = r.torque(&mut DVec3::ZERO, &input(DVec3::new(5.0, 0.0, 0.0)), 1e-5);
         assert!((t.x + 0.35 * 0.01 * 2.0).abs() < 1e-15 && t.y == 0.0 && t.z == 0.0);
         // Torsion only: the unit vector is taken before the normal part is removed.
@@ -111,7 +125,10 @@ mod tests {
 
     #[test]
     fn epsd2_spring_is_kt_r2_and_capped() {
-        let r = Rolling { model: RollingModel::Epsd2, friction: 0.35 };
+        let r = Rolling {
+            model: RollingModel::Epsd2,
+            friction: 0.35,
+        };
         let mut m = DVec3::ZERO;
         let t = r.torque(&mut m, &input(DVec3::new(0.0, 1e-3, 0.0)), 1e-3);
         // k_r = k_t R*² = 0.1 N·m; Δθ = 1e-6 rad.

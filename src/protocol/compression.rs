@@ -14,7 +14,7 @@ use super::config::CompressionConfig;
 use super::{fill, new_system, set_time_step, settle};
 use crate::bulk::insert::{Region, Xoshiro256StarStar};
 use crate::bulk::vtk::VtkSeries;
-use crate::bulk::{diagnostics, Motion, Solver, Wall};
+use crate::bulk::{Motion, Solver, Wall, diagnostics};
 use crate::error::Error;
 
 /// One sample of the stress–strain curve.
@@ -77,7 +77,12 @@ pub fn run(cfg: &CompressionConfig, seed: u64, scale: f64) -> Result<Compression
 }
 
 /// [`run`] with optional VTK output.
-pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<&mut VtkSeries>) -> Result<CompressionResult, Error> {
+pub fn run_with(
+    cfg: &CompressionConfig,
+    seed: u64,
+    scale: f64,
+    mut vtk: Option<&mut VtkSeries>,
+) -> Result<CompressionResult, Error> {
     let clock = std::time::Instant::now();
     let c = &cfg.common;
     if !(scale > 0.0 && scale <= 1.0) {
@@ -89,15 +94,33 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
     let seating = cfg.seating_stress_pa * area;
     let mut sys = new_system(c);
     sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
-    sys.add_wall(Wall::cylinder("cylinder", DVec3::ZERO, DVec3::Z, radius, height, c.wall_material));
+    sys.add_wall(Wall::cylinder(
+        "cylinder",
+        DVec3::ZERO,
+        DVec3::Z,
+        radius,
+        height,
+        c.wall_material,
+    ));
     // Platen: a plane facing down, parked above the cylinder while filling.
-    let platen = sys.add_wall(Wall::plane("platen", DVec3::new(0.0, 0.0, height), -DVec3::Z, c.wall_material));
+    let platen = sys.add_wall(Wall::plane(
+        "platen",
+        DVec3::new(0.0, 0.0, height),
+        -DVec3::Z,
+        c.wall_material,
+    ));
     let lim = set_time_step(&mut sys, c)?;
     let _ = lim;
     // Loose random fill; settled solid fraction ≈ 0.6, so the fill is taller by 0.6/φ_insert.
     let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
     let mut rng = Xoshiro256StarStar::seed(seed);
-    let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: radius, z1: fill_h, r1: radius };
+    let region = Region::Frustum {
+        axis: DVec3::ZERO,
+        z0: 0.0,
+        r0: radius,
+        z1: fill_h,
+        r1: radius,
+    };
     let n = fill(&mut sys, c, &region, &mut rng);
     let dt = sys.setup.time_step_s;
     let mut s = Solver::new(sys);
@@ -116,7 +139,13 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
     }
     s.system.positions_at_build.clear();
     let platen_z = |s: &Solver| height + s.system.walls[platen].offset.z;
-    let volume: f64 = s.system.particles.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum();
+    let volume: f64 = s
+        .system
+        .particles
+        .radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * PI * r.powi(3))
+        .sum();
     let record = ((cfg.record_every_s / dt).round() as u64).max(1);
     let (mut curve, mut h0, mut h1, mut peak) = (Vec::new(), f64::NAN, f64::NAN, 0.0f64);
     let mut phase = 0u8;
@@ -147,8 +176,18 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
             s.system.walls[platen].set_motion(Motion::Velocity(DVec3::new(0.0, 0.0, cfg.rate_m_s)));
         }
         let leaving = phase == 2 && f <= 0.0;
-        if k % record == 0 || leaving || (phase == 2 && curve.last().is_some_and(|p: &CurvePoint| p.phase == 1)) {
-            curve.push(CurvePoint { time_s: s.system.time_s - t_start, platen_z_m: z, strain: (h0 - z) / h0, stress_pa: f / area, force_n: f, phase });
+        if k % record == 0
+            || leaving
+            || (phase == 2 && curve.last().is_some_and(|p: &CurvePoint| p.phase == 1))
+        {
+            curve.push(CurvePoint {
+                time_s: s.system.time_s - t_start,
+                platen_z_m: z,
+                strain: (h0 - z) / h0,
+                stress_pa: f / area,
+                force_n: f,
+                phase,
+            });
             frames += 1;
             if let Some(v) = vtk.as_deref_mut() {
                 if frames % 10 == 0 {
@@ -168,7 +207,11 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
         return Err(Error::Invalid(format!(
             "{}: the platen never {} (peak force {peak:.3} N, target {target:.3} N)",
             c.name,
-            if h0.is_nan() { "reached the seating stress" } else { "left the sample" }
+            if h0.is_nan() {
+                "reached the seating stress"
+            } else {
+                "left the sample"
+            }
         )));
     }
     Ok(CompressionResult {
@@ -194,7 +237,10 @@ pub fn run_with(cfg: &CompressionConfig, seed: u64, scale: f64, mut vtk: Option<
 pub fn curve_csv(curve: &[CurvePoint]) -> String {
     let mut s = String::from("time_s,platen_z_m,strain,stress_pa,force_n,phase\n");
     for p in curve {
-        s += &format!("{:e},{:e},{:e},{:e},{:e},{}\n", p.time_s, p.platen_z_m, p.strain, p.stress_pa, p.force_n, p.phase);
+        s += &format!(
+            "{:e},{:e},{:e},{:e},{:e},{}\n",
+            p.time_s, p.platen_z_m, p.strain, p.stress_pa, p.force_n, p.phase
+        );
     }
     s
 }

@@ -11,8 +11,8 @@ pub mod plot;
 pub mod repose;
 pub mod settle;
 
-use crate::bulk::insert::{insert, number_fractions, Region, Xoshiro256StarStar};
-use crate::bulk::{timestep, Setup, Solver, System};
+use crate::bulk::insert::{Region, Xoshiro256StarStar, insert, number_fractions};
+use crate::bulk::{Setup, Solver, System, timestep};
 use crate::error::Error;
 use config::BulkCommon;
 
@@ -35,15 +35,31 @@ pub fn new_system(common: &BulkCommon) -> System {
 
 /// Sets the time step from the limits (or the requested step, checked against them).
 pub fn set_time_step(sys: &mut System, common: &BulkCommon) -> Result<timestep::Limits, Error> {
-    let lim = timestep::limits(sys, common.solver.max_overlap_fraction, common.solver.safety);
-    sys.setup.time_step_s = timestep::choose(&lim, common.solver.time_step_s).map_err(|m| Error::Invalid(format!("{}: solver.time_step_s: {m}", common.name)))?;
+    let lim = timestep::limits(
+        sys,
+        common.solver.max_overlap_fraction,
+        common.solver.safety,
+    );
+    sys.setup.time_step_s = timestep::choose(&lim, common.solver.time_step_s)
+        .map_err(|m| Error::Invalid(format!("{}: solver.time_step_s: {m}", common.name)))?;
     Ok(lim)
 }
 
 /// Fills `region` at the configured insertion solid fraction; returns the count.
-pub fn fill(sys: &mut System, common: &BulkCommon, region: &Region, rng: &mut Xoshiro256StarStar) -> usize {
+pub fn fill(
+    sys: &mut System,
+    common: &BulkCommon,
+    region: &Region,
+    rng: &mut Xoshiro256StarStar,
+) -> usize {
     let nf = number_fractions(sys, &common.mass_fractions);
-    let v_mean: f64 = sys.setup.species.iter().zip(&nf).map(|(s, f)| f * s.volume_m3()).sum();
+    let v_mean: f64 = sys
+        .setup
+        .species
+        .iter()
+        .zip(&nf)
+        .map(|(s, f)| f * s.volume_m3())
+        .sum();
     let count = (common.solver.insert_fraction * region.volume() / v_mean).round() as usize;
     insert(sys, region, count.max(1), &nf, rng, 5000)
 }
@@ -59,7 +75,12 @@ pub fn rms_speed(sys: &System) -> f64 {
 
 /// Runs until the RMS speed is below the settle threshold (after `min_time_s`) or
 /// `max_time_s` has passed; returns the simulated time spent [s].
-pub fn settle(s: &mut Solver, common: &BulkCommon, min_time_s: f64, max_time_s: f64) -> Result<f64, Error> {
+pub fn settle(
+    s: &mut Solver,
+    common: &BulkCommon,
+    min_time_s: f64,
+    max_time_s: f64,
+) -> Result<f64, Error> {
     let t0 = s.system.time_s;
     let dt = s.system.setup.time_step_s;
     let max_steps = (max_time_s / dt).ceil() as u64;
@@ -78,11 +99,18 @@ pub fn settle(s: &mut Solver, common: &BulkCommon, min_time_s: f64, max_time_s: 
 pub fn mean_sd(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
-    let sd = if x.len() > 1 { (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
+    let sd = if x.len() > 1 {
+        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
     (m, sd)
 }
 
 /// Writes a file, mapping the error.
 pub fn write_file(path: &std::path::Path, text: &str) -> Result<(), Error> {
-    std::fs::write(path, text).map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })
+    std::fs::write(path, text).map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }

@@ -16,7 +16,7 @@ use super::config::{ReposeConfig, ReposeVariant};
 use super::{fill, mean_sd, new_system, rms_speed, set_time_step, settle};
 use crate::bulk::insert::{Region, Xoshiro256StarStar};
 use crate::bulk::vtk::VtkSeries;
-use crate::bulk::{stl, Motion, Solver, System, Wall};
+use crate::bulk::{Motion, Solver, System, Wall, stl};
 use crate::error::Error;
 
 /// Outcome of one repose run.
@@ -58,7 +58,12 @@ fn err(name: &str, e: impl std::fmt::Display) -> Error {
 }
 
 /// [`run`] with optional VTK output (frames every 10 ms of simulated time).
-pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut VtkSeries>) -> Result<ReposeMetrics, Error> {
+pub fn run_with(
+    cfg: &ReposeConfig,
+    seed: u64,
+    scale: f64,
+    mut vtk: Option<&mut VtkSeries>,
+) -> Result<ReposeMetrics, Error> {
     let clock = std::time::Instant::now();
     let c = &cfg.common;
     if !(scale > 0.0 && scale <= 1.0) {
@@ -70,31 +75,78 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
     let mut rng = Xoshiro256StarStar::seed(seed);
     let (release_wall, z_out, lift): (usize, f64, Option<DVec3>);
     match &cfg.variant {
-        ReposeVariant::Funnel { height_m, outlet_diameter_m, top_diameter_m, outlet_height_m, fill_fraction, stl: mesh } => {
+        ReposeVariant::Funnel {
+            height_m,
+            outlet_diameter_m,
+            top_diameter_m,
+            outlet_height_m,
+            fill_fraction,
+            stl: mesh,
+        } => {
             let h = height_m * scale;
             // The outlet must pass the largest sphere: at least 4 d_max whatever the scale.
             let r_out = 0.5 * (outlet_diameter_m * scale).max(4.0 * d_max);
             let r_top = (0.5 * top_diameter_m * scale).max(r_out + 2.0 * d_max);
             z_out = outlet_height_m * scale;
             let funnel = match mesh {
-                Some((path, unit)) => Wall::mesh("funnel", stl::read(path, *unit)?, c.wall_material),
-                None => Wall::cone("funnel", DVec3::new(0.0, 0.0, z_out), DVec3::Z, r_out, r_top, h, c.wall_material),
+                Some((path, unit)) => {
+                    Wall::mesh("funnel", stl::read(path, *unit)?, c.wall_material)
+                }
+                None => Wall::cone(
+                    "funnel",
+                    DVec3::new(0.0, 0.0, z_out),
+                    DVec3::Z,
+                    r_out,
+                    r_top,
+                    h,
+                    c.wall_material,
+                ),
             };
             sys.add_wall(funnel);
-            release_wall = sys.add_wall(Wall::disc("outlet-plug", DVec3::new(0.0, 0.0, z_out), DVec3::Z, r_out + d_max, c.wall_material));
+            release_wall = sys.add_wall(Wall::disc(
+                "outlet-plug",
+                DVec3::new(0.0, 0.0, z_out),
+                DVec3::Z,
+                r_out + d_max,
+                c.wall_material,
+            ));
             let zf = z_out + fill_fraction * h;
             let rf = r_out + (r_top - r_out) * fill_fraction;
-            let region = Region::Frustum { axis: DVec3::ZERO, z0: z_out, r0: r_out, z1: zf, r1: rf };
+            let region = Region::Frustum {
+                axis: DVec3::ZERO,
+                z0: z_out,
+                r0: r_out,
+                z1: zf,
+                r1: rf,
+            };
             set_time_step(&mut sys, c)?;
             fill(&mut sys, c, &region, &mut rng);
             lift = None;
         }
-        ReposeVariant::LiftingCylinder { diameter_m, height_m, fill_height_m, lift_speed_m_s } => {
+        ReposeVariant::LiftingCylinder {
+            diameter_m,
+            height_m,
+            fill_height_m,
+            lift_speed_m_s,
+        } => {
             let r = 0.5 * diameter_m * scale;
             let h = height_m * scale;
-            release_wall = sys.add_wall(Wall::cylinder("cylinder", DVec3::ZERO, DVec3::Z, r, h, c.wall_material));
+            release_wall = sys.add_wall(Wall::cylinder(
+                "cylinder",
+                DVec3::ZERO,
+                DVec3::Z,
+                r,
+                h,
+                c.wall_material,
+            ));
             z_out = 0.0;
-            let region = Region::Frustum { axis: DVec3::ZERO, z0: 0.0, r0: r, z1: (fill_height_m * scale * 0.6 / c.solver.insert_fraction).min(h), r1: r };
+            let region = Region::Frustum {
+                axis: DVec3::ZERO,
+                z0: 0.0,
+                r0: r,
+                z1: (fill_height_m * scale * 0.6 / c.solver.insert_fraction).min(h),
+                r1: r,
+            };
             set_time_step(&mut sys, c)?;
             fill(&mut sys, c, &region, &mut rng);
             lift = Some(DVec3::new(0.0, 0.0, *lift_speed_m_s));
@@ -133,16 +185,29 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
         }
         if k % check == 0 && s.system.time_s - t_release > 0.1 && rms_speed(&s.system) < v_stop {
             // The cylinder must have cleared the heap before the reading.
-            let cleared = lift.is_none() || s.system.walls[release_wall].offset.z > super::super::bulk::diagnostics::top_height(&s.system);
+            let cleared = lift.is_none()
+                || s.system.walls[release_wall].offset.z
+                    > super::super::bulk::diagnostics::top_height(&s.system);
             if cleared {
                 break;
             }
         }
     }
-    let discharged = s.system.particles.position.iter().filter(|x| x.z < z_out).count() as f64 / n.max(1) as f64;
+    let discharged = s
+        .system
+        .particles
+        .position
+        .iter()
+        .filter(|x| x.z < z_out)
+        .count() as f64
+        / n.max(1) as f64;
     let (angles, height) = heap_angles(&s.system, cfg.azimuths, 0.5 * d_max);
     let finite: Vec<f64> = angles.iter().cloned().filter(|a| a.is_finite()).collect();
-    let (m, sd) = if finite.is_empty() { (f64::NAN, f64::NAN) } else { mean_sd(&finite) };
+    let (m, sd) = if finite.is_empty() {
+        (f64::NAN, f64::NAN)
+    } else {
+        mean_sd(&finite)
+    };
     Ok(ReposeMetrics {
         seed,
         scale,
@@ -163,7 +228,10 @@ pub fn run_with(cfg: &ReposeConfig, seed: u64, scale: f64, mut vtk: Option<&mut 
 /// The heap height counts spheres slower than 5 cm/s; radial bins are `bin_m` wide.
 pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64) {
     let p = &sys.particles;
-    let height = (0..p.len()).filter(|&i| p.velocity[i].length() < 0.05).map(|i| p.position[i].z + p.radius[i]).fold(0.0, f64::max);
+    let height = (0..p.len())
+        .filter(|&i| p.velocity[i].length() < 0.05)
+        .map(|i| p.position[i].z + p.radius[i])
+        .fold(0.0, f64::max);
     let angles = (0..azimuths)
         .map(|k| {
             let phi0 = 2.0 * PI * k as f64 / azimuths as f64;
@@ -188,13 +256,29 @@ pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64)
             }
             // Flank: from the highest bin outwards, bins whose surface lies between 10 %
             // and 90 % of the heap height (empty bins skipped).
-            let peak = bins.iter().enumerate().fold((0, f64::NEG_INFINITY), |a, (b, z)| if *z > a.1 { (b, *z) } else { a }).0;
-            let pts: Vec<(f64, f64)> = bins.iter().enumerate().skip(peak).filter(|(_, z)| **z >= 0.1 * height && **z <= 0.9 * height).map(|(b, z)| ((b as f64 + 0.5) * bin_m, *z)).collect();
+            let peak = bins
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |a, (b, z)| if *z > a.1 { (b, *z) } else { a },
+                )
+                .0;
+            let pts: Vec<(f64, f64)> = bins
+                .iter()
+                .enumerate()
+                .skip(peak)
+                .filter(|(_, z)| **z >= 0.1 * height && **z <= 0.9 * height)
+                .map(|(b, z)| ((b as f64 + 0.5) * bin_m, *z))
+                .collect();
             if pts.len() < 2 {
                 return f64::NAN;
             }
             let n = pts.len() as f64;
-            let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+            let (mx, my) = (
+                pts.iter().map(|p| p.0).sum::<f64>() / n,
+                pts.iter().map(|p| p.1).sum::<f64>() / n,
+            );
             let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
             let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
             (-sxy / sxx).atan().to_degrees()

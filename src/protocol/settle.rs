@@ -12,9 +12,12 @@ use glam::DVec3;
 use serde::Serialize;
 
 use crate::bulk::insert::Xoshiro256StarStar;
-use crate::bulk::{diagnostics, Setup, Solver, Species, System, Wall};
+use crate::bulk::{Setup, Solver, Species, System, Wall, diagnostics};
 use crate::contact::normal::{Hertz, Stiffness};
-use crate::contact::{ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential, TangentialModel};
+use crate::contact::{
+    ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential,
+    TangentialModel,
+};
 use crate::error::Error;
 
 /// Parameters of the case (defaults: CASE.md).
@@ -40,22 +43,48 @@ pub struct SettleCase {
 
 impl Default for SettleCase {
     fn default() -> Self {
-        Self { n_side: 20, spacing_m: 6e-3, radius_m: 2.5e-3, jitter_m: 0.4e-3, seed: 20240601, steps: 10_000, time_step_s: 5e-5, skin_m: 1e-3 }
+        Self {
+            n_side: 20,
+            spacing_m: 6e-3,
+            radius_m: 2.5e-3,
+            jitter_m: 0.4e-3,
+            seed: 20240601,
+            steps: 10_000,
+            time_step_s: 5e-5,
+            skin_m: 1e-3,
+        }
     }
 }
 
 /// E = 3.6e6 Pa, ν = 0.38, ρ = 1251 kg/m³.
 pub fn material() -> Material {
-    Material { youngs_modulus_pa: 3.6e6, poisson_ratio: 0.38, density_kg_m3: 1251.0 }
+    Material {
+        youngs_modulus_pa: 3.6e6,
+        poisson_ratio: 0.38,
+        density_kg_m3: 1251.0,
+    }
 }
 
 /// LIGGGHTS `hertz tangential history`: Hertz, Mindlin no-slip k_t, Tsuji damping in
 /// both directions from e = 0.4, Coulomb μ = 0.55 on the total normal force.
 pub fn law() -> ContactLaw {
     ContactLaw {
-        normal: NormalLaw::Hertz(Hertz { k1: Stiffness::FromModulus }),
-        damping: Damping { normal: DampingLaw::HertzTsuji, tangential: DampingLaw::HertzTsuji, restitution: 0.4, coefficient_ns_m: 0.0, limit_force: true },
-        tangential: Tangential { model: TangentialModel::Mindlin, friction: 0.55, stiffness_factor: 0.0, friction_limit: FrictionLimit::TotalNormal },
+        normal: NormalLaw::Hertz(Hertz {
+            k1: Stiffness::FromModulus,
+        }),
+        damping: Damping {
+            normal: DampingLaw::HertzTsuji,
+            tangential: DampingLaw::HertzTsuji,
+            restitution: 0.4,
+            coefficient_ns_m: 0.0,
+            limit_force: true,
+        },
+        tangential: Tangential {
+            model: TangentialModel::Mindlin,
+            friction: 0.55,
+            stiffness_factor: 0.0,
+            friction_limit: FrictionLimit::TotalNormal,
+        },
         rolling: Rolling::default(),
     }
 }
@@ -64,7 +93,10 @@ pub fn law() -> ContactLaw {
 pub fn system(c: &SettleCase) -> System {
     let m = material();
     let mut sys = System::new(Setup {
-        species: vec![Species { radius_m: c.radius_m, material: m }],
+        species: vec![Species {
+            radius_m: c.radius_m,
+            material: m,
+        }],
         particle_law: law(),
         wall_law: law(),
         gravity: DVec3::new(0.0, 0.0, -9.81),
@@ -72,7 +104,13 @@ pub fn system(c: &SettleCase) -> System {
         skin_m: c.skin_m,
     });
     let l = c.n_side as f64 * c.spacing_m;
-    for (name, p, n) in [("x0", DVec3::ZERO, DVec3::X), ("x1", DVec3::new(l, 0.0, 0.0), -DVec3::X), ("y0", DVec3::ZERO, DVec3::Y), ("y1", DVec3::new(0.0, l, 0.0), -DVec3::Y), ("z0", DVec3::ZERO, DVec3::Z)] {
+    for (name, p, n) in [
+        ("x0", DVec3::ZERO, DVec3::X),
+        ("x1", DVec3::new(l, 0.0, 0.0), -DVec3::X),
+        ("y0", DVec3::ZERO, DVec3::Y),
+        ("y1", DVec3::new(0.0, l, 0.0), -DVec3::Y),
+        ("z0", DVec3::ZERO, DVec3::Z),
+    ] {
         sys.add_wall(Wall::plane(name, p, n, m));
     }
     let mut rng = Xoshiro256StarStar::seed(c.seed);
@@ -80,7 +118,8 @@ pub fn system(c: &SettleCase) -> System {
     for k in 0..c.n_side {
         for jj in 0..c.n_side {
             for i in 0..c.n_side {
-                let base = DVec3::new(i as f64 + 0.5, jj as f64 + 0.5, k as f64 + 0.5) * c.spacing_m;
+                let base =
+                    DVec3::new(i as f64 + 0.5, jj as f64 + 0.5, k as f64 + 0.5) * c.spacing_m;
                 let x = base + DVec3::new(j(), j(), j());
                 sys.add_particle(0, x);
             }
@@ -114,21 +153,43 @@ pub struct BenchRun {
 
 /// Runs the case natively on a local pool of `threads`.
 pub fn run_native(c: &SettleCase, threads: usize, progress: bool) -> Result<BenchRun, Error> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Invalid(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Invalid(e.to_string()))?;
     let mut s = Solver::new(system(c));
     if progress {
         s.progress_every_s = Some(2.0);
     }
     let t = Instant::now();
-    pool.install(|| s.run(c.steps)).map_err(|e| Error::Invalid(format!("settle: {e}")))?;
+    pool.install(|| s.run(c.steps))
+        .map_err(|e| Error::Invalid(format!("settle: {e}")))?;
     let loop_s = t.elapsed().as_secs_f64();
     let d = diagnostics::Diagnostics::of(&s.system);
     let n = s.system.particles.len();
-    Ok(BenchRun { engine: "rust".into(), cores: threads, particles: n, steps: c.steps, loop_s, particle_steps_per_s: n as f64 * c.steps as f64 / loop_s, z_cm_m: d.z_centre_of_mass_m, coordination: d.coordination, stages_s: Some(stages(&s.timers)) })
+    Ok(BenchRun {
+        engine: "rust".into(),
+        cores: threads,
+        particles: n,
+        steps: c.steps,
+        loop_s,
+        particle_steps_per_s: n as f64 * c.steps as f64 / loop_s,
+        z_cm_m: d.z_centre_of_mass_m,
+        coordination: d.coordination,
+        stages_s: Some(stages(&s.timers)),
+    })
 }
 
 fn stages(t: &crate::bulk::StageTimers) -> [f64; 6] {
-    [t.integrate, t.walls, t.neighbour, t.pair_forces, t.wall_forces, t.gather].map(|d| d.as_secs_f64())
+    [
+        t.integrate,
+        t.walls,
+        t.neighbour,
+        t.pair_forces,
+        t.wall_forces,
+        t.gather,
+    ]
+    .map(|d| d.as_secs_f64())
 }
 
 /// LIGGGHTS `read_data` file of the initial state (atom_style granular:
@@ -136,11 +197,30 @@ fn stages(t: &crate::bulk::StageTimers) -> [f64; 6] {
 pub fn liggghts_data(sys: &System, c: &SettleCase) -> String {
     let l = c.n_side as f64 * c.spacing_m;
     let p = &sys.particles;
-    let mut s = format!("LIGGGHTS data file: settle throughput case (written by dem-xcheck)\n\n{} atoms\n1 atom types\n\n", p.len());
-    s += &format!("{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n", -0.001, l + 0.001, -0.001, l + 0.001, -0.001, c.n_side as f64 * c.spacing_m + 0.02);
+    let mut s = format!(
+        "LIGGGHTS data file: settle throughput case (written by dem-xcheck)\n\n{} atoms\n1 atom types\n\n",
+        p.len()
+    );
+    s += &format!(
+        "{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
+        -0.001,
+        l + 0.001,
+        -0.001,
+        l + 0.001,
+        -0.001,
+        c.n_side as f64 * c.spacing_m + 0.02
+    );
     for i in 0..p.len() {
         let x = p.position[i];
-        s += &format!("{} 1 {:.9e} {} {:.9e} {:.9e} {:.9e}\n", i + 1, 2.0 * p.radius[i], p.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)), x.x, x.y, x.z);
+        s += &format!(
+            "{} 1 {:.9e} {} {:.9e} {:.9e} {:.9e}\n",
+            i + 1,
+            2.0 * p.radius[i],
+            p.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)),
+            x.x,
+            x.y,
+            x.z
+        );
     }
     s
 }
@@ -192,7 +272,10 @@ run {steps}
 
 /// Runs LIGGGHTS in `dir` (`liggghts`, or `mpirun --allow-run-as-root -np R liggghts`).
 pub fn run_liggghts(c: &SettleCase, ranks: usize, dir: &Path) -> Result<BenchRun, Error> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Output { path: dir.to_path_buf(), message: e.to_string() })?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::Output {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
     let sys = system(c);
     super::write_file(&dir.join("data.settle"), &liggghts_data(&sys, c))?;
     super::write_file(&dir.join("in.settle"), &liggghts_deck(c))?;
@@ -204,14 +287,26 @@ pub fn run_liggghts(c: &SettleCase, ranks: usize, dir: &Path) -> Result<BenchRun
     } else {
         Command::new("liggghts")
     };
-    cmd.current_dir(dir).args(["-in", "in.settle", "-log", &log, "-screen", "none"]);
-    let out = cmd.output().map_err(|e| Error::Engine(format!("liggghts not found or not runnable: {e}")))?;
+    cmd.current_dir(dir)
+        .args(["-in", "in.settle", "-log", &log, "-screen", "none"]);
+    let out = cmd
+        .output()
+        .map_err(|e| Error::Engine(format!("liggghts not found or not runnable: {e}")))?;
     let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
     if !out.status.success() {
         let tail: Vec<&str> = text.lines().rev().take(10).collect();
-        return Err(Error::Engine(format!("liggghts failed ({}): {}", out.status, tail.into_iter().rev().collect::<Vec<_>>().join("\n"))));
+        return Err(Error::Engine(format!(
+            "liggghts failed ({}): {}",
+            out.status,
+            tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+        )));
     }
-    parse_log(&text, ranks, sys.particles.len(), c.steps).ok_or_else(|| Error::Engine(format!("no `Loop time` line in {}", dir.join(&log).display())))
+    parse_log(&text, ranks, sys.particles.len(), c.steps).ok_or_else(|| {
+        Error::Engine(format!(
+            "no `Loop time` line in {}",
+            dir.join(&log).display()
+        ))
+    })
 }
 
 /// Reads "Loop time of X on P procs" and the last thermo row (step atoms ke zcm coord).
@@ -226,5 +321,15 @@ pub fn parse_log(text: &str, ranks: usize, n: usize, steps: u64) -> Option<Bench
         }
     }
     let (z_cm_m, coordination) = last.unwrap_or((f64::NAN, f64::NAN));
-    Some(BenchRun { engine: "liggghts".into(), cores: ranks, particles: n, steps, loop_s, particle_steps_per_s: n as f64 * steps as f64 / loop_s, z_cm_m, coordination, stages_s: None })
+    Some(BenchRun {
+        engine: "liggghts".into(),
+        cores: ranks,
+        particles: n,
+        steps,
+        loop_s,
+        particle_steps_per_s: n as f64 * steps as f64 / loop_s,
+        z_cm_m,
+        coordination,
+        stages_s: None,
+    })
 }
