@@ -166,7 +166,7 @@ pub fn repose(args: &ReposeArgs) -> Result<i32> {
 pub fn compression(args: &CompressionArgs) -> Result<i32> {
     let mut cfg = config::load_compression(&args.config)?;
     if let Some(v) = args.rate_m_s {
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return Err(Error::Invalid(format!("--rate-m-s {v} is not positive")));
         }
         cfg.rate_m_s = v;

@@ -118,6 +118,7 @@ pub struct ForceBuffers {
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
 /// as the two-particle drivers).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn kinematics(
     overlap: f64,
     n: DVec3,

@@ -95,23 +95,24 @@ impl Solver {
         let mut last_step = 0u64;
         for k in 0..max_steps {
             self.step()?;
-            if let Some(every) = self.progress_every_s {
-                if k % 64 == 0 && last.elapsed().as_secs_f64() >= every {
-                    let now = Instant::now();
-                    let rate = (k + 1 - last_step) as f64 / (now - last).as_secs_f64();
-                    let d = Diagnostics::of(&self.system);
-                    eprintln!(
-                        "  step {:>9}  t = {:.4} s  KE = {:.3e} J  contacts = {}  {:.0} steps/s ({:.2e} particle-steps/s)",
-                        self.system.step,
-                        self.system.time_s,
-                        d.kinetic_energy_j + d.rotational_energy_j,
-                        d.pair_contacts,
-                        rate,
-                        rate * self.system.particles.len() as f64
-                    );
-                    last = now;
-                    last_step = k + 1;
-                }
+            if let Some(every) = self.progress_every_s
+                && k % 64 == 0
+                && last.elapsed().as_secs_f64() >= every
+            {
+                let now = Instant::now();
+                let rate = (k + 1 - last_step) as f64 / (now - last).as_secs_f64();
+                let d = Diagnostics::of(&self.system);
+                eprintln!(
+                    "  step {:>9}  t = {:.4} s  KE = {:.3e} J  contacts = {}  {:.0} steps/s ({:.2e} particle-steps/s)",
+                    self.system.step,
+                    self.system.time_s,
+                    d.kinetic_energy_j + d.rotational_energy_j,
+                    d.pair_contacts,
+                    rate,
+                    rate * self.system.particles.len() as f64
+                );
+                last = now;
+                last_step = k + 1;
             }
             if !keep_going(&self.system) {
                 quarantine::check(&self.system)?;

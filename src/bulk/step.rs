@@ -92,7 +92,7 @@ impl Solver {
         tm.pair_forces += t4 - t3;
         tm.wall_forces += t5 - t4;
         tm.gather += t6 - t5;
-        if self.system.step % QUARANTINE_EVERY == 0 {
+        if self.system.step.is_multiple_of(QUARANTINE_EVERY) {
             quarantine::check(&self.system)?;
         }
         Ok(())

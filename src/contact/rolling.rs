@@ -116,10 +116,18 @@ mod tests {
             model: RollingModel::Cdt,
             friction: 0.35,
         };
-        let t = r.torque(&mut DVec3::ZERO, &input(DVec3::new(5.0, 0.0, 0.0)), 1e-5);
+        let t = r.torque(
+            &mut DVec3::default(),
+            &input(DVec3::new(5.0, 0.0, 0.0)),
+            1e-5,
+        );
         assert!((t.x + 0.35 * 0.01 * 2.0).abs() < 1e-15 && t.y == 0.0 && t.z == 0.0);
         // Torsion only: the unit vector is taken before the normal part is removed.
-        let t = r.torque(&mut DVec3::ZERO, &input(DVec3::new(0.0, 0.0, 5.0)), 1e-5);
+        let t = r.torque(
+            &mut DVec3::default(),
+            &input(DVec3::new(0.0, 0.0, 5.0)),
+            1e-5,
+        );
         assert_eq!(t, DVec3::ZERO);
     }
 

@@ -176,7 +176,7 @@ pub fn run_with(
             s.system.walls[platen].set_motion(Motion::Velocity(DVec3::new(0.0, 0.0, cfg.rate_m_s)));
         }
         let leaving = phase == 2 && f <= 0.0;
-        if k % record == 0
+        if k.is_multiple_of(record)
             || leaving
             || (phase == 2 && curve.last().is_some_and(|p: &CurvePoint| p.phase == 1))
         {
@@ -189,10 +189,10 @@ pub fn run_with(
                 phase,
             });
             frames += 1;
-            if let Some(v) = vtk.as_deref_mut() {
-                if frames % 10 == 0 {
-                    v.frame(&s.system)?;
-                }
+            if let Some(v) = vtk.as_deref_mut()
+                && frames.is_multiple_of(10)
+            {
+                v.frame(&s.system)?;
             }
         }
         if leaving {

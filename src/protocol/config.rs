@@ -301,7 +301,7 @@ impl Ctx<'_> {
             self.positive("particles.diameters_m", d)?;
         }
         let total: f64 = p.mass_fractions.iter().sum();
-        if p.mass_fractions.iter().any(|f| !(*f >= 0.0)) || (total - 1.0).abs() > 1e-6 {
+        if p.mass_fractions.iter().any(|f| f.is_nan() || *f < 0.0) || (total - 1.0).abs() > 1e-6 {
             return Err(self.err(
                 "particles.mass_fractions",
                 format!("fractions sum to {total}"),

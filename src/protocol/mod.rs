@@ -89,7 +89,7 @@ pub fn settle(
     let mut k = 0u64;
     s.run_while(max_steps, |sys| {
         k += 1;
-        !(k % check == 0 && sys.time_s - t0 >= min_time_s && rms_speed(sys) < v_stop)
+        !(k.is_multiple_of(check) && sys.time_s - t0 >= min_time_s && rms_speed(sys) < v_stop)
     })
     .map_err(|e| Error::Invalid(format!("{}: {e}", common.name)))?;
     Ok(s.system.time_s - t0)

@@ -175,15 +175,18 @@ pub fn run_with(
     loop {
         s.step().map_err(|e| err(&c.name, e))?;
         k += 1;
-        if let Some(v) = vtk.as_deref_mut() {
-            if k % frame_every == 0 {
-                v.frame(&s.system)?;
-            }
+        if let Some(v) = vtk.as_deref_mut()
+            && k.is_multiple_of(frame_every)
+        {
+            v.frame(&s.system)?;
         }
         if k >= max_steps {
             break;
         }
-        if k % check == 0 && s.system.time_s - t_release > 0.1 && rms_speed(&s.system) < v_stop {
+        if k.is_multiple_of(check)
+            && s.system.time_s - t_release > 0.1
+            && rms_speed(&s.system) < v_stop
+        {
             // The cylinder must have cleared the heap before the reading.
             let cleared = lift.is_none()
                 || s.system.walls[release_wall].offset.z
