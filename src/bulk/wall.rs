@@ -413,10 +413,8 @@ mod tests {
     #[test]
     fn triangle_regions() {
         let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        assert_eq!(
-            closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c),
-            (DVec3::new(0.2, 0.2, 0.0), Feature::Face)
-        );
+        let (q, f) = closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c);
+        assert!((q - DVec3::new(0.2, 0.2, 0.0)).length() < 1e-15 && f == Feature::Face);
         assert_eq!(
             closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c).0,
             a

@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{NormalConstants, NormalResponse, Stiffness, pw};
+use super::{NormalConstants, NormalResponse, Stiffness};
 use crate::contact::mixing::PairParams;
 use crate::contact::state::{Branch, NormalHistory};
 
@@ -90,7 +90,7 @@ impl EepaVariant {
         match self {
             EepaVariant::Liggghts if n == 1.0 => 2.0 * pair.e_star * pair.r_star,
             EepaVariant::Liggghts => 4.0 / 3.0 * pair.e_star * pair.r_star.sqrt(),
-            EepaVariant::Thakur => 4.0 / 3.0 * pair.e_star * pw(pair.r_star, 2.0 - n),
+            EepaVariant::Thakur => 4.0 / 3.0 * pair.e_star * pair.r_star.powf(2.0 - n),
         }
     }
 
@@ -124,17 +124,17 @@ impl EepaVariant {
         dp: f64,
         dgamma: f64,
     ) -> Option<f64> {
-        let dpn = pw(dp, k.n);
+        let dpn = dp.powf(k.n);
         let f_min = 1.5 * std::f64::consts::PI * dgamma * a;
         match self {
             EepaVariant::Liggghts => {
                 let (f_min, d_min) = if f_min > 0.5 * k.k2 * dpn {
                     (0.5 * k.k2 * dpn, 0.5 * dp)
                 } else {
-                    (f_min, pw(dpn - f_min / k.k2, 1.0 / k.n))
+                    (f_min, (dpn - f_min / k.k2).powf(1.0 / k.n))
                 };
                 Some(if d_min > 0.0 {
-                    f_min / pw(d_min, e.x)
+                    f_min / d_min.powf(e.x)
                 } else {
                     0.0
                 })
@@ -145,7 +145,7 @@ impl EepaVariant {
                     return Some(0.0);
                 }
                 let base = dpn - depth / k.k2;
-                (base > 0.0).then(|| depth / pw(pw(base, 1.0 / k.n), e.x))
+                (base > 0.0).then(|| depth / base.powf(1.0 / k.n).powf(e.x))
             }
         }
     }
@@ -182,7 +182,7 @@ impl Eepa {
 
     /// δp/δmax on the virgin curve, λp^(1/n) (note §1.2).
     fn plastic_ratio(&self) -> f64 {
-        pw(self.lambda_p, 1.0 / self.n)
+        self.lambda_p.powf(1.0 / self.n)
     }
 
     /// Force at overlap δ > 0, updating the history.
@@ -206,7 +206,7 @@ impl Eepa {
             branch,
             k_adh,
             adhesion_exponent: self.x,
-            tangent_stiffness: k.n * k.k1 * pw(overlap, k.n - 1.0),
+            tangent_stiffness: k.n * k.k1 * overlap.powf(k.n - 1.0),
         }
     }
 
@@ -278,14 +278,14 @@ impl Eepa {
         d: f64,
         h: &NormalHistory,
     ) -> (f64, Branch, f64) {
-        let f = k.k2 * (pw(d, k.n) - pw(h.plastic_overlap, k.n));
+        let f = k.k2 * (d.powf(k.n) - h.plastic_overlap.powf(k.n));
         (f, Branch::k2_branch(d, h.prev_overlap), h.k_adh)
     }
 
     /// One pass of steps 3–5 of note §1.4.
     fn select_branch(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory, a: f64) -> Pass {
-        let dn = pw(d, k.n);
-        let f_unload = k.k2 * (dn - pw(h.plastic_overlap, k.n));
+        let dn = d.powf(k.n);
+        let f_unload = k.k2 * (dn - h.plastic_overlap.powf(k.n));
         let f_load = k.k1 * dn;
         if f_unload >= f_load {
             return Pass::Done(f_load, Branch::Loading, 0.0);
@@ -300,7 +300,7 @@ impl Eepa {
         let Some(k_adh) = k_adh else {
             return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), 0.0);
         };
-        let f_adh = -k_adh * pw(d, self.x);
+        let f_adh = -k_adh * d.powf(self.x);
         if f_unload > f_adh {
             return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), k_adh);
         }
@@ -309,7 +309,7 @@ impl Eepa {
             // previous adhesive point, δpⁿ = δ_oldⁿ + (k_adh/k2) δ_old^X (Thakur 2014 §2.2;
             // LIGGGHTS note §1.4 step 5).
             let prev = h.prev_overlap;
-            h.plastic_overlap = pw(pw(prev, k.n) + k_adh / k.k2 * pw(prev, self.x), 1.0 / k.n);
+            h.plastic_overlap = (prev.powf(k.n) + k_adh / k.k2 * prev.powf(self.x)).powf(1.0 / k.n);
             return Pass::Lowered;
         }
         Pass::Done(f_adh, Branch::Adhesive, k_adh)
@@ -325,14 +325,14 @@ impl Eepa {
         k_adh: f64,
     ) -> (f64, Branch, f64) {
         h.max_overlap = h.max_overlap.max(d);
-        let dn = pw(d, k.n);
-        let dmn = pw(h.max_overlap, k.n);
+        let dn = d.powf(k.n);
+        let dmn = h.max_overlap.powf(k.n);
         let f_unload = k.k2 * (dn - dmn) + k.k1 * dmn;
-        h.plastic_overlap = pw((k.k2 - k.k1) / k.k2 * dmn, 1.0 / k.n);
+        h.plastic_overlap = ((k.k2 - k.k1) / k.k2 * dmn).powf(1.0 / k.n);
         if f_unload >= k.k1 * dn {
             return (k.k1 * dn, Branch::Loading, k_adh);
         }
-        let f_adh = -k_adh * pw(d, self.x);
+        let f_adh = -k_adh * d.powf(self.x);
         if f_unload > f_adh {
             return (f_unload, Branch::k2_branch(d, h.prev_overlap), k_adh);
         }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{NormalConstants, NormalResponse, Stiffness, pw};
+use super::{NormalConstants, NormalResponse, Stiffness};
 use crate::contact::mixing::PairParams;
 use crate::contact::state::{Branch, NormalHistory};
 
@@ -33,7 +33,7 @@ impl Hertz {
             Branch::k2_branch(d, h.prev_overlap)
         };
         NormalResponse {
-            force: k.k1 * pw(d, 1.5),
+            force: k.k1 * d.powf(1.5),
             f0: 0.0,
             branch,
             k_adh: 0.0,

@@ -16,27 +16,6 @@ pub use hertz::Hertz;
 pub use linear::LinearSpring;
 pub use luding::Luding;
 
-/// x^e with exact shortcuts for the exponents EEPA and Hertz use (1, 1.5, 1.75,
-/// 0.5, 2): √ instead of `powf`, which dominates the contact cost otherwise.
-/// Results agree with `powf` to a few ulp.
-#[inline]
-pub fn pw(x: f64, e: f64) -> f64 {
-    if e == 1.5 {
-        x * x.sqrt()
-    } else if e == 1.0 {
-        x
-    } else if e == 0.5 {
-        x.sqrt()
-    } else if e == 1.75 {
-        let r = x.sqrt();
-        x * r * r.sqrt()
-    } else if e == 2.0 {
-        x * x
-    } else {
-        x.powf(e)
-    }
-}
-
 /// Where a loading stiffness comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
