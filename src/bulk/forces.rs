@@ -87,10 +87,16 @@ pub struct PairLoad {
     pub torque_i: DVec3,
     /// Torque on j [N·m].
     pub torque_j: DVec3,
-    /// Normal force [N] (0 when apart).
-    pub normal_n: f64,
-    /// True while the spheres overlap.
-    pub touching: bool,
+}
+
+/// What a contact reads of one particle, packed per step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Packed {
+    x: DVec3,
+    r: f64,
+    v: DVec3,
+    species: u32,
+    w: DVec3,
 }
 
 /// Loads of one sphere–wall contact.
@@ -113,6 +119,7 @@ pub struct ForceBuffers {
     pub wall: Vec<WallLoad>,
     hits: Vec<WallHit>,
     skip: Vec<bool>,
+    packed: Vec<Packed>,
 }
 
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
@@ -149,6 +156,23 @@ pub fn pair_forces(
 ) {
     let dt = sys.setup.time_step_s;
     let p = &sys.particles;
+    // Pack what a contact reads into one record per particle (2 cache lines instead
+    // of 6 scattered reads for each partner).
+    buf.packed.resize(p.len(), Packed::default());
+    buf.packed
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(i, b)| {
+            *b = Packed {
+                x: p.position[i],
+                r: p.radius[i],
+                v: p.velocity[i],
+                species: p.species[i],
+                w: p.angular_velocity[i],
+            }
+        });
+    let packed = &buf.packed;
     let pc = &mut sys.pair_contacts;
     buf.pair.resize(pc.pairs.len(), PairLoad::default());
     pc.pairs
@@ -157,9 +181,9 @@ pub fn pair_forces(
         .zip(buf.pair.par_iter_mut())
         .with_min_len(256)
         .for_each(|((&(i, j), st), out)| {
-            let (iu, ju) = (i as usize, j as usize);
-            let d = p.position[ju] - p.position[iu];
-            let (ri, rj) = (p.radius[iu], p.radius[ju]);
+            let (a, b) = (&packed[i as usize], &packed[j as usize]);
+            let d = b.x - a.x;
+            let (ri, rj) = (a.r, b.r);
             let dist2 = d.length_squared();
             let sum = ri + rj;
             if dist2 >= sum * sum {
@@ -171,25 +195,14 @@ pub fn pair_forces(
             }
             let dist = dist2.sqrt();
             let n = d / dist;
-            let kin = kinematics(
-                sum - dist,
-                n,
-                p.velocity[iu],
-                p.angular_velocity[iu],
-                ri,
-                p.velocity[ju],
-                p.angular_velocity[ju],
-                rj,
-            );
-            let k = inter.pair(p.species[iu], p.species[ju]);
+            let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
+            let k = inter.pair(a.species, b.species);
             let f = evaluate(law, k, &kin, st, dt);
             let cross = n.cross(f.tangential);
             *out = PairLoad {
                 force: f.tangential - n * f.normal,
                 torque_i: cross * ri + f.rolling_torque,
                 torque_j: cross * rj - f.rolling_torque,
-                normal_n: f.normal,
-                touching: true,
             };
         });
 }
