@@ -41,7 +41,7 @@ fn heap_reading_recovers_the_angle_of_a_synthetic_cone() {
             DVec3::new(rho * phi.cos(), rho * phi.sin(), h - rho * t - 1e-3),
         );
     }
-    let (angles, height) = repose::heap_angles(&sys, 5, 2e-3);
+    let (angles, height) = repose::heap_angles(&sys, 5, 2e-3, f64::INFINITY);
     assert!((height - h).abs() < 1e-9);
     for a in angles {
         assert!((a - 35.0).abs() < 2.5, "angle {a}");

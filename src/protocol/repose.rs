@@ -40,6 +40,8 @@ pub struct ReposeMetrics {
     pub heap_height_m: f64,
     /// Fraction of the particles that left the funnel (1 for the cylinder).
     pub discharged_fraction: f64,
+    /// True when less than 95 % left the funnel (a stable arch over the outlet).
+    pub jammed: bool,
     /// Simulated time [s].
     pub time_s: f64,
     /// Steps.
@@ -172,6 +174,16 @@ pub fn run_with(
     let check = ((1e-3 / dt) as u64).max(1);
     let v_stop = c.solver.settle_velocity_m_s;
     let mut k = 0u64;
+    // Funnel: the run ends when the bed is still and nothing has left the funnel for
+    // 0.2 s (all discharged, or a stable arch: then `jammed`).
+    let in_funnel = |sys: &System| {
+        sys.particles
+            .position
+            .iter()
+            .filter(|x| x.z > z_out)
+            .count()
+    };
+    let (mut last_count, mut last_change) = (usize::MAX, s.system.time_s);
     loop {
         s.step().map_err(|e| err(&c.name, e))?;
         k += 1;
@@ -183,15 +195,23 @@ pub fn run_with(
         if k >= max_steps {
             break;
         }
-        if k.is_multiple_of(check)
-            && s.system.time_s - t_release > 0.1
-            && rms_speed(&s.system) < v_stop
-        {
-            // The cylinder must have cleared the heap before the reading.
-            let cleared = lift.is_none()
-                || s.system.walls[release_wall].offset.z
-                    > super::super::bulk::diagnostics::top_height(&s.system);
-            if cleared {
+        if k.is_multiple_of(check) {
+            if lift.is_none() {
+                let n_in = in_funnel(&s.system);
+                if n_in != last_count {
+                    (last_count, last_change) = (n_in, s.system.time_s);
+                }
+            }
+            let quiet = s.system.time_s - t_release > 0.1 && rms_speed(&s.system) < v_stop;
+            let done = match lift {
+                // The cylinder must have cleared the heap before the reading.
+                Some(_) => {
+                    s.system.walls[release_wall].offset.z
+                        > crate::bulk::diagnostics::top_height(&s.system)
+                }
+                None => s.system.time_s - last_change > 0.2,
+            };
+            if quiet && done {
                 break;
             }
         }
@@ -204,7 +224,12 @@ pub fn run_with(
         .filter(|x| x.z < z_out)
         .count() as f64
         / n.max(1) as f64;
-    let (angles, height) = heap_angles(&s.system, cfg.azimuths, 0.5 * d_max);
+    let (angles, height) = heap_angles(
+        &s.system,
+        cfg.azimuths,
+        0.5 * d_max,
+        if lift.is_some() { f64::INFINITY } else { z_out },
+    );
     let finite: Vec<f64> = angles.iter().cloned().filter(|a| a.is_finite()).collect();
     let (m, sd) = if finite.is_empty() {
         (f64::NAN, f64::NAN)
@@ -221,6 +246,7 @@ pub fn run_with(
         angles_deg: angles,
         heap_height_m: height,
         discharged_fraction: if lift.is_some() { 1.0 } else { discharged },
+        jammed: lift.is_none() && discharged < 0.95,
         time_s: s.system.time_s,
         steps: s.system.step,
         wall_time_s: clock.elapsed().as_secs_f64(),
@@ -228,11 +254,13 @@ pub fn run_with(
 }
 
 /// Heap angles [°] in `azimuths` wedges around the z axis and the heap height [m].
-/// The heap height counts spheres slower than 5 cm/s; radial bins are `bin_m` wide.
-pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64) {
+/// Only spheres with centres below `z_max` (the funnel outlet) count; the heap height
+/// counts spheres slower than 5 cm/s; radial bins are `bin_m` wide.
+pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64, z_max: f64) -> (Vec<f64>, f64) {
     let p = &sys.particles;
+    let on_heap = |i: usize| p.position[i].z < z_max;
     let height = (0..p.len())
-        .filter(|&i| p.velocity[i].length() < 0.05)
+        .filter(|&i| on_heap(i) && p.velocity[i].length() < 0.05)
         .map(|i| p.position[i].z + p.radius[i])
         .fold(0.0, f64::max);
     let angles = (0..azimuths)
@@ -240,7 +268,7 @@ pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64) -> (Vec<f64>, f64)
             let phi0 = 2.0 * PI * k as f64 / azimuths as f64;
             let half = PI / azimuths as f64;
             let mut bins: Vec<f64> = Vec::new();
-            for i in 0..p.len() {
+            for i in (0..p.len()).filter(|&i| on_heap(i)) {
                 let x = p.position[i];
                 let phi = x.y.atan2(x.x);
                 let dphi = (phi - phi0 + 3.0 * PI).rem_euclid(2.0 * PI) - PI;
