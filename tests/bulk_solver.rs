@@ -316,3 +316,47 @@ fn sphere_squeezed_between_two_walls_is_held_by_friction() {
         s.system.particles.position[0].z
     );
 }
+
+#[test]
+fn force_controlled_platen_stops_at_its_target_force() {
+    // A plane descends on a sphere resting on the floor until the sphere pushes back
+    // with 0.05 N; it then stays, and the sphere carries platen force + weight.
+    let r = 2.5e-3;
+    let mut sys = system(&[r], hertz(0.4, 0.0, Rolling::default()), 9.81);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, soil()));
+    let platen = Wall::plane(
+        "platen",
+        DVec3::new(0.0, 0.0, 2.0 * r + 2e-4),
+        -DVec3::Z,
+        soil(),
+    )
+    .with_motion(dem_xcheck::bulk::Motion::StopAtForce {
+        velocity: DVec3::new(0.0, 0.0, -0.01),
+        target_force_n: 0.05,
+    });
+    sys.add_wall(platen);
+    sys.add_particle(0, DVec3::new(0.0, 0.0, r));
+    let dt = set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    s.run((0.2 / dt) as u64).unwrap();
+    let p = &s.system.walls[1];
+    assert_eq!(
+        p.motion,
+        dem_xcheck::bulk::Motion::Fixed,
+        "platen never stopped (force {})",
+        p.force
+    );
+    // One step of travel past the target at most: Hertz stiffness × v·dt.
+    assert!(
+        p.force.z >= 0.05 && p.force.z < 0.06,
+        "platen force {}",
+        p.force
+    );
+    let m = s.system.particles.mass[0];
+    let floor = -s.system.walls[0].force.z;
+    assert!(
+        (floor - (p.force.z + m * 9.81)).abs() < 1e-3 * floor,
+        "floor {floor} vs platen {} + weight",
+        p.force.z
+    );
+}
