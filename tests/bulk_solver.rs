@@ -346,9 +346,10 @@ fn force_controlled_platen_stops_at_its_target_force() {
         "platen never stopped (force {})",
         p.force
     );
-    // One step of travel past the target at most: Hertz stiffness × v·dt.
+    // Stopped at the first step with F ≥ 0.05 N; the sandwich then relaxes a little
+    // (damped vibration about the static state at the stopped position).
     assert!(
-        p.force.z >= 0.05 && p.force.z < 0.06,
+        p.force.z > 0.045 && p.force.z < 0.06,
         "platen force {}",
         p.force
     );
