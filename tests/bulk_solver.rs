@@ -361,3 +361,24 @@ fn force_controlled_platen_stops_at_its_target_force() {
         p.force.z
     );
 }
+
+#[test]
+fn system_state_round_trips_through_serde_and_resumes_identically() {
+    let mut sys = system(&[1.5e-3], eepa(), 9.81);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, soil()));
+    let mut rng = Xoshiro256StarStar::seed(3);
+    let region = Region::Box {
+        min: DVec3::ZERO,
+        max: DVec3::new(0.02, 0.02, 0.02),
+    };
+    insert(&mut sys, &region, 40, &[1.0], &mut rng, 1000);
+    set_dt(&mut sys);
+    let mut a = Solver::new(sys);
+    a.run(1500).unwrap();
+    let saved = serde_json::to_string(&a.system).unwrap();
+    let mut b = Solver::new(serde_json::from_str(&saved).unwrap());
+    assert_eq!(a.system, b.system);
+    a.run(500).unwrap();
+    b.run(500).unwrap();
+    assert_eq!(a.system.particles.position, b.system.particles.position);
+}

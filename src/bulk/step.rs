@@ -44,7 +44,17 @@ impl Solver {
             self.interactions = super::forces::Interactions::new(&self.system);
         }
         rebuild(&mut self.system, &mut self.adjacency);
-        self.forces_only();
+        // A fresh system needs its initial forces (gravity, initial contacts) for the
+        // first half kick; a restored or extended running state keeps the forces of
+        // its last step (recomputing them with v(t) instead of v(t − Δt/2) would not
+        // resume bit for bit). No contact history is advanced here.
+        if self.system.step == 0 {
+            let pair_states = self.system.pair_contacts.states.clone();
+            let wall_states = self.system.wall_contacts.states.clone();
+            self.forces_only();
+            self.system.pair_contacts.states = pair_states;
+            self.system.wall_contacts.states = wall_states;
+        }
         self.primed = (self.system.particles.len(), self.system.walls.len());
     }
 
