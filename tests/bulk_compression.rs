@@ -40,6 +40,46 @@ fn compression_at_ci_scale_gives_a_plausible_strain() {
 }
 
 #[test]
+fn cli_adapter_writes_metrics_curves_and_plot() {
+    // Through `bulk::cli::compression` (what `xcheck bulk compression` calls), at a
+    // tiny scale with the paper's 50 mm/s option.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
+        .unwrap()
+        .replace("settle_velocity_m_s = 0.005", "settle_velocity_m_s = 0.03");
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let args = dem_xcheck::bulk::cli::CompressionArgs {
+        config: cfg,
+        out: dir.path().join("out"),
+        scale: 0.15,
+        seeds: 1,
+        rate_m_s: Some(0.05),
+        vtk: true,
+        progress: false,
+    };
+    assert_eq!(dem_xcheck::bulk::cli::compression(&args).unwrap(), 0);
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    let eps = m["axial_strain"]["mean"].as_f64().unwrap();
+    assert!(eps > 0.0 && eps < 0.6, "strain {eps}");
+    assert_eq!(m["rate_m_s"].as_f64(), Some(0.05));
+    let csv = std::fs::read_to_string(dir.path().join("out/curve_seed1.csv")).unwrap();
+    assert!(
+        csv.starts_with("time_s,platen_z_m,strain,stress_pa,force_n,phase\n")
+            && csv.lines().count() > 10
+    );
+    assert!(
+        std::fs::read_to_string(dir.path().join("out/stress_strain.svg"))
+            .unwrap()
+            .contains("<polyline")
+    );
+    assert!(dir.path().join("out/vtk/compression_seed1.pvd").exists());
+}
+
+#[test]
 fn bad_config_names_file_field_and_line() {
     let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
         .unwrap()

@@ -98,6 +98,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_step_above_the_limit_is_an_error() {
+        let l = Limits {
+            rayleigh_s: 1e-4,
+            critical_s: 1e-4,
+            allowed_s: 2e-5,
+        };
+        assert_eq!(choose(&l, None), Ok(2e-5));
+        assert_eq!(choose(&l, Some(1e-5)), Ok(1e-5));
+        assert!(
+            choose(&l, Some(3e-5))
+                .unwrap_err()
+                .contains("above the limit")
+        );
+    }
+
+    #[test]
     fn rayleigh_time_of_the_settle_case() {
         // perf-settle CASE.md: r = 2.5 mm, ρ = 1251, G = 1.3043e6, ν = 0.38 → 2.59e-4 s.
         let t = rayleigh_time(2.5e-3, 1251.0, 1.3043e6, 0.38);
