@@ -382,3 +382,39 @@ fn system_state_round_trips_through_serde_and_resumes_identically() {
     b.run(500).unwrap();
     assert_eq!(a.system.particles.position, b.system.particles.position);
 }
+
+#[test]
+fn sphere_sits_in_a_faceted_stl_funnel_in_force_balance() {
+    // A 5 mm sphere in the throat of a 24-facet funnel (outlet radius 1.5 mm): the
+    // mesh walls carry exactly its weight, with no net horizontal force.
+    let r = 2.5e-3;
+    let tris = dem_xcheck::protocol::repose::funnel_mesh(1.5e-3, 20e-3, 20e-3, 0.0, 24);
+    let text = dem_xcheck::bulk::stl::to_ascii("funnel", &tris);
+    let tris = dem_xcheck::bulk::stl::parse(text.as_bytes(), 1.0).unwrap();
+    let mut sys = system(&[r], hertz(0.4, 0.3, Rolling::default()), 9.81);
+    sys.add_wall(Wall::mesh("funnel", tris, soil()));
+    sys.add_particle(0, DVec3::new(0.0, 0.0, 3.5e-3));
+    // 24 simultaneous contacts: the rotational mode of the tangential springs,
+    // ω² = Σk_t R²/I = 60 k_t/m, is far above the single-contact normal mode the limit
+    // is built on; at the default step the spin chatters. A quarter step is stable.
+    let dt = set_dt(&mut sys) / 4.0;
+    sys.setup.time_step_s = dt;
+    let mut s = Solver::new(sys);
+    s.run((0.2 / dt) as u64).unwrap();
+    let m = s.system.particles.mass[0];
+    let f = s.system.walls[0].force;
+    assert!(
+        (f.z / (-m * 9.81) - 1.0).abs() < 1e-3,
+        "funnel carries {f}, weight {}",
+        m * 9.81
+    );
+    assert!(
+        f.truncate().length() < 1e-3 * m * 9.81,
+        "net horizontal force {f}"
+    );
+    assert!(s.system.particles.velocity[0].length() < 1e-4);
+    assert!(
+        s.system.particles.position[0].z > 0.0,
+        "fell through the outlet"
+    );
+}

@@ -317,3 +317,27 @@ pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64, z_max: f64) -> (Ve
         .collect();
     (angles, height)
 }
+
+/// A faceted funnel (frustum side only): `segments` quads (two triangles each)
+/// between radius `r_out` at height `z_out` and `r_top` at `z_out + height`, with the
+/// vertices on the circles. For STL export (`bulk::stl::to_ascii`) and mesh-wall runs.
+pub fn funnel_mesh(
+    r_out: f64,
+    r_top: f64,
+    height: f64,
+    z_out: f64,
+    segments: usize,
+) -> Vec<[DVec3; 3]> {
+    let p = |r: f64, z: f64, k: usize| {
+        let phi = 2.0 * PI * k as f64 / segments as f64;
+        DVec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let (z0, z1) = (z_out, z_out + height);
+    (0..segments)
+        .flat_map(|k| {
+            let (a, b) = (p(r_out, z0, k), p(r_out, z0, k + 1));
+            let (c, d) = (p(r_top, z1, k + 1), p(r_top, z1, k));
+            [[a, b, c], [a, c, d]]
+        })
+        .collect()
+}
