@@ -9,6 +9,7 @@
 //! the CLI and file boundaries (`units`).
 #![warn(missing_docs)]
 
+pub mod bulk;
 pub mod calibrate;
 pub mod case;
 pub mod cli;
@@ -21,6 +22,7 @@ pub mod error;
 pub mod gap;
 pub mod io;
 pub mod pair;
+pub mod protocol;
 pub mod report;
 pub mod tillage;
 pub mod units;

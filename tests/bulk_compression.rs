@@ -1,0 +1,114 @@
+//! Sealed uniaxial compression at CI scale: the protocol runs end to end and its
+//! metrics fall in bands around the paper's values (measured ε = 28.12 %, EDEM
+//! 27.84–28.39 %; seed paper, "Uniaxial seal compression" results).
+
+use std::path::Path;
+
+use dem_xcheck::protocol::{compression, config};
+
+#[test]
+fn compression_at_ci_scale_gives_a_plausible_strain() {
+    let mut cfg = config::load_compression(Path::new("fixtures/bulk/compression.toml")).unwrap();
+    // CI: the paper's fast rate option (50 mm/s) and a looser settle criterion.
+    cfg.rate_m_s = 0.05;
+    cfg.common.solver.settle_velocity_m_s = 0.02;
+    let r = compression::run(&cfg, 3, 0.2).unwrap();
+    assert!(r.particles > 40, "{} particles", r.particles);
+    assert!(
+        r.peak_force_n >= r.target_force_n,
+        "peak {} < target {}",
+        r.peak_force_n,
+        r.target_force_n
+    );
+    assert!(r.h1_m < r.h0_m && r.h0_m < 0.2 * 0.2);
+    // Eq. 1 of the paper, from the two recorded heights.
+    assert_eq!(r.axial_strain, (r.h0_m - r.h1_m) / r.h0_m);
+    assert!(
+        (0.10..0.50).contains(&r.axial_strain),
+        "axial strain {}",
+        r.axial_strain
+    );
+    assert!(
+        (0.30..0.68).contains(&r.solid_fraction_h0),
+        "solid fraction {}",
+        r.solid_fraction_h0
+    );
+    // The curve loads to the target and unloads to zero force.
+    let last = r.curve.last().unwrap();
+    assert!(last.force_n <= 0.0 && last.phase == 2);
+    assert!(r.curve.iter().any(|p| p.phase == 1) && r.curve.iter().any(|p| p.phase == 2));
+}
+
+#[test]
+fn cli_adapter_writes_metrics_curves_and_plot() {
+    // Through `bulk::cli::compression` (what `xcheck bulk compression` calls), at a
+    // tiny scale with the paper's 50 mm/s option.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
+        .unwrap()
+        .replace("settle_velocity_m_s = 0.005", "settle_velocity_m_s = 0.03");
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let args = dem_xcheck::bulk::cli::CompressionArgs {
+        config: cfg,
+        out: dir.path().join("out"),
+        scale: 0.15,
+        seeds: 1,
+        rate_m_s: Some(0.05),
+        vtk: true,
+        progress: false,
+    };
+    assert_eq!(dem_xcheck::bulk::cli::compression(&args).unwrap(), 0);
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    let eps = m["axial_strain"]["mean"].as_f64().unwrap();
+    assert!(eps > 0.0 && eps < 0.6, "strain {eps}");
+    assert_eq!(m["rate_m_s"].as_f64(), Some(0.05));
+    let csv = std::fs::read_to_string(dir.path().join("out/curve_seed1.csv")).unwrap();
+    assert!(
+        csv.starts_with("time_s,platen_z_m,strain,stress_pa,force_n,phase\n")
+            && csv.lines().count() > 10
+    );
+    assert!(
+        std::fs::read_to_string(dir.path().join("out/stress_strain.svg"))
+            .unwrap()
+            .contains("<polyline")
+    );
+    assert!(dir.path().join("out/vtk/compression_seed1.pvd").exists());
+}
+
+#[test]
+fn bad_config_names_file_field_and_line() {
+    let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
+        .unwrap()
+        .replace("lambda_p = 0.543", "lambda_p = 1.5");
+    let e = config::parse_compression(&text, Path::new("c.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("c.toml:")
+            && e.contains("law.particle.normal.lambda_p")
+            && e.contains("0 <= λp < 1"),
+        "{e}"
+    );
+    let line: usize = e.split(':').nth(1).unwrap().parse().unwrap();
+    assert!(
+        text.lines()
+            .nth(line - 1)
+            .unwrap()
+            .contains("lambda_p = 1.5"),
+        "{e}"
+    );
+    let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
+        .unwrap()
+        .replace("rate_m_s = 0.032", "rate_m_s = -1.0");
+    let e = config::parse_compression(&text, Path::new("c.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("compression.rate_m_s") && e.contains("> 0"),
+        "{e}"
+    );
+}
