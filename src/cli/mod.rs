@@ -39,6 +39,11 @@ pub enum Command {
     Reference(ReferenceCommand),
     /// Differential testing of the Rust law against an engine on random valid cases.
     FuzzEngines(crate::engine::cli::FuzzArgs),
+    /// Bulk tests of the paper on the native solver (angle of repose, sealed compression).
+    #[command(subcommand)]
+    Bulk(BulkCommand),
+    /// Throughput benchmarks against LIGGGHTS on the same deck (particle-steps per second).
+    Bench(crate::bulk::cli::BenchArgs),
     /// Calibration campaign: screening, response surface, desirability, verification.
     Calibrate(crate::calibrate::cli::CalibrateArgs),
     /// Sim-to-real gap diagnosis: where the gap lies, which effect explains it, how far it shrinks.
@@ -47,6 +52,15 @@ pub enum Command {
     /// Design of experiments: designs, fits with ANOVA, desirability optimisation.
     #[command(subcommand)]
     Doe(crate::doe::cli::DoeCommand),
+}
+
+/// `xcheck bulk …`
+#[derive(Debug, Subcommand)]
+pub enum BulkCommand {
+    /// Angle of repose (funnel or lifting cylinder): metrics.json, profiles, VTK on request.
+    Repose(crate::bulk::cli::ReposeArgs),
+    /// Sealed uniaxial compression: metrics.json, stress–strain CSV and SVG.
+    Compression(crate::bulk::cli::CompressionArgs),
 }
 
 /// `xcheck reference …`
@@ -77,6 +91,9 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Compare(a) => crate::engine::cli::compare(&a),
         Command::Reference(ReferenceCommand::Regenerate(a)) => crate::engine::cli::regenerate(&a),
         Command::FuzzEngines(a) => crate::engine::cli::fuzz(&a),
+        Command::Bulk(BulkCommand::Repose(a)) => crate::bulk::cli::repose(&a),
+        Command::Bulk(BulkCommand::Compression(a)) => crate::bulk::cli::compression(&a),
+        Command::Bench(a) => crate::bulk::cli::bench(&a),
         Command::Calibrate(a) => crate::calibrate::cli::run(&a),
         Command::Gap(c) => crate::gap::cli::run(&c),
         Command::Doe(c) => Ok(crate::doe::cli::run(&c)?),
