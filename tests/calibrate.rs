@@ -173,5 +173,47 @@ fn slurm_emission_writes_one_task_per_pending_job() {
         .unwrap();
     let r = c.run_job(&c.job_by_id(id).unwrap()).unwrap();
     assert_eq!(r.status, "ok");
-    assert!(dir.path().join("screening/p000-repose-s1.json").is_file());
+    // Point 0 of seed 1 runs with seed 1000 (each point its own packing).
+    assert!(
+        dir.path()
+            .join("screening/p000-repose-s1000.json")
+            .is_file()
+    );
+}
+
+/// The native simulator runs one design point of the CI plan: the overrides reach
+/// the bulk configuration and the compression protocol returns a strain (seed paper
+/// Eq. 1) in a physical band. The whole CI plan runs end to end in `.ci/run`.
+#[test]
+fn native_simulator_runs_one_compression_point() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let plan = Plan::load(&root.join("fixtures/calibrate/ci_native.toml")).unwrap();
+    let sim = dem_xcheck::calibrate::NativeSimulator {
+        configs: plan
+            .plan
+            .configs
+            .iter()
+            .map(|(t, p)| (t.clone(), plan.dir.join(p)))
+            .collect(),
+        scale: plan.plan.scale,
+    };
+    let params = vec![
+        ("law.particle.normal.lambda_p".to_string(), 0.6),
+        ("law.particle.normal.surface_energy_j_m2".to_string(), 7.32),
+    ];
+    let r = sim.run("compression", &params, 3).unwrap();
+    let strain = r["axial_strain_pct"];
+    assert!((5.0..60.0).contains(&strain), "{r:?}");
+    assert!((0.3..0.7).contains(&r["solid_fraction"]), "{r:?}");
+    let bad = vec![("law.particle.nonsense.lambda_p".to_string(), 0.6)];
+    assert!(
+        sim.run("compression", &bad, 3)
+            .unwrap_err()
+            .contains("no table `nonsense`")
+    );
+    assert!(
+        sim.run("shear_box", &params, 3)
+            .unwrap_err()
+            .contains("no configuration")
+    );
 }

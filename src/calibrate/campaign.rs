@@ -151,11 +151,19 @@ fn invalid(e: impl std::fmt::Display) -> Error {
 }
 
 impl Campaign<'_> {
+    /// Jobs of a stage. In the design stages every point gets its own seed
+    /// (plan seed · 1000 + point index), so that replicated points (centre runs) are
+    /// independent simulations whose spread estimates pure error.
     fn jobs_for(&self, stage: &str, points: &[Point], seeds: &[u64]) -> Vec<Job> {
         let mut jobs = Vec::new();
         for (index, (coded, params)) in points.iter().enumerate() {
             for test in self.plan.tests() {
                 for &seed in seeds {
+                    let seed = if stage == "verification" {
+                        seed
+                    } else {
+                        seed * 1000 + index as u64
+                    };
                     jobs.push(Job {
                         stage: stage.into(),
                         index,

@@ -34,6 +34,15 @@ pub fn simulator(plan: &Plan) -> Result<Box<dyn Simulator>> {
         "surrogate" => Ok(Box::new(SurrogateSimulator {
             noise: plan.plan.surrogate_noise,
         })),
+        "native" => Ok(Box::new(super::NativeSimulator {
+            configs: plan
+                .plan
+                .configs
+                .iter()
+                .map(|(t, p)| (t.clone(), plan.dir.join(p)))
+                .collect(),
+            scale: plan.plan.scale,
+        })),
         other => Err(Error::Invalid(format!(
             "simulator \"{other}\" is not available in this build"
         ))),

@@ -6,9 +6,11 @@
 
 pub mod campaign;
 pub mod cli;
+pub mod native;
 pub mod plan;
 pub mod simulator;
 
 pub use campaign::{Campaign, CampaignSummary};
+pub use native::NativeSimulator;
 pub use plan::Plan;
 pub use simulator::{Simulator, SurrogateSimulator};

@@ -4,7 +4,9 @@
 //! [plan]
 //! name = "paper"
 //! simulator = "native"          # native | surrogate
-//! base = "../bulk/paper_soil.toml"   # bulk configuration the factors override (native)
+//! [plan.configs]                # native: bulk configuration per test (relative to the plan)
+//! repose = "../bulk/repose_cylinder.toml"
+//! compression = "../bulk/compression.toml"
 //! scale = 1.0                   # geometry/particle-count scale of the bulk tests
 //! seeds = [1]                   # seeds per design point
 //! [[factors]]
@@ -81,8 +83,9 @@ pub struct Meta {
     /// `native` or `surrogate`.
     #[serde(default = "native")]
     pub simulator: String,
-    /// Base bulk configuration (relative to the plan file).
-    pub base: Option<PathBuf>,
+    /// Bulk configuration per test (native simulator), relative to the plan file.
+    #[serde(default)]
+    pub configs: std::collections::BTreeMap<String, PathBuf>,
     /// Scale of the bulk tests.
     #[serde(default = "one")]
     pub scale: f64,
@@ -251,11 +254,22 @@ impl Plan {
                 "native | surrogate",
             ));
         }
-        if p.plan.simulator == "native" && p.plan.base.is_none() {
+        let missing = p
+            .tests()
+            .into_iter()
+            .find(|t| !p.plan.configs.contains_key(t));
+        if let (true, Some(t)) = (p.plan.simulator == "native", missing) {
             return Err(err(
-                "plan.base",
-                "the native simulator needs a base bulk configuration".into(),
-                "a path relative to the plan",
+                "plan.configs",
+                format!("no bulk configuration for test \"{t}\""),
+                "[plan.configs] test = \"path.toml\"",
+            ));
+        }
+        if !(p.plan.scale > 0.0 && p.plan.scale <= 1.0) {
+            return Err(err(
+                "plan.scale",
+                format!("{} is outside the range", p.plan.scale),
+                "0 < scale <= 1",
             ));
         }
         if !["ccd", "bbd"].contains(&p.rsm.design.as_str()) {
