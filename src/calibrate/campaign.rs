@@ -18,6 +18,7 @@ use crate::doe::design::{
     CcdAlpha, Coding, box_behnken, central_composite, plackett_burman_matrix,
 };
 use crate::doe::model::{ModelKind, model_terms};
+use crate::doe::replicates::compare_centres;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 
@@ -551,7 +552,8 @@ impl Campaign<'_> {
     }
 
     /// Flags a parameter point replicated in both designs whose responses disagree
-    /// beyond their noise (the paper's PB and CCD centres differ by ≈ 18° and 19 points).
+    /// beyond their noise (the paper's PB and CCD centres differ by ≈ 18° and 19 points;
+    /// two-sample t test against the pooled pure error, `doe::replicates`).
     fn centre_consistency(
         &self,
         s_res: &[JobResult],
@@ -580,17 +582,11 @@ impl Campaign<'_> {
                 centre(s_res, s_jobs, &t.response),
                 centre(r_res, r_jobs, &t.response),
             );
-            if a.is_empty() || b.len() < 2 {
-                continue;
-            }
-            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-            let (ma, mb) = (mean(&a), mean(&b));
-            let sd =
-                (b.iter().map(|x| (x - mb).powi(2)).sum::<f64>() / (b.len() - 1) as f64).sqrt();
-            // Four standard errors of the difference of the two centre means.
-            let se = sd * (1.0 / a.len() as f64 + 1.0 / b.len() as f64).sqrt();
-            if (ma - mb).abs() > 4.0 * se.max(1e-12 * mb.abs()) {
-                out.push(format!("{}: the screening centre ({ma:.4}) and the response-surface centre ({mb:.4}) are the same parameter point but differ by more than 4 standard errors ({:.3e})", t.response, se));
+            if let Ok(c) = compare_centres(a, b, &t.response, 0.05)
+                .map_err(|_| ())
+                .and_then(|c| if c.disagree { Ok(c) } else { Err(()) })
+            {
+                out.push(format!("{}: the screening and response-surface centres are the same parameter point but differ by {:+.4} (t = {:.2}, P = {:.2e} against their pure error)", t.response, c.difference, c.t, c.p));
             }
         }
         out

@@ -98,6 +98,26 @@ pub enum DoeCommand {
         #[arg(long, default_value_t = 0.95)]
         confidence: f64,
     },
+    /// Compare the centre runs of two designs (all factors 0 = the same parameter
+    /// point); exit 1 when they disagree beyond their pure error.
+    CheckCentres {
+        /// First design CSV.
+        a: PathBuf,
+        /// Second design CSV.
+        b: PathBuf,
+        /// Factor columns of A (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        factors_a: Vec<String>,
+        /// Factor columns of B (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        factors_b: Vec<String>,
+        /// Responses to compare (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        responses: Vec<String>,
+        /// Significance level.
+        #[arg(long, default_value_t = 0.05)]
+        alpha: f64,
+    },
     /// Check that a level (coding) table is linear; exit 1 when it is not.
     CheckCoding {
         /// Level table CSV: first column the coded level, then natural values.
@@ -820,6 +840,23 @@ pub fn run(cmd: &DoeCommand) -> Result<i32, DoeError> {
             let o = optimize(fits, targets, importance, *region, *confidence)?;
             print!("{}", format_optimize(&o));
             Ok(0)
+        }
+        DoeCommand::CheckCentres {
+            a,
+            b,
+            factors_a,
+            factors_b,
+            responses,
+            alpha,
+        } => {
+            let rows =
+                super::replicates::check_centres(a, factors_a, b, factors_b, responses, *alpha)?;
+            print!("{}", super::replicates::format_centres(&rows));
+            Ok(if rows.iter().any(|r| r.disagree) {
+                1
+            } else {
+                0
+            })
         }
         DoeCommand::CheckCoding { table } => {
             let cols = check_level_table_file(table)?;

@@ -25,6 +25,7 @@ pub mod design;
 pub mod desirability;
 pub mod fit;
 pub mod model;
+pub mod replicates;
 pub mod solve;
 
 use std::path::PathBuf;
