@@ -583,8 +583,7 @@ impl Campaign<'_> {
                 centre(r_res, r_jobs, &t.response),
             );
             if let Ok(c) = compare_centres(a, b, &t.response, 0.05)
-                .map_err(|_| ())
-                .and_then(|c| if c.disagree { Ok(c) } else { Err(()) })
+                && c.disagree
             {
                 out.push(format!("{}: the screening and response-surface centres are the same parameter point but differ by {:+.4} (t = {:.2}, P = {:.2e} against their pure error)", t.response, c.difference, c.t, c.p));
             }
