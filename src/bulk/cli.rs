@@ -8,7 +8,9 @@ use serde_json::json;
 
 use crate::error::{Error, Result};
 use crate::protocol::plot::{Series, line_plot};
-use crate::protocol::{compression, config, mean_sd, repose, settle, write_file};
+use crate::protocol::{
+    compression, config, dense_compression, mean_sd, repose, settle, write_file,
+};
 
 /// `xcheck bulk repose CONFIG.toml --out DIR [--scale S] [--seeds N] [--vtk]`.
 #[derive(Debug, Clone, clap::Args)]
@@ -62,7 +64,8 @@ pub struct CompressionArgs {
 pub enum BenchCase {
     /// perf-settle: 8000 spheres, Hertz–Mindlin, 10 000 steps, Rust vs LIGGGHTS on 1 and 2 cores.
     Settle(BenchSettleArgs),
-    /// The compression protocol (native only), timed.
+    /// Dense confined compression, EEPA `liggghts` variant, Rust vs LIGGGHTS `edinburgh`
+    /// on 1 and 2 cores (and, given a configuration, the paper protocol timed natively).
     Compression(BenchCompressionArgs),
 }
 
@@ -94,17 +97,26 @@ pub struct BenchSettleArgs {
     pub progress: bool,
 }
 
-/// `xcheck bench compression CONFIG.toml [--scale S] [--cores 1,2]`.
+/// `xcheck bench compression [CONFIG.toml] [--scale S] [--cores 1,2] [--steps N] [--no-liggghts] [--out DIR]`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchCompressionArgs {
-    /// Compression configuration.
-    pub config: PathBuf,
-    /// Geometry scale.
+    /// Compression configuration: when given, the paper protocol is also timed (native only).
+    pub config: Option<PathBuf>,
+    /// Geometry scale of the paper protocol.
     #[arg(long, default_value_t = 0.25)]
     pub scale: f64,
-    /// Thread counts.
+    /// Core counts (threads for Rust, MPI ranks for LIGGGHTS).
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub cores: Vec<usize>,
+    /// Compression steps of the dense-bed case (dt 5e-6 s).
+    #[arg(long, default_value_t = 6000)]
+    pub steps: u64,
+    /// Skip LIGGGHTS (Rust only).
+    #[arg(long)]
+    pub no_liggghts: bool,
+    /// Directory for the LIGGGHTS runs and bench.json (default: a temp dir).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 fn mkdir(p: &Path) -> Result<()> {
@@ -305,21 +317,86 @@ fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
 }
 
 fn bench_compression(a: &BenchCompressionArgs) -> Result<i32> {
-    let cfg = config::load_compression(&a.config)?;
+    let c = dense_compression::DenseCompressionCase {
+        steps: a.steps,
+        ..Default::default()
+    };
+    let dir = match &a.out {
+        Some(d) => d.clone(),
+        None => {
+            std::env::temp_dir().join(format!("xcheck-bench-compression-{}", std::process::id()))
+        }
+    };
+    let bed = dense_compression::settled_bed(&c)?;
+    println!(
+        "dense compression: {} spheres, EEPA (liggghts variant / LIGGGHTS edinburgh), lid {} m/s, {} steps, dt {:e} s",
+        bed.len(),
+        c.lid_speed_m_s,
+        c.steps,
+        c.time_step_s
+    );
+    println!(
+        "{:<9} {:>5} {:>10} {:>16} {:>10} {:>8} {:>10}",
+        "engine", "cores", "loop [s]", "particle-steps/s", "z_cm [m]", "coord", "lid F [N]"
+    );
+    let mut rows = Vec::new();
+    let mut rust_rate = Vec::new();
     for &n in &a.cores {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Error::Invalid(e.to_string()))?;
-        let r = pool.install(|| compression::run(&cfg, 1, a.scale))?;
+        let (r, f) = dense_compression::run_native(&c, &bed, n)?;
         println!(
-            "compression scale {} threads {n}: {} particles, {} steps, {:.2} s, {:.4e} particle-steps/s",
-            a.scale,
-            r.particles,
-            r.steps,
-            r.wall_time_s,
-            r.particles as f64 * r.steps as f64 / r.wall_time_s
+            "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3} {:>10.4}",
+            r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination, f
         );
+        if let Some(st) = r.stages_s {
+            println!(
+                "  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather+kick {:.2}",
+                st[0], st[1], st[2], st[3], st[4], st[5]
+            );
+        }
+        rust_rate.push((n, r.particle_steps_per_s));
+        rows.push(json!({ "run": r, "lid_force_n": f }));
+        if !a.no_liggghts {
+            let (l, fl) =
+                dense_compression::run_liggghts(&c, &bed, n, &dir.join(format!("liggghts_np{n}")))?;
+            println!(
+                "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3} {:>10.4}",
+                l.engine, l.cores, l.loop_s, l.particle_steps_per_s, l.z_cm_m, l.coordination, fl
+            );
+            println!(
+                "  ratio rust/liggghts at {n} cores: {:.2}",
+                rust_rate.last().map(|r| r.1).unwrap_or(0.0) / l.particle_steps_per_s
+            );
+            rows.push(json!({ "run": l, "lid_force_n": fl }));
+        }
+    }
+    if let (Some(one), Some(two)) = (
+        rust_rate.iter().find(|r| r.0 == 1),
+        rust_rate.iter().find(|r| r.0 == 2),
+    ) {
+        println!("  rust speed-up 1 → 2 threads: {:.2}", two.1 / one.1);
+    }
+    mkdir(&dir)?;
+    write_file(
+        &dir.join("bench.json"),
+        &json_text(&json!({ "case": c, "runs": rows })),
+    )?;
+    if let Some(path) = &a.config {
+        let cfg = config::load_compression(path)?;
+        for &n in &a.cores {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::Invalid(e.to_string()))?;
+            let r = pool.install(|| compression::run(&cfg, 1, a.scale))?;
+            println!(
+                "paper protocol scale {} threads {n}: {} particles, {} steps, {:.2} s, {:.4e} particle-steps/s",
+                a.scale,
+                r.particles,
+                r.steps,
+                r.wall_time_s,
+                r.particles as f64 * r.steps as f64 / r.wall_time_s
+            );
+        }
     }
     Ok(0)
 }

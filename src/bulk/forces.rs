@@ -7,9 +7,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::neighbour::Adjacency;
-use super::state::{Species, System};
-use super::wall::{Feature, Shape, WallHit};
-use crate::contact::{Body, ContactLaw, Kinematics, LawConstants, PairParams, evaluate};
+use super::state::{Particles, Species, System};
+use super::wall::{Feature, Shape, Wall, WallHit};
+use crate::contact::{
+    Body, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
+};
 
 /// Law constants per species pair and per (wall, species), computed once
 /// (the role of YADE's Ip2 functors and LIGGGHTS' type-pair matrices).
@@ -83,20 +85,19 @@ impl Interactions {
 pub struct PairLoad {
     /// Force on i [N] (j gets −f).
     pub force: DVec3,
-    /// Torque on i [N·m].
-    pub torque_i: DVec3,
-    /// Torque on j [N·m].
-    pub torque_j: DVec3,
+    /// Torque on i (`[0]`) and on j (`[1]`) [N·m], indexed by the adjacency role bit.
+    pub torque: [DVec3; 2],
 }
 
-/// What a contact reads of one particle, packed per step.
+/// What a contact reads of one particle, packed per step (by the first half of the
+/// step, [`super::integrate::kick_drift_pack`], or by [`pack`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Packed {
-    x: DVec3,
-    r: f64,
-    v: DVec3,
-    species: u32,
-    w: DVec3,
+pub(crate) struct Packed {
+    pub(crate) x: DVec3,
+    pub(crate) r: f64,
+    pub(crate) v: DVec3,
+    pub(crate) species: u32,
+    pub(crate) w: DVec3,
 }
 
 /// Loads of one sphere–wall contact.
@@ -119,7 +120,7 @@ pub struct ForceBuffers {
     pub wall: Vec<WallLoad>,
     hits: Vec<WallHit>,
     skip: Vec<bool>,
-    packed: Vec<Packed>,
+    pub(crate) packed: Vec<Packed>,
 }
 
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
@@ -147,17 +148,11 @@ fn kinematics(
     }
 }
 
-/// Evaluates every sphere–sphere contact into `buf.pair`.
-pub fn pair_forces(
-    sys: &mut System,
-    inter: &Interactions,
-    law: &ContactLaw,
-    buf: &mut ForceBuffers,
-) {
-    let dt = sys.setup.time_step_s;
+/// Packs what a contact reads into one record per particle (2 cache lines instead
+/// of 6 scattered reads for each partner). The time step does this inside its first
+/// half kick; this is for force evaluations outside a step.
+pub fn pack(sys: &System, buf: &mut ForceBuffers) {
     let p = &sys.particles;
-    // Pack what a contact reads into one record per particle (2 cache lines instead
-    // of 6 scattered reads for each partner).
     buf.packed.resize(p.len(), Packed::default());
     buf.packed
         .par_iter_mut()
@@ -172,39 +167,67 @@ pub fn pair_forces(
                 w: p.angular_velocity[i],
             }
         });
+}
+
+/// Evaluates every sphere–sphere contact into `buf.pair`. `buf.packed` must hold
+/// the current particle state ([`pack`]).
+pub fn pair_forces(
+    sys: &mut System,
+    inter: &Interactions,
+    law: &ContactLaw,
+    buf: &mut ForceBuffers,
+) {
+    let dt = sys.setup.time_step_s;
+    debug_assert_eq!(buf.packed.len(), sys.particles.len());
     let packed = &buf.packed;
     let pc = &mut sys.pair_contacts;
     buf.pair.resize(pc.pairs.len(), PairLoad::default());
     pc.pairs
-        .par_iter()
-        .zip(pc.states.par_iter_mut())
-        .zip(buf.pair.par_iter_mut())
-        .with_min_len(256)
-        .for_each(|((&(i, j), st), out)| {
-            let (a, b) = (&packed[i as usize], &packed[j as usize]);
-            let d = b.x - a.x;
-            let (ri, rj) = (a.r, b.r);
-            let dist2 = d.length_squared();
-            let sum = ri + rj;
-            if dist2 >= sum * sum {
-                if st.normal.evaluations != 0 {
-                    st.reset();
-                }
-                *out = PairLoad::default();
-                return;
+        .par_chunks(PAIR_CHUNK)
+        .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
+        .zip(buf.pair.par_chunks_mut(PAIR_CHUNK))
+        .for_each(|((pairs, states), outs)| {
+            for ((&(i, j), st), out) in pairs.iter().zip(states).zip(outs) {
+                *out = pair_load(law, inter, &packed[i as usize], &packed[j as usize], st, dt);
             }
-            let dist = dist2.sqrt();
-            let n = d / dist;
-            let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
-            let k = inter.pair(a.species, b.species);
-            let f = evaluate(law, k, &kin, st, dt);
-            let cross = n.cross(f.tangential);
-            *out = PairLoad {
-                force: f.tangential - n * f.normal,
-                torque_i: cross * ri + f.rolling_torque,
-                torque_j: cross * rj - f.rolling_torque,
-            };
         });
+}
+
+/// Contacts per parallel work item.
+const PAIR_CHUNK: usize = 512;
+/// Particles per parallel work item.
+pub(crate) const PARTICLE_CHUNK: usize = 512;
+
+/// The law at one sphere–sphere contact (no force while apart).
+#[inline]
+fn pair_load(
+    law: &ContactLaw,
+    inter: &Interactions,
+    a: &Packed,
+    b: &Packed,
+    st: &mut ContactState,
+    dt: f64,
+) -> PairLoad {
+    let d = b.x - a.x;
+    let (ri, rj) = (a.r, b.r);
+    let dist2 = d.length_squared();
+    let sum = ri + rj;
+    if dist2 >= sum * sum {
+        if st.normal.evaluations != 0 {
+            st.reset();
+        }
+        return PairLoad::default();
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
+    let k = inter.pair(a.species, b.species);
+    let f = evaluate(law, k, &kin, st, dt);
+    let cross = n.cross(f.tangential);
+    PairLoad {
+        force: f.tangential - n * f.normal,
+        torque: [cross * ri + f.rolling_torque, cross * rj - f.rolling_torque],
+    }
 }
 
 /// Evaluates every sphere–wall contact into `buf.wall`. Mesh contacts of one
@@ -233,6 +256,31 @@ pub fn wall_forces(
     );
     buf.skip.resize(keys.len(), false);
     buf.wall.resize(keys.len(), WallLoad::default());
+    if !walls.iter().any(|w| matches!(w.shape, Shape::Mesh { .. })) {
+        // No mesh, so nothing to de-duplicate: closest point and law in one pass.
+        wc.states
+            .par_iter_mut()
+            .zip(buf.wall.par_iter_mut())
+            .zip(keys.par_iter())
+            .with_min_len(256)
+            .for_each(|((st, out), &(i, w, prim))| {
+                let iu = i as usize;
+                let wall = &walls[w as usize];
+                let ri = p.radius[iu];
+                let h = if wall.active {
+                    wall.hit(prim as usize, p.position[iu], ri)
+                } else {
+                    WallHit {
+                        overlap: 0.0,
+                        normal: DVec3::Z,
+                        point: DVec3::ZERO,
+                        feature: Feature::Face,
+                    }
+                };
+                *out = wall_load(law, inter, st, &h, wall, p, iu, w, dt);
+            });
+        return;
+    }
     buf.hits
         .par_iter_mut()
         .zip(keys.par_iter())
@@ -283,8 +331,7 @@ pub fn wall_forces(
         .with_min_len(256)
         .for_each(|(k, (st, out))| {
             let (i, w, _) = keys[k];
-            let h = &hits[k];
-            if skip[k] || h.overlap <= 0.0 {
+            if skip[k] {
                 if st.normal.evaluations != 0 {
                     st.reset();
                 }
@@ -292,58 +339,124 @@ pub fn wall_forces(
                 return;
             }
             let iu = i as usize;
-            let wall = &walls[w as usize];
-            let ri = p.radius[iu];
-            let kin = kinematics(
-                h.overlap,
-                h.normal,
-                p.velocity[iu],
-                p.angular_velocity[iu],
-                ri,
-                wall.velocity,
-                DVec3::ZERO,
-                0.0,
-            );
-            let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, dt);
-            *out = WallLoad {
-                force: f.tangential - h.normal * f.normal,
-                torque: h.normal.cross(f.tangential) * ri + f.rolling_torque,
-                touching: true,
-            };
+            *out = wall_load(law, inter, st, &hits[k], &walls[w as usize], p, iu, w, dt);
         });
+}
+
+/// The law at one sphere–wall contact (no force while apart).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn wall_load(
+    law: &ContactLaw,
+    inter: &Interactions,
+    st: &mut ContactState,
+    h: &WallHit,
+    wall: &Wall,
+    p: &Particles,
+    iu: usize,
+    w: u32,
+    dt: f64,
+) -> WallLoad {
+    if h.overlap <= 0.0 {
+        if st.normal.evaluations != 0 {
+            st.reset();
+        }
+        return WallLoad::default();
+    }
+    let ri = p.radius[iu];
+    let kin = kinematics(
+        h.overlap,
+        h.normal,
+        p.velocity[iu],
+        p.angular_velocity[iu],
+        ri,
+        wall.velocity,
+        DVec3::ZERO,
+        0.0,
+    );
+    let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, dt);
+    WallLoad {
+        force: f.tangential - h.normal * f.normal,
+        torque: h.normal.cross(f.tangential) * ri + f.rolling_torque,
+        touching: true,
+    }
 }
 
 /// Gathers forces and torques per particle (gravity included) in a fixed order,
 /// and sums the force on each wall in key order.
 pub fn gather(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers) {
+    gather_impl(sys, adj, buf, None);
+}
+
+/// [`gather`] fused with the second half kick of velocity Verlet
+/// ([`super::integrate::kick`]): the same sums and the same updates, one pass.
+pub fn gather_kick(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, dt: f64) {
+    gather_impl(sys, adj, buf, Some(0.5 * dt));
+}
+
+/// Sum of the loads of particle `i`: gravity, then its pair contacts in increasing
+/// contact index (those where it is j, then the contiguous range where it is i),
+/// then its wall contacts by key.
+#[inline]
+fn loads_of(
+    i: usize,
+    weight: DVec3,
+    adj: &Adjacency,
+    pair: &[PairLoad],
+    wall: &[WallLoad],
+) -> (DVec3, DVec3) {
+    let mut fs = weight;
+    let mut ts = DVec3::ZERO;
+    for &k in &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize] {
+        let l = &pair[k as usize];
+        fs -= l.force;
+        ts += l.torque[1];
+    }
+    for l in &pair[adj.pair_start[i] as usize..adj.pair_start[i + 1] as usize] {
+        fs += l.force;
+        ts += l.torque[0];
+    }
+    for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
+        fs += l.force;
+        ts += l.torque;
+    }
+    (fs, ts)
+}
+
+fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: Option<f64>) {
     let g = sys.setup.gravity;
-    let p = &mut sys.particles;
+    let Particles {
+        velocity,
+        angular_velocity,
+        force,
+        torque,
+        radius,
+        mass,
+        ..
+    } = &mut sys.particles;
     let (pair, wall) = (&buf.pair, &buf.wall);
-    p.force
-        .par_iter_mut()
-        .zip(p.torque.par_iter_mut())
-        .zip(p.mass.par_iter())
+    let (mass, radius) = (&*mass, &*radius);
+    const C: usize = PARTICLE_CHUNK;
+    force
+        .par_chunks_mut(C)
+        .zip(torque.par_chunks_mut(C))
+        .zip(velocity.par_chunks_mut(C))
+        .zip(angular_velocity.par_chunks_mut(C))
         .enumerate()
-        .with_min_len(256)
-        .for_each(|(i, ((f, t), m))| {
-            let mut fs = g * *m;
-            let mut ts = DVec3::ZERO;
-            for &e in &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize] {
-                let l = &pair[(e >> 1) as usize];
-                if e & 1 == 0 {
-                    fs += l.force;
-                    ts += l.torque_i;
-                } else {
-                    fs -= l.force;
-                    ts += l.torque_j;
+        .for_each(|(c, (((f, t), v), w))| {
+            let o = c * C;
+            for k in 0..f.len() {
+                let i = o + k;
+                let m = mass[i];
+                let (fs, ts) = loads_of(i, g * m, adj, pair, wall);
+                f[k] = fs;
+                t[k] = ts;
+                if let Some(h) = half_dt {
+                    let r = radius[i];
+                    v[k] += fs * (h / m);
+                    w[k] += ts * (h / (0.4 * m * r * r));
                 }
             }
-            for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
-                fs += l.force;
-                ts += l.torque;
-            }
-            *f = fs;
-            *t = ts;
         });
     for w in sys.walls.iter_mut() {
         w.force = DVec3::ZERO;

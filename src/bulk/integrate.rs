@@ -3,8 +3,10 @@
 //! `fix nve/sphere`: v ← v + (Δt/2)F/m, x ← x + Δt v, forces, v ← v + (Δt/2)F/m;
 //! the same for ω with I = (2/5)mR². Spheres need no orientation.
 
+use glam::DVec3;
 use rayon::prelude::*;
 
+use super::forces::{PARTICLE_CHUNK, Packed};
 use super::state::Particles;
 
 /// First half: half kick with the forces of the previous step, then drift.
@@ -37,4 +39,62 @@ pub fn kick(p: &mut Particles, dt: f64) {
             *v += *f * (h / *m);
             *w += *t * (h / (0.4 * *m * *r * *r));
         });
+}
+
+/// [`kick_drift`] fused with the packing of the contact records
+/// ([`super::forces::pack`]) and the neighbour-list displacement check: returns
+/// the largest squared displacement since `at_build` (∞ when `at_build` does not
+/// match the particles). Same arithmetic as [`kick_drift`], one pass.
+pub(crate) fn kick_drift_pack(
+    p: &mut Particles,
+    at_build: &[DVec3],
+    packed: &mut Vec<Packed>,
+    dt: f64,
+) -> f64 {
+    const C: usize = PARTICLE_CHUNK;
+    let h = 0.5 * dt;
+    let n = p.len();
+    packed.resize(n, Packed::default());
+    let with_build = at_build.len() == n;
+    let Particles {
+        position,
+        velocity,
+        angular_velocity,
+        force,
+        torque,
+        radius,
+        mass,
+        species,
+    } = p;
+    let (force, torque, radius, mass, species) = (&*force, &*torque, &*radius, &*mass, &*species);
+    let max = position
+        .par_chunks_mut(C)
+        .zip(velocity.par_chunks_mut(C))
+        .zip(angular_velocity.par_chunks_mut(C))
+        .zip(packed.par_chunks_mut(C))
+        .enumerate()
+        .map(|(c, (((x, v), w), b))| {
+            let o = c * C;
+            let mut max = 0.0f64;
+            for k in 0..x.len() {
+                let i = o + k;
+                let (m, r) = (mass[i], radius[i]);
+                v[k] += force[i] * (h / m);
+                x[k] += v[k] * dt;
+                w[k] += torque[i] * (h / (0.4 * m * r * r));
+                b[k] = Packed {
+                    x: x[k],
+                    r,
+                    v: v[k],
+                    species: species[i],
+                    w: w[k],
+                };
+                if with_build {
+                    max = max.max((x[k] - at_build[i]).length_squared());
+                }
+            }
+            max
+        })
+        .reduce(|| 0.0, f64::max);
+    if with_build { max } else { f64::INFINITY }
 }

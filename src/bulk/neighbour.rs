@@ -14,13 +14,18 @@ use super::state::{System, WallKey};
 use crate::contact::ContactState;
 
 /// Per-particle adjacency of the contact lists (compressed rows), rebuilt with the
-/// neighbour list. Entries of one particle are in increasing contact index.
+/// neighbour list. The pairs are sorted by (i, j), so the contacts where a particle
+/// is i are one contiguous range of contact indices (`pair_start`), and every contact
+/// where it is j comes before that range: a particle's contacts in increasing index
+/// are its `entries` row followed by its `pair_start` range.
 #[derive(Debug, Clone, Default)]
 pub struct Adjacency {
-    /// Row starts, len = N + 1.
+    /// Row starts of `entries`, len = N + 1.
     pub start: Vec<u32>,
-    /// Pair-contact index ≪ 1 | role (0: the particle is i, 1: it is j).
+    /// Indices of the pair contacts where the particle is j, increasing in each row.
     pub entries: Vec<u32>,
+    /// First pair-contact index whose i is the particle, len = N + 1.
+    pub pair_start: Vec<u32>,
     /// Row starts of the wall contacts of each particle (keys are sorted by particle).
     pub wall_start: Vec<u32>,
 }
@@ -28,17 +33,28 @@ pub struct Adjacency {
 /// True when the neighbour lists must be rebuilt.
 pub fn needs_rebuild(sys: &System) -> bool {
     let n = sys.particles.len();
-    if sys.positions_at_build.len() != n || sys.wall_offsets_at_build.len() != sys.walls.len() {
+    if sys.positions_at_build.len() != n {
         return true;
     }
-    let max_p = sys
+    let max_p2 = sys
         .particles
         .position
         .par_iter()
         .zip(sys.positions_at_build.par_iter())
         .map(|(a, b)| (*a - *b).length_squared())
-        .reduce(|| 0.0, f64::max)
-        .sqrt();
+        .reduce(|| 0.0, f64::max);
+    needs_rebuild_after(sys, max_p2)
+}
+
+/// [`needs_rebuild`] with the largest squared particle displacement since the last
+/// build already known (the time step computes it in its first half kick).
+pub fn needs_rebuild_after(sys: &System, max_displacement2: f64) -> bool {
+    if sys.positions_at_build.len() != sys.particles.len()
+        || sys.wall_offsets_at_build.len() != sys.walls.len()
+    {
+        return true;
+    }
+    let max_p = max_displacement2.sqrt();
     let max_w = sys
         .walls
         .iter()
@@ -208,35 +224,35 @@ fn wall_candidates(sys: &System, skin: f64) -> Vec<WallKey> {
     per.concat()
 }
 
+/// Row starts of a sorted-by-owner list: `start[p]..start[p + 1]` are the items of `p`.
+fn row_starts(n: usize, owners: impl Iterator<Item = u32>, start: &mut Vec<u32>) {
+    start.clear();
+    start.resize(n + 1, 0);
+    for o in owners {
+        start[o as usize + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+}
+
 fn build_adjacency(sys: &System, adj: &mut Adjacency) {
     let n = sys.particles.len();
     let pairs = &sys.pair_contacts.pairs;
-    adj.start.clear();
-    adj.start.resize(n + 1, 0);
-    for &(i, j) in pairs {
-        adj.start[i as usize + 1] += 1;
-        adj.start[j as usize + 1] += 1;
-    }
-    for k in 0..n {
-        adj.start[k + 1] += adj.start[k];
-    }
+    row_starts(n, pairs.iter().map(|p| p.1), &mut adj.start);
     let mut fill: Vec<u32> = adj.start[..n].to_vec();
     adj.entries.clear();
-    adj.entries.resize(2 * pairs.len(), 0);
-    for (k, &(i, j)) in pairs.iter().enumerate() {
-        adj.entries[fill[i as usize] as usize] = (k as u32) << 1;
-        fill[i as usize] += 1;
-        adj.entries[fill[j as usize] as usize] = ((k as u32) << 1) | 1;
+    adj.entries.resize(pairs.len(), 0);
+    for (k, &(_, j)) in pairs.iter().enumerate() {
+        adj.entries[fill[j as usize] as usize] = k as u32;
         fill[j as usize] += 1;
     }
-    adj.wall_start.clear();
-    adj.wall_start.resize(n + 1, 0);
-    for &(i, _, _) in &sys.wall_contacts.keys {
-        adj.wall_start[i as usize + 1] += 1;
-    }
-    for k in 0..n {
-        adj.wall_start[k + 1] += adj.wall_start[k];
-    }
+    row_starts(n, pairs.iter().map(|p| p.0), &mut adj.pair_start);
+    row_starts(
+        n,
+        sys.wall_contacts.keys.iter().map(|k| k.0),
+        &mut adj.wall_start,
+    );
 }
 
 #[cfg(test)]

@@ -1,20 +1,21 @@
 //! The ordered stage list of one time step (read it like a YADE engine list):
 //!
-//! 1. `integrate::kick_drift`: half kick with the previous forces, drift;
+//! 1. `integrate::kick_drift_pack`: half kick with the previous forces, drift (and,
+//!    in the same pass, the contact records and the largest displacement);
 //! 2. walls: move (prescribed velocity or force control);
 //! 3. `neighbour`: rebuild the cell list if the skin is used up (histories carried);
 //! 4. `forces::pair_forces`: every sphere–sphere contact into its slot;
 //! 5. `forces::wall_forces`: every sphere–wall contact into its slot;
-//! 6. `forces::gather`: ordered per-particle sums, gravity, wall totals;
-//! 7. `integrate::kick`: second half kick;
-//! 8. clock, and every [`QUARANTINE_EVERY`] steps the non-finite check.
+//! 6. `forces::gather_kick`: ordered per-particle sums, gravity, wall totals, and
+//!    the second half kick in the same pass;
+//! 7. clock, and every [`QUARANTINE_EVERY`] steps the non-finite check.
 
 use std::time::{Duration, Instant};
 
 use super::Solver;
-use super::forces::{gather, pair_forces, wall_forces};
-use super::integrate::{kick, kick_drift};
-use super::neighbour::{needs_rebuild, rebuild};
+use super::forces::{gather, gather_kick, pack, pair_forces, wall_forces};
+use super::integrate::kick_drift_pack;
+use super::neighbour::{needs_rebuild_after, rebuild};
 use super::quarantine::{self, NonFinite};
 
 /// Steps between two non-finite checks.
@@ -60,6 +61,7 @@ impl Solver {
 
     fn forces_only(&mut self) {
         let (pl, wl) = (self.system.setup.particle_law, self.system.setup.wall_law);
+        pack(&self.system, &mut self.buffers);
         pair_forces(&mut self.system, &self.interactions, &pl, &mut self.buffers);
         wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
         gather(&mut self.system, &self.adjacency, &self.buffers);
@@ -74,13 +76,18 @@ impl Solver {
         }
         let dt = self.system.setup.time_step_s;
         let t0 = Instant::now();
-        kick_drift(&mut self.system.particles, dt);
+        let max_displacement2 = kick_drift_pack(
+            &mut self.system.particles,
+            &self.system.positions_at_build,
+            &mut self.buffers.packed,
+            dt,
+        );
         let t1 = Instant::now();
         for w in &mut self.system.walls {
             w.advance(dt);
         }
         let t2 = Instant::now();
-        if needs_rebuild(&self.system) {
+        if needs_rebuild_after(&self.system, max_displacement2) {
             rebuild(&mut self.system, &mut self.adjacency);
         }
         let t3 = Instant::now();
@@ -89,10 +96,9 @@ impl Solver {
         let t4 = Instant::now();
         wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
         let t5 = Instant::now();
-        gather(&mut self.system, &self.adjacency, &self.buffers);
+        gather_kick(&mut self.system, &self.adjacency, &self.buffers, dt);
         let t6 = Instant::now();
-        kick(&mut self.system.particles, dt);
-        let t7 = Instant::now();
+        let t7 = t6;
         self.system.step += 1;
         self.system.time_s += dt;
         let tm = &mut self.timers;

@@ -54,25 +54,60 @@ pub fn beta(restitution: f64) -> f64 {
     l / (l * l + PI * PI).sqrt()
 }
 
+/// A damping law reduced to one pair: γ(s) = `constant` when `factor` is 0,
+/// else `factor`·√(s·m*). Computed once per pair, so that neither ln e nor the
+/// square roots of the constants are evaluated per contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DampingConstants {
+    /// γ [N·s/m] of the laws that do not depend on the stiffness.
+    pub constant: f64,
+    /// Prefactor of √(s·m*) (HertzTsuji: 2√(5/6)|β|), 0 otherwise.
+    pub factor: f64,
+    /// m* [kg].
+    pub m_star: f64,
+}
+
+impl DampingConstants {
+    /// γ [N·s/m] at tangent stiffness `s`.
+    #[inline]
+    pub fn coefficient(&self, s: f64) -> f64 {
+        if self.factor == 0.0 {
+            self.constant
+        } else {
+            self.factor * (s * self.m_star).sqrt()
+        }
+    }
+}
+
 impl DampingLaw {
+    /// The per-pair constants of this law for reduced mass m* and loading prefactor k1.
+    pub fn constants(self, d: &Damping, m_star: f64, k1: f64) -> DampingConstants {
+        let mut c = DampingConstants {
+            m_star,
+            ..Default::default()
+        };
+        if matches!(self, DampingLaw::LinearK1 | DampingLaw::HertzTsuji) && d.restitution >= 1.0 {
+            return c;
+        }
+        match self {
+            DampingLaw::None => {}
+            DampingLaw::LinearK1 => {
+                let r = PI / d.restitution.ln();
+                c.constant = (4.0 * m_star * k1 / (1.0 + r * r)).sqrt();
+            }
+            DampingLaw::HertzTsuji => {
+                c.factor = 2.0 * (5.0f64 / 6.0).sqrt() * beta(d.restitution).abs();
+            }
+            DampingLaw::Viscous => c.constant = d.coefficient_ns_m,
+        }
+        c
+    }
+
     /// Damping coefficient γ [N·s/m] for reduced mass m*, loading prefactor k1 and
     /// tangent stiffness `s` at the current overlap. e = 1 gives exactly 0
     /// (LIGGGHTS: ln 1 = 0).
     pub fn coefficient(self, d: &Damping, m_star: f64, k1: f64, s: f64) -> f64 {
-        if matches!(self, DampingLaw::LinearK1 | DampingLaw::HertzTsuji) && d.restitution >= 1.0 {
-            return 0.0;
-        }
-        match self {
-            DampingLaw::None => 0.0,
-            DampingLaw::LinearK1 => {
-                let r = PI / d.restitution.ln();
-                (4.0 * m_star * k1 / (1.0 + r * r)).sqrt()
-            }
-            DampingLaw::HertzTsuji => {
-                2.0 * (5.0f64 / 6.0).sqrt() * beta(d.restitution).abs() * (s * m_star).sqrt()
-            }
-            DampingLaw::Viscous => d.coefficient_ns_m,
-        }
+        self.constants(d, m_star, k1).coefficient(s)
     }
 }
 

@@ -12,7 +12,7 @@ pub mod tangential;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-pub use damping::{Damping, DampingLaw};
+pub use damping::{Damping, DampingConstants, DampingLaw};
 pub use mixing::{Body, Material, PairParams};
 pub use normal::{NormalConstants, NormalLaw, NormalResponse};
 pub use rolling::{Rolling, RollingInput, RollingModel};
@@ -73,30 +73,40 @@ pub struct LawConstants {
     pub pair: PairParams,
     /// Normal-law constants.
     pub normal: NormalConstants,
+    /// Normal damping of the pair.
+    pub damping_normal: DampingConstants,
+    /// Tangential damping of the pair.
+    pub damping_tangential: DampingConstants,
 }
 
 impl ContactLaw {
     /// Mixes the pair and derives the law constants.
     pub fn constants(&self, pair: PairParams) -> LawConstants {
+        let normal = self.normal.constants(&pair);
+        let d = &self.damping;
         LawConstants {
             pair,
-            normal: self.normal.constants(&pair),
+            normal,
+            damping_normal: d.normal.constants(d, pair.m_star, normal.k1),
+            damping_tangential: d.tangential.constants(d, pair.m_star, normal.k1),
         }
     }
 }
 
 /// Normal load for the Coulomb limit, by policy.
+#[inline]
 fn friction_load(policy: FrictionLimit, total: f64, r: &NormalResponse, overlap: f64) -> f64 {
     match policy {
         FrictionLimit::TotalNormal => total.abs(),
         FrictionLimit::Thakur => {
-            (r.force - r.f0 + r.k_adh * overlap.powf(r.adhesion_exponent)).abs()
+            (r.force - r.f0 + r.k_adh * normal::pow_n(overlap, r.adhesion_exponent)).abs()
         }
     }
 }
 
 /// Evaluates the contact law. Pure apart from the contact `state`; no I/O.
 /// When `overlap ≤ 0` the surfaces are apart: the history is reset and no force acts.
+#[inline]
 pub fn evaluate(
     law: &ContactLaw,
     k: &LawConstants,
@@ -115,9 +125,7 @@ pub fn evaluate(
         .normal
         .respond(&k.normal, &k.pair, kin.overlap, &mut state.normal);
     let d = &law.damping;
-    let gamma_n = d
-        .normal
-        .coefficient(d, k.pair.m_star, k.normal.k1, r.tangent_stiffness);
+    let gamma_n = k.damping_normal.coefficient(r.tangent_stiffness);
     let damping = gamma_n * kin.overlap_rate;
     let mut normal = r.force + damping;
     if d.limit_force && normal < 0.0 && r.k_adh == 0.0 && r.f0 == 0.0 {
@@ -126,13 +134,18 @@ pub fn evaluate(
     let t = &law.tangential;
     let mut tangential = DVec3::ZERO;
     let mut sliding = false;
-    if t.model != TangentialModel::None {
-        let k_t = t.stiffness(
+    // One k_t for the tangential and rolling slots.
+    let k_t = if t.model != TangentialModel::None || law.rolling.model != RollingModel::None {
+        t.stiffness(
             k.pair.g_star,
             k.pair.r_star,
             kin.overlap,
             r.tangent_stiffness,
-        );
+        )
+    } else {
+        0.0
+    };
+    if t.model != TangentialModel::None {
         let limit = t.friction * friction_load(t.friction_limit, normal, &r, kin.overlap);
         sliding = t.update_spring(
             &mut state.shear_force,
@@ -144,22 +157,17 @@ pub fn evaluate(
         );
         tangential = state.shear_force;
         if !sliding {
-            let gamma_t = d.tangential.coefficient(d, k.pair.m_star, k.normal.k1, k_t);
+            let gamma_t = k.damping_tangential.coefficient(k_t);
             tangential -= gamma_t * kin.tangential_velocity;
-            if tangential.length() > limit {
-                tangential *= limit / tangential.length();
+            let length = tangential.length();
+            if length > limit {
+                tangential *= limit / length;
             }
         }
     }
     let rolling_torque = if law.rolling.model == RollingModel::None {
         DVec3::ZERO
     } else {
-        let k_t = t.stiffness(
-            k.pair.g_star,
-            k.pair.r_star,
-            kin.overlap,
-            r.tangent_stiffness,
-        );
         let input = RollingInput {
             omega_rel: kin.relative_angular_velocity,
             normal: kin.normal,

@@ -65,6 +65,7 @@ pub struct RollingInput {
 impl Rolling {
     /// Rolling torque on body i [N·m]; `spring` is the EPSD2 history M (LIGGGHTS'
     /// `r_torque_old`; the torque on i is −M).
+    #[inline]
     pub fn torque(&self, spring: &mut DVec3, inp: &RollingInput, dt: f64) -> DVec3 {
         let n = inp.normal;
         match self.model {

@@ -60,6 +60,7 @@ impl Default for Tangential {
 impl Tangential {
     /// Tangential stiffness [N/m] at overlap δ for shear modulus G*, radius R* and
     /// the normal loading tangent stiffness `s_n`.
+    #[inline]
     pub fn stiffness(&self, g_star: f64, r_star: f64, overlap: f64, s_n: f64) -> f64 {
         match self.model {
             TangentialModel::None => 0.0,
@@ -71,6 +72,7 @@ impl Tangential {
     /// Advances the spring force: rotate the old force into the plane normal to
     /// `normal`, add −k_t v_t Δt, then cap at `limit` (Coulomb, sliding keeps the
     /// direction). Returns (spring force, sliding?).
+    #[inline]
     pub fn update_spring(
         &self,
         spring: &mut DVec3,

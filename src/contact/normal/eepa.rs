@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{NormalConstants, NormalResponse, Stiffness};
+use super::{NormalConstants, NormalResponse, Stiffness, pow_inv_n, pow_n};
 use crate::contact::mixing::PairParams;
 use crate::contact::state::{Branch, NormalHistory};
 
@@ -124,17 +124,17 @@ impl EepaVariant {
         dp: f64,
         dgamma: f64,
     ) -> Option<f64> {
-        let dpn = dp.powf(k.n);
+        let dpn = pow_n(dp, k.n);
         let f_min = 1.5 * std::f64::consts::PI * dgamma * a;
         match self {
             EepaVariant::Liggghts => {
                 let (f_min, d_min) = if f_min > 0.5 * k.k2 * dpn {
                     (0.5 * k.k2 * dpn, 0.5 * dp)
                 } else {
-                    (f_min, (dpn - f_min / k.k2).powf(1.0 / k.n))
+                    (f_min, pow_inv_n(dpn - f_min / k.k2, k.n))
                 };
                 Some(if d_min > 0.0 {
-                    f_min / d_min.powf(e.x)
+                    f_min / pow_n(d_min, e.x)
                 } else {
                     0.0
                 })
@@ -145,7 +145,7 @@ impl EepaVariant {
                     return Some(0.0);
                 }
                 let base = dpn - depth / k.k2;
-                (base > 0.0).then(|| depth / base.powf(1.0 / k.n).powf(e.x))
+                (base > 0.0).then(|| depth / pow_n(pow_inv_n(base, k.n), e.x))
             }
         }
     }
@@ -177,6 +177,7 @@ impl Eepa {
             k1,
             k2: k1 / (1.0 - self.lambda_p),
             n: self.n,
+            plastic_ratio: self.plastic_ratio(),
         }
     }
 
@@ -186,6 +187,7 @@ impl Eepa {
     }
 
     /// Force at overlap δ > 0, updating the history.
+    #[inline]
     pub fn respond(
         &self,
         k: &NormalConstants,
@@ -206,7 +208,7 @@ impl Eepa {
             branch,
             k_adh,
             adhesion_exponent: self.x,
-            tangent_stiffness: k.n * k.k1 * overlap.powf(k.n - 1.0),
+            tangent_stiffness: k.n * k.k1 * pow_n(overlap, k.n - 1.0),
         }
     }
 
@@ -220,7 +222,7 @@ impl Eepa {
         h: &mut NormalHistory,
     ) -> (f64, Branch, f64) {
         // Step 1 (note §1.4): δp ← max(δp, λp^(1/n) δ).
-        h.plastic_overlap = h.plastic_overlap.max(self.plastic_ratio() * d);
+        h.plastic_overlap = h.plastic_overlap.max(k.plastic_ratio * d);
         let mut a = self
             .variant
             .contact_radius(self.contact_radius, pair, h.plastic_overlap);
@@ -244,12 +246,12 @@ impl Eepa {
             }
         }
         let previous_max = h.max_overlap;
-        if self.plastic_ratio() > 0.0 {
-            h.max_overlap = h.plastic_overlap / self.plastic_ratio();
+        if k.plastic_ratio > 0.0 {
+            h.max_overlap = h.plastic_overlap / k.plastic_ratio;
         } else {
             h.max_overlap = h.max_overlap.max(d);
         }
-        result.1 = self.branch_label(result.1, d, previous_max, h);
+        result.1 = self.branch_label(k, result.1, d, previous_max, h);
         result
     }
 
@@ -257,7 +259,14 @@ impl Eepa {
     /// LIGGGHTS sometimes takes the k2 path through round-off (note §1.4 step 4),
     /// and with λp = 0 every point passes the loading test; both are labelled by
     /// whether δ is a new maximum.
-    fn branch_label(&self, b: Branch, d: f64, previous_max: f64, h: &NormalHistory) -> Branch {
+    fn branch_label(
+        &self,
+        k: &NormalConstants,
+        b: Branch,
+        d: f64,
+        previous_max: f64,
+        h: &NormalHistory,
+    ) -> Branch {
         match b {
             Branch::Adhesive | Branch::Separated => b,
             _ if self.lambda_p == 0.0 => {
@@ -267,7 +276,7 @@ impl Eepa {
                     Branch::k2_branch(d, h.prev_overlap)
                 }
             }
-            _ if self.plastic_ratio() * d >= h.plastic_overlap * (1.0 - 1e-12) => Branch::Loading,
+            _ if k.plastic_ratio * d >= h.plastic_overlap * (1.0 - 1e-12) => Branch::Loading,
             _ => b,
         }
     }
@@ -278,14 +287,14 @@ impl Eepa {
         d: f64,
         h: &NormalHistory,
     ) -> (f64, Branch, f64) {
-        let f = k.k2 * (d.powf(k.n) - h.plastic_overlap.powf(k.n));
+        let f = k.k2 * (pow_n(d, k.n) - pow_n(h.plastic_overlap, k.n));
         (f, Branch::k2_branch(d, h.prev_overlap), h.k_adh)
     }
 
     /// One pass of steps 3–5 of note §1.4.
     fn select_branch(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory, a: f64) -> Pass {
-        let dn = d.powf(k.n);
-        let f_unload = k.k2 * (dn - h.plastic_overlap.powf(k.n));
+        let dn = pow_n(d, k.n);
+        let f_unload = k.k2 * (dn - pow_n(h.plastic_overlap, k.n));
         let f_load = k.k1 * dn;
         if f_unload >= f_load {
             return Pass::Done(f_load, Branch::Loading, 0.0);
@@ -300,7 +309,7 @@ impl Eepa {
         let Some(k_adh) = k_adh else {
             return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), 0.0);
         };
-        let f_adh = -k_adh * d.powf(self.x);
+        let f_adh = -k_adh * pow_n(d, self.x);
         if f_unload > f_adh {
             return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), k_adh);
         }
@@ -309,7 +318,8 @@ impl Eepa {
             // previous adhesive point, δpⁿ = δ_oldⁿ + (k_adh/k2) δ_old^X (Thakur 2014 §2.2;
             // LIGGGHTS note §1.4 step 5).
             let prev = h.prev_overlap;
-            h.plastic_overlap = (prev.powf(k.n) + k_adh / k.k2 * prev.powf(self.x)).powf(1.0 / k.n);
+            h.plastic_overlap =
+                pow_inv_n(pow_n(prev, k.n) + k_adh / k.k2 * pow_n(prev, self.x), k.n);
             return Pass::Lowered;
         }
         Pass::Done(f_adh, Branch::Adhesive, k_adh)
@@ -325,14 +335,14 @@ impl Eepa {
         k_adh: f64,
     ) -> (f64, Branch, f64) {
         h.max_overlap = h.max_overlap.max(d);
-        let dn = d.powf(k.n);
-        let dmn = h.max_overlap.powf(k.n);
+        let dn = pow_n(d, k.n);
+        let dmn = pow_n(h.max_overlap, k.n);
         let f_unload = k.k2 * (dn - dmn) + k.k1 * dmn;
-        h.plastic_overlap = ((k.k2 - k.k1) / k.k2 * dmn).powf(1.0 / k.n);
+        h.plastic_overlap = pow_inv_n((k.k2 - k.k1) / k.k2 * dmn, k.n);
         if f_unload >= k.k1 * dn {
             return (k.k1 * dn, Branch::Loading, k_adh);
         }
-        let f_adh = -k_adh * d.powf(self.x);
+        let f_adh = -k_adh * pow_n(d, self.x);
         if f_unload > f_adh {
             return (f_unload, Branch::k2_branch(d, h.prev_overlap), k_adh);
         }

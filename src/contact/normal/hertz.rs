@@ -21,10 +21,16 @@ impl Hertz {
             Stiffness::Given(k) => k,
             Stiffness::FromModulus => 4.0 / 3.0 * pair.e_star * pair.r_star.sqrt(),
         };
-        NormalConstants { k1, k2: k1, n: 1.5 }
+        NormalConstants {
+            k1,
+            k2: k1,
+            n: 1.5,
+            plastic_ratio: 0.0,
+        }
     }
 
     /// Elastic force; the branch only records the direction of motion.
+    #[inline]
     pub fn respond(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory) -> NormalResponse {
         h.max_overlap = h.max_overlap.max(d);
         let branch = if d >= h.max_overlap {
@@ -32,14 +38,16 @@ impl Hertz {
         } else {
             Branch::k2_branch(d, h.prev_overlap)
         };
+        // δ^1.5 = δ·√δ (one sqrt, shared with the tangent stiffness).
+        let sd = d.sqrt();
         NormalResponse {
-            force: k.k1 * d.powf(1.5),
+            force: k.k1 * (d * sd),
             f0: 0.0,
             branch,
             k_adh: 0.0,
             adhesion_exponent: 1.0,
             // S_n = 1.5 k1 √δ = 2E*√(R*δ) (Tsuji et al. 1992).
-            tangent_stiffness: 1.5 * k.k1 * d.sqrt(),
+            tangent_stiffness: 1.5 * k.k1 * sd,
         }
     }
 }

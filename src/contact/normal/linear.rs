@@ -19,6 +19,7 @@ impl LinearSpring {
             k1: self.k,
             k2: self.k,
             n: 1.0,
+            plastic_ratio: 0.0,
         }
     }
 

@@ -35,6 +35,7 @@ impl Luding {
             k1: self.k1,
             k2: self.k2,
             n: 1.0,
+            plastic_ratio: 0.0,
         }
     }
 

@@ -66,6 +66,44 @@ pub struct NormalConstants {
     pub k2: f64,
     /// Loading exponent n.
     pub n: f64,
+    /// δp/δmax on the virgin curve, λp^(1/n) (EEPA; 0 for the other laws).
+    pub plastic_ratio: f64,
+}
+
+/// xⁿ with shortcuts for the exponents the laws use (1, 1.5, 1.75, 2, 0.5, 0);
+/// `x·√x` for 1.5 differs from `powf` by at most an ulp or two and is several
+/// times cheaper.
+#[inline]
+pub fn pow_n(x: f64, n: f64) -> f64 {
+    if n == 1.5 {
+        x * x.sqrt()
+    } else if n == 1.0 {
+        x
+    } else if n == 0.5 {
+        x.sqrt()
+    } else if n == 1.75 {
+        let s = x.sqrt();
+        x * (s * s.sqrt())
+    } else if n == 2.0 {
+        x * x
+    } else if n == 0.0 {
+        1.0
+    } else {
+        x.powf(n)
+    }
+}
+
+/// x^(1/n), with the cube-root shortcut for n = 1.5.
+#[inline]
+pub fn pow_inv_n(x: f64, n: f64) -> f64 {
+    if n == 1.5 {
+        let c = x.cbrt();
+        c * c
+    } else if n == 1.0 {
+        x
+    } else {
+        x.powf(1.0 / n)
+    }
 }
 
 impl NormalLaw {
@@ -80,6 +118,7 @@ impl NormalLaw {
     }
 
     /// Force for overlap `overlap` > 0 [m], updating the history.
+    #[inline]
     pub fn respond(
         &self,
         k: &NormalConstants,
@@ -101,7 +140,7 @@ impl NormalLaw {
     /// Largest tangent stiffness dF/dδ reached up to overlap `max_overlap` [N/m]:
     /// the k2 branch for hysteretic laws (EDEM's EEPA estimator uses k2 for Δt).
     pub fn stiffest_tangent(&self, k: &NormalConstants, max_overlap: f64) -> f64 {
-        k.n * k.k2.max(k.k1) * max_overlap.powf(k.n - 1.0)
+        k.n * k.k2.max(k.k1) * pow_n(max_overlap, k.n - 1.0)
     }
 
     /// Constant pull-off force f0 [N] (0 for laws without one).
