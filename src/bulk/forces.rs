@@ -442,19 +442,17 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         .zip(torque.par_chunks_mut(C))
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
+        .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
         .enumerate()
-        .for_each(|(c, (((f, t), v), w))| {
-            let o = c * C;
-            for k in 0..f.len() {
-                let i = o + k;
-                let m = mass[i];
-                let (fs, ts) = loads_of(i, g * m, adj, pair, wall);
-                f[k] = fs;
-                t[k] = ts;
+        .for_each(|(c, ((((f, t), v), w), (m, r)))| {
+            let rows = f.iter_mut().zip(t).zip(v).zip(w).zip(m).zip(r);
+            for (k, (((((f, t), v), w), &m), &r)) in rows.enumerate() {
+                let (fs, ts) = loads_of(c * C + k, g * m, adj, pair, wall);
+                *f = fs;
+                *t = ts;
                 if let Some(h) = half_dt {
-                    let r = radius[i];
-                    v[k] += fs * (h / m);
-                    w[k] += ts * (h / (0.4 * m * r * r));
+                    *v += fs * (h / m);
+                    *w += ts * (h / (0.4 * m * r * r));
                 }
             }
         });

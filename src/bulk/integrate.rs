@@ -56,6 +56,20 @@ pub(crate) fn kick_drift_pack(
     let n = p.len();
     packed.resize(n, Packed::default());
     let with_build = at_build.len() == n;
+    if !with_build {
+        // First step after particles were added: nothing to compare with.
+        kick_drift(p, dt);
+        for (i, b) in packed.iter_mut().enumerate() {
+            *b = Packed {
+                x: p.position[i],
+                r: p.radius[i],
+                v: p.velocity[i],
+                species: p.species[i],
+                w: p.angular_velocity[i],
+            };
+        }
+        return f64::INFINITY;
+    }
     let Particles {
         position,
         velocity,
@@ -72,29 +86,28 @@ pub(crate) fn kick_drift_pack(
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
         .zip(packed.par_chunks_mut(C))
-        .enumerate()
-        .map(|(c, (((x, v), w), b))| {
-            let o = c * C;
+        .zip(force.par_chunks(C).zip(torque.par_chunks(C)))
+        .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
+        .zip(species.par_chunks(C).zip(at_build.par_chunks(C)))
+        .map(|((((((x, v), w), b), (f, t)), (m, r)), (s, x0))| {
             let mut max = 0.0f64;
-            for k in 0..x.len() {
-                let i = o + k;
-                let (m, r) = (mass[i], radius[i]);
-                v[k] += force[i] * (h / m);
-                x[k] += v[k] * dt;
-                w[k] += torque[i] * (h / (0.4 * m * r * r));
-                b[k] = Packed {
-                    x: x[k],
+            let rows = x.iter_mut().zip(v).zip(w).zip(b);
+            let inputs = f.iter().zip(t).zip(m).zip(r).zip(s).zip(x0);
+            for ((((x, v), w), b), (((((f, t), &m), &r), &s), x0)) in rows.zip(inputs) {
+                *v += *f * (h / m);
+                *x += *v * dt;
+                *w += *t * (h / (0.4 * m * r * r));
+                *b = Packed {
+                    x: *x,
                     r,
-                    v: v[k],
-                    species: species[i],
-                    w: w[k],
+                    v: *v,
+                    species: s,
+                    w: *w,
                 };
-                if with_build {
-                    max = max.max((x[k] - at_build[i]).length_squared());
-                }
+                max = max.max((*x - *x0).length_squared());
             }
             max
         })
         .reduce(|| 0.0, f64::max);
-    if with_build { max } else { f64::INFINITY }
+    max
 }
