@@ -81,7 +81,7 @@ pub(crate) fn kick_drift_pack(
         species,
     } = p;
     let (force, torque, radius, mass, species) = (&*force, &*torque, &*radius, &*mass, &*species);
-    let max = position
+    position
         .par_chunks_mut(C)
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
@@ -108,6 +108,5 @@ pub(crate) fn kick_drift_pack(
             }
             max
         })
-        .reduce(|| 0.0, f64::max);
-    max
+        .reduce(|| 0.0, f64::max)
 }
