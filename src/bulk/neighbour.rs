@@ -77,30 +77,37 @@ pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
     wc.states = carry_over(&wc.keys, &wc.states, &new_keys);
     wc.keys = new_keys;
 
-    sys.positions_at_build = sys.particles.position.clone();
+    sys.positions_at_build.clone_from(&sys.particles.position);
     sys.wall_offsets_at_build = sys.walls.iter().map(|w| w.offset).collect();
     sys.builds += 1;
     build_adjacency(sys, adj);
 }
 
 /// States for `new` keys: the old state where the key existed, else a fresh one.
-fn carry_over<K: Ord + Copy>(
+/// Both key lists are sorted: each chunk of `new` finds its start in `old` by a
+/// binary search and merges from there (the same result for any split).
+fn carry_over<K: Ord + Copy + Send + Sync>(
     old: &[K],
     old_states: &[ContactState],
     new: &[K],
 ) -> Vec<ContactState> {
-    let mut out = Vec::with_capacity(new.len());
-    let mut o = 0;
-    for k in new {
-        while o < old.len() && old[o] < *k {
-            o += 1;
-        }
-        out.push(if o < old.len() && old[o] == *k {
-            old_states[o]
-        } else {
-            ContactState::default()
+    let mut out = vec![ContactState::default(); new.len()];
+    out.par_chunks_mut(4096)
+        .zip(new.par_chunks(4096))
+        .for_each(|(out, new)| {
+            let Some(first) = new.first() else {
+                return;
+            };
+            let mut o = old.partition_point(|k| k < first);
+            for (s, k) in out.iter_mut().zip(new) {
+                while o < old.len() && old[o] < *k {
+                    o += 1;
+                }
+                if o < old.len() && old[o] == *k {
+                    *s = old_states[o];
+                }
+            }
         });
-    }
     out
 }
 
