@@ -3,8 +3,10 @@
 //! `fix nve/sphere`: v ← v + (Δt/2)F/m, x ← x + Δt v, forces, v ← v + (Δt/2)F/m;
 //! the same for ω with I = (2/5)mR². Spheres need no orientation.
 
+use glam::DVec3;
 use rayon::prelude::*;
 
+use super::forces::{PARTICLE_CHUNK, Packed};
 use super::state::Particles;
 
 /// First half: half kick with the forces of the previous step, then drift.
@@ -37,4 +39,74 @@ pub fn kick(p: &mut Particles, dt: f64) {
             *v += *f * (h / *m);
             *w += *t * (h / (0.4 * *m * *r * *r));
         });
+}
+
+/// [`kick_drift`] fused with the packing of the contact records
+/// ([`super::forces::pack`]) and the neighbour-list displacement check: returns
+/// the largest squared displacement since `at_build` (∞ when `at_build` does not
+/// match the particles). Same arithmetic as [`kick_drift`], one pass.
+pub(crate) fn kick_drift_pack(
+    p: &mut Particles,
+    at_build: &[DVec3],
+    packed: &mut Vec<Packed>,
+    dt: f64,
+) -> f64 {
+    const C: usize = PARTICLE_CHUNK;
+    let h = 0.5 * dt;
+    let n = p.len();
+    packed.resize(n, Packed::default());
+    let with_build = at_build.len() == n;
+    if !with_build {
+        // First step after particles were added: nothing to compare with.
+        kick_drift(p, dt);
+        for (i, b) in packed.iter_mut().enumerate() {
+            *b = Packed {
+                x: p.position[i],
+                r: p.radius[i],
+                v: p.velocity[i],
+                species: p.species[i],
+                w: p.angular_velocity[i],
+            };
+        }
+        return f64::INFINITY;
+    }
+    let Particles {
+        position,
+        velocity,
+        angular_velocity,
+        force,
+        torque,
+        radius,
+        mass,
+        species,
+    } = p;
+    let (force, torque, radius, mass, species) = (&*force, &*torque, &*radius, &*mass, &*species);
+    position
+        .par_chunks_mut(C)
+        .zip(velocity.par_chunks_mut(C))
+        .zip(angular_velocity.par_chunks_mut(C))
+        .zip(packed.par_chunks_mut(C))
+        .zip(force.par_chunks(C).zip(torque.par_chunks(C)))
+        .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
+        .zip(species.par_chunks(C).zip(at_build.par_chunks(C)))
+        .map(|((((((x, v), w), b), (f, t)), (m, r)), (s, x0))| {
+            let mut max = 0.0f64;
+            let rows = x.iter_mut().zip(v).zip(w).zip(b);
+            let inputs = f.iter().zip(t).zip(m).zip(r).zip(s).zip(x0);
+            for ((((x, v), w), b), (((((f, t), &m), &r), &s), x0)) in rows.zip(inputs) {
+                *v += *f * (h / m);
+                *x += *v * dt;
+                *w += *t * (h / (0.4 * m * r * r));
+                *b = Packed {
+                    x: *x,
+                    r,
+                    v: *v,
+                    species: s,
+                    w: *w,
+                };
+                max = max.max((*x - *x0).length_squared());
+            }
+            max
+        })
+        .reduce(|| 0.0, f64::max)
 }
