@@ -14,6 +14,7 @@ pub mod calibrate;
 pub mod case;
 pub mod cli;
 pub mod compare;
+pub mod compare_bulk;
 pub mod contact;
 pub mod curve;
 pub mod doe;

@@ -34,6 +34,8 @@ pub enum Command {
     Run(crate::engine::cli::RunArgs),
     /// Compare two curve CSV files (per-branch and key-point errors); exit 1 if a row fails.
     Compare(crate::engine::cli::CompareArgs),
+    /// Bulk metrics of several engines over seeds, compared with statistics (Welch tests, bands).
+    CompareBulk(crate::engine::cli::CompareBulkArgs),
     /// Recorded engine references.
     #[command(subcommand)]
     Reference(ReferenceCommand),
@@ -89,6 +91,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Deck(a) => crate::engine::cli::deck(&a),
         Command::Run(a) => crate::engine::cli::run(&a),
         Command::Compare(a) => crate::engine::cli::compare(&a),
+        Command::CompareBulk(a) => crate::engine::cli::compare_bulk(&a),
         Command::Reference(ReferenceCommand::Regenerate(a)) => crate::engine::cli::regenerate(&a),
         Command::FuzzEngines(a) => crate::engine::cli::fuzz(&a),
         Command::Bulk(BulkCommand::Repose(a)) => crate::bulk::cli::repose(&a),

@@ -28,30 +28,102 @@ impl From<EngineArg> for EngineKind {
     }
 }
 
-/// `xcheck deck --engine liggghts|yade CASE.toml --out DIR`
+/// `xcheck deck --engine liggghts|yade CASE.toml --out DIR [--seed K --scale S]`
 #[derive(Debug, Clone, Args)]
 pub struct DeckArgs {
     /// Engine.
     #[arg(long, value_enum)]
     pub engine: EngineArg,
-    /// Case file.
+    /// Case file, or a bulk configuration (`[compression]` table, fixtures/bulk/).
     pub case: PathBuf,
     /// Output directory (the deck goes to DIR/<case>.<engine>/).
     #[arg(long)]
     pub out: PathBuf,
+    /// Bulk configurations: insertion seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Bulk configurations: geometry scale in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
 }
 
-/// `xcheck run --engine liggghts|yade CASE.toml --out DIR`
+/// `xcheck run --engine liggghts|yade CASE.toml --out DIR [--seed K --scale S]`
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
     /// Engine.
     #[arg(long, value_enum)]
     pub engine: EngineArg,
-    /// Case file.
+    /// Case file, or a bulk configuration (`[compression]` table, fixtures/bulk/).
     pub case: PathBuf,
-    /// Output directory: DIR/<case>.<engine>/ (deck, logs) and DIR/<case>.<engine>.csv.
+    /// Output directory: DIR/<case>.<engine>/ (deck, logs) and DIR/<case>.<engine>.csv
+    /// (bulk: DIR/<config>.<engine>/metrics.json).
     #[arg(long)]
     pub out: PathBuf,
+    /// Bulk configurations: insertion seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Bulk configurations: geometry scale in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+}
+
+/// `xcheck compare-bulk CONFIG.toml --engines rust,liggghts,yade --seeds K --scale S --out DIR`
+#[derive(Debug, Clone, Args)]
+pub struct CompareBulkArgs {
+    /// Bulk configuration (e.g. fixtures/bulk/ci/compression_eepa.toml).
+    pub config: PathBuf,
+    /// Producers, comma separated: rust, liggghts, yade.
+    #[arg(long, value_delimiter = ',', default_value = "rust,liggghts")]
+    pub engines: Vec<String>,
+    /// Seeds per producer (1..=K; 3 in CI, 10 for a review).
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Geometry scale in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    /// Output directory (report.md, comparison.json, SVG plots, engine runs).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the seeds on every producer, writes the report; exit 1 when a metric fails.
+pub fn compare_bulk(args: &CompareBulkArgs) -> Result<i32> {
+    use crate::engine::bulk::Producer;
+    let producers = args
+        .engines
+        .iter()
+        .map(|e| {
+            Producer::parse(e.trim()).ok_or_else(|| {
+                crate::error::Error::Invalid(format!(
+                    "--engines: unknown producer `{e}` (allowed: rust, liggghts, yade)"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if args.seeds == 0 {
+        return Err(crate::error::Error::Invalid("--seeds: must be >= 1".into()));
+    }
+    let c = crate::compare_bulk::compare_config(
+        &args.config,
+        &producers,
+        args.seeds,
+        args.scale,
+        &args.out,
+    )?;
+    crate::compare_bulk::write_report(&c, &args.out)?;
+    for r in &c.rows {
+        println!("{}", r.line());
+    }
+    println!("{}", args.out.join("report.md").display());
+    Ok(i32::from(!c.failures().is_empty()))
+}
+
+fn bulk_dir(args_out: &std::path::Path, cfg: &std::path::Path, kind: EngineKind) -> PathBuf {
+    let stem = cfg
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "bulk".into());
+    args_out.join(format!("{stem}.{}", kind.name()))
 }
 
 /// `xcheck compare A.csv B.csv`
@@ -68,6 +140,15 @@ pub struct CompareArgs {
 
 /// Writes the deck; prints its directory. Exit 0.
 pub fn deck(args: &DeckArgs) -> Result<i32> {
+    if crate::engine::bulk::is_bulk_config(&args.case) {
+        let kind: EngineKind = args.engine.into();
+        let d = crate::engine::bulk::deck_bulk(kind, &args.case, args.seed, args.scale)?;
+        let dir = bulk_dir(&args.out, &args.case, kind);
+        d.write(&dir)?;
+        println!("{}", dir.join(d.main_file()).display());
+        println!("run: (cd {} && {})", dir.display(), d.command());
+        return Ok(0);
+    }
     let case = crate::case::load(&args.case)?;
     let kind: EngineKind = args.engine.into();
     let d = build_deck(kind, &case)?;
@@ -81,6 +162,16 @@ pub fn deck(args: &DeckArgs) -> Result<i32> {
 /// Writes the deck, runs the engine, parses into DIR/<case>.<engine>.csv and
 /// prints the checks against the Rust curve. Exit 1 when a check fails.
 pub fn run(args: &RunArgs) -> Result<i32> {
+    if crate::engine::bulk::is_bulk_config(&args.case) {
+        let kind: EngineKind = args.engine.into();
+        let dir = bulk_dir(&args.out, &args.case, kind);
+        let m = crate::engine::bulk::run_bulk(kind, &args.case, args.seed, args.scale, &dir)?;
+        println!("{}", dir.join("metrics.json").display());
+        for (k, v) in &m.metrics {
+            println!("{k} = {v}");
+        }
+        return Ok(0);
+    }
     let case = crate::case::load(&args.case)?;
     let kind: EngineKind = args.engine.into();
     let r = run_case(kind, &case, &args.out)?;

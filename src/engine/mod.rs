@@ -8,6 +8,7 @@
 //! Sources: `/work/shared/notes/liggghts-edinburgh.md` (LIGGGHTS, cited as
 //! "L §x") and `/work/shared/notes/yade.md` (YADE, cited as "Y §x").
 
+pub mod bulk;
 pub mod cli;
 pub mod fuzz;
 pub mod liggghts;

@@ -7,6 +7,7 @@
 
 pub mod compression;
 pub mod config;
+pub mod export;
 pub mod plot;
 pub mod repose;
 pub mod settle;

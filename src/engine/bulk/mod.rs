@@ -1,0 +1,498 @@
+//! Bulk tests on the external engines (issue 5): the same configuration file as the
+//! native protocols (`fixtures/bulk/*.toml`) becomes a complete LIGGGHTS deck or YADE
+//! script: the same apparatus (scaled), the same inserted particles (written by
+//! [`crate::protocol::export`] from the native insertion with the same seed), the same
+//! contact law and parameters, the same protocol (settling criterion, platen speed,
+//! seating stress, target force, unloading until the platen leaves the sample), and the
+//! same observables, written as `XCHECK` lines (format in [`parse`] and
+//! `docs/engines.md`, "Bulk").
+//!
+//! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin).
+//! Not implemented (errors that say so): repose and settle decks.
+
+pub mod liggghts;
+pub mod parse;
+pub mod yade;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::{Deck, EngineKind};
+use crate::error::{Error, Result};
+use crate::protocol::config::{self, CompressionConfig};
+
+/// Who produced a set of bulk metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Producer {
+    /// The native solver (`src/bulk/`).
+    Rust,
+    /// An external engine.
+    Engine(EngineKind),
+}
+
+impl Producer {
+    /// `rust`, `liggghts`, `yade`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Producer::Rust => "rust",
+            Producer::Engine(k) => k.name(),
+        }
+    }
+
+    /// Parses `rust`, `liggghts`, `yade`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "rust" | "native" => Some(Producer::Rust),
+            other => EngineKind::parse(other).map(Producer::Engine),
+        }
+    }
+}
+
+/// The bulk metrics of one run (one seed, one producer). Units SI; names:
+/// `axial_strain` [-], `peak_stress_pa` [Pa], `solid_fraction` [-] (at h0),
+/// `coordination` [-] (after settling, sphere–sphere contacts only),
+/// `angle_of_repose_deg`, `discharged_mass_kg`, `z_cm_m`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BulkMetrics {
+    /// `rust`, `liggghts`, `yade`.
+    pub producer: String,
+    /// Test (`compression`).
+    pub test: String,
+    /// Configuration name.
+    pub config: String,
+    /// Seed of the insertion.
+    pub seed: u64,
+    /// Geometry scale.
+    pub scale: f64,
+    /// Particles at the start.
+    pub particles: usize,
+    /// Time step [s].
+    pub time_step_s: f64,
+    /// Metrics by name.
+    pub metrics: BTreeMap<String, f64>,
+    /// Loading branch of the stress–strain curve (strain [-], stress [Pa]), decimated.
+    #[serde(default)]
+    pub curve: Vec<(f64, f64)>,
+}
+
+/// What a configuration file is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConfigInfo {
+    /// `name` of the file.
+    pub name: String,
+    /// `compression`, `repose` or `settle`.
+    pub test: String,
+    /// A one-line description of the particle law (`eepa liggghts n = 1.5 …`).
+    pub law: String,
+}
+
+/// The bulk test tables recognised at the top level of a configuration.
+pub const BULK_TABLES: [&str; 3] = ["compression", "repose", "settle"];
+
+/// True when `path` is a bulk configuration: a TOML file with a top-level
+/// `[compression]`, `[repose]` or `[settle]` table (two-particle cases have `[driver]`).
+pub fn is_bulk_config(path: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return false;
+    };
+    let Ok(v) = text.parse::<toml::Table>() else {
+        return false;
+    };
+    BULK_TABLES.iter().any(|k| v.get(*k).is_some_and(|t| t.is_table()))
+}
+
+fn test_of(path: &Path) -> Result<String> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Error::Case(crate::error::CaseError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    })?;
+    let v = text.parse::<toml::Table>().map_err(|e| {
+        Error::Case(crate::error::CaseError::Syntax {
+            file: path.to_path_buf(),
+            line: 0,
+            message: e.to_string(),
+        })
+    })?;
+    BULK_TABLES
+        .iter()
+        .find(|k| v.get(**k).is_some_and(|t| t.is_table()))
+        .map(|k| k.to_string())
+        .ok_or_else(|| {
+            Error::Case(crate::error::CaseError::Field {
+                file: path.to_path_buf(),
+                line: 0,
+                field: "compression".into(),
+                message: "no bulk test table".into(),
+                allowed: "[compression] | [repose] | [settle]".into(),
+            })
+        })
+}
+
+fn law_text(l: &crate::contact::ContactLaw) -> String {
+    use crate::contact::NormalLaw;
+    let normal = match l.normal {
+        NormalLaw::Eepa(e) => format!(
+            "EEPA ({:?} variant) n = {}, X = {}, λp = {}, {:?}",
+            e.variant, e.n, e.x, e.lambda_p, e.adhesion
+        ),
+        NormalLaw::Hertz(_) => "Hertz".into(),
+        NormalLaw::Luding(x) => format!("Luding k1 = {}, kp = {}, kc = {}", x.k1, x.k2, x.k_adh),
+        NormalLaw::Linear(_) => "linear".into(),
+    };
+    format!(
+        "{normal}; damping {:?}/{:?} e = {}; tangential {:?} μ = {}; rolling {:?} μr = {}",
+        l.damping.normal,
+        l.damping.tangential,
+        l.damping.restitution,
+        l.tangential.model,
+        l.tangential.friction,
+        l.rolling.model,
+        l.rolling.friction
+    )
+}
+
+/// Name, test and law of a bulk configuration.
+pub fn describe(path: &Path) -> Result<ConfigInfo> {
+    let test = test_of(path)?;
+    let (name, law) = match test.as_str() {
+        "compression" => {
+            let c = config::load_compression(path)?;
+            (c.common.name.clone(), law_text(&c.common.particle_law))
+        }
+        "repose" => {
+            let c = config::load_repose(path)?;
+            (c.common.name.clone(), law_text(&c.common.particle_law))
+        }
+        _ => (
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            String::new(),
+        ),
+    };
+    Ok(ConfigInfo { name, test, law })
+}
+
+/// What a producer runs for a configuration (the report's "laws compared").
+pub fn law_label(p: Producer, info: &ConfigInfo) -> String {
+    match p {
+        Producer::Rust => format!("native: {}", info.law),
+        Producer::Engine(EngineKind::Liggghts) => {
+            format!(
+                "LIGGGHTS 3.8.0 {} (same parameters; differences: docs/engines.md, Bulk)",
+                if info.law.starts_with("EEPA") {
+                    "`edinburgh` + `rolling_friction` (cdt/epsd2)"
+                } else {
+                    "`hertz tangential history`"
+                }
+            )
+        }
+        Producer::Engine(EngineKind::Yade) => {
+            if info.law.starts_with("Hertz") {
+                "YADE 2023.02a Law2_ScGeom_MindlinPhys_Mindlin (Hertz–Mindlin, βn = √(5/6)|β(e)|, walls hertzian=True, NewtonIntegrator damping 0)".into()
+            } else {
+                "YADE 2023.02a: no counterpart for this law".into()
+            }
+        }
+    }
+}
+
+fn unsupported(test: &str, what: &str) -> Error {
+    Error::Invalid(format!(
+        "bulk {test}: {what} is not implemented (issue 5: compression only; see docs/engines.md, Bulk)"
+    ))
+}
+
+/// Writes the deck of a bulk configuration for an engine (not run).
+pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result<Deck> {
+    let test = test_of(path)?;
+    match test.as_str() {
+        "compression" => {
+            let cfg = config::load_compression(path)?;
+            let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
+            let sha = crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default());
+            match kind {
+                EngineKind::Liggghts => liggghts::compression_deck(&cfg, &packing, seed, scale, &sha),
+                EngineKind::Yade => yade::compression_deck(&cfg, &packing, seed, scale, &sha),
+            }
+        }
+        t => Err(unsupported(t, &format!("the {kind} deck"))),
+    }
+}
+
+/// Scaled constants of a compression run (shared by the decks and the parser).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompressionGeometry {
+    /// Cylinder radius [m].
+    pub radius_m: f64,
+    /// Cylinder height [m].
+    pub height_m: f64,
+    /// Cross-section [m²].
+    pub area_m2: f64,
+    /// Seating force [N].
+    pub seating_n: f64,
+    /// Target force [N] (scale²).
+    pub target_n: f64,
+}
+
+impl CompressionGeometry {
+    /// From the configuration and scale, as [`crate::protocol::compression::run`].
+    pub fn of(cfg: &CompressionConfig, scale: f64) -> Self {
+        let r = 0.5 * cfg.inner_diameter_m * scale;
+        let area = std::f64::consts::PI * r * r;
+        Self {
+            radius_m: r,
+            height_m: cfg.height_m * scale,
+            area_m2: area,
+            seating_n: cfg.seating_stress_pa * area,
+            target_n: cfg.target_force_n * scale * scale,
+        }
+    }
+}
+
+/// Writes the deck into `out`, runs the engine and parses the metrics.
+pub fn run_bulk(
+    kind: EngineKind,
+    path: &Path,
+    seed: u64,
+    scale: f64,
+    out: &Path,
+) -> Result<BulkMetrics> {
+    let deck = deck_bulk(kind, path, seed, scale)?;
+    deck.write(out)?;
+    let exe = crate::engine::process::find_engine(kind)?;
+    let text = run_engine(&exe, &deck, out)?;
+    let cfg = config::load_compression(path)?;
+    let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
+    let m = parse::compression_metrics(
+        &text,
+        &CompressionGeometry::of(&cfg, scale),
+        packing.volume_m3(),
+    )
+    .map_err(|e| fail(&deck, out, &e))?;
+    let metrics = BulkMetrics {
+        producer: kind.name().into(),
+        test: "compression".into(),
+        config: cfg.common.name.clone(),
+        seed,
+        scale,
+        particles: packing.len(),
+        time_step_s: deck_time_step(&deck).unwrap_or(packing.time_step_s),
+        metrics: m.metrics,
+        curve: m.curve,
+    };
+    let json =
+        serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
+    crate::io::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
+    Ok(metrics)
+}
+
+/// The `# time_step_s <dt>` header line of a bulk deck.
+pub fn deck_time_step(deck: &Deck) -> Option<f64> {
+    deck.files[0]
+        .1
+        .lines()
+        .find_map(|l| l.strip_prefix("# time_step_s "))
+        .and_then(|v| v.trim().parse().ok())
+}
+
+/// Runs the native protocol with the same seed and scale.
+pub fn run_native(path: &Path, seed: u64, scale: f64) -> Result<BulkMetrics> {
+    let test = test_of(path)?;
+    if test != "compression" {
+        return Err(unsupported(&test, "the statistical comparison"));
+    }
+    let cfg = config::load_compression(path)?;
+    let r = crate::protocol::compression::run(&cfg, seed, scale)?;
+    let g = CompressionGeometry::of(&cfg, scale);
+    let mut metrics = BTreeMap::new();
+    metrics.insert("axial_strain".into(), r.axial_strain);
+    metrics.insert("peak_stress_pa".into(), r.peak_force_n / g.area_m2);
+    metrics.insert("solid_fraction".into(), r.solid_fraction_h0);
+    metrics.insert("coordination".into(), r.coordination_settled);
+    let loading: Vec<(f64, f64)> = r
+        .curve
+        .iter()
+        .filter(|p| p.phase == 1 && p.strain.is_finite())
+        .map(|p| (p.strain, p.stress_pa))
+        .collect();
+    Ok(BulkMetrics {
+        producer: "rust".into(),
+        test,
+        config: cfg.common.name.clone(),
+        seed,
+        scale,
+        particles: r.particles,
+        time_step_s: r.time_step_s,
+        metrics,
+        curve: parse::decimate(&loading, 60),
+    })
+}
+
+/// Runs a producer; engine runs go to `dir`.
+pub fn run_producer(p: Producer, path: &Path, seed: u64, scale: f64, dir: &Path) -> Result<BulkMetrics> {
+    match p {
+        Producer::Rust => run_native(path, seed, scale),
+        Producer::Engine(k) => run_bulk(k, path, seed, scale, dir),
+    }
+}
+
+/// Runs a written deck with its timeout; returns the text of its output file.
+/// Crash, non-zero exit, timeout → an error with the tail of the logs.
+pub fn run_engine(exe: &Path, deck: &Deck, dir: &Path) -> Result<String> {
+    let so_path = dir.join("engine.stdout");
+    let se_path = dir.join("engine.stderr");
+    let _ = std::fs::remove_file(dir.join(&deck.output));
+    let so = std::fs::File::create(&so_path)
+        .map_err(|e| Error::Engine(format!("{}: {e}", so_path.display())))?;
+    let se = std::fs::File::create(&se_path)
+        .map_err(|e| Error::Engine(format!("{}: {e}", se_path.display())))?;
+    let mut cmd = Command::new(exe);
+    cmd.args(&deck.args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(so)
+        .stderr(se)
+        .env("OMP_NUM_THREADS", "1");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| Error::Engine(format!("{}: cannot start {}: {e}", deck.engine, exe.display())))?;
+    let start = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if start.elapsed() > Duration::from_secs(deck.timeout_s) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(fail(deck, dir, &format!("timed out after {} s", deck.timeout_s)));
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
+            Err(e) => return Err(fail(deck, dir, &format!("wait failed: {e}"))),
+        }
+    };
+    if !status.success() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::process::ExitStatusExt;
+            if let Some(sig) = status.signal() {
+                return Err(fail(deck, dir, &format!("crashed with signal {sig}")));
+            }
+        }
+        return Err(fail(deck, dir, &format!("exited with {status}")));
+    }
+    let p = dir.join(&deck.output);
+    std::fs::read(&p)
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
+        .map_err(|e| fail(deck, dir, &format!("no output {}: {e}", p.display())))
+}
+
+/// An engine error naming the deck, with the tail of its logs.
+pub fn fail(deck: &Deck, dir: &Path, what: &str) -> Error {
+    let mut log = String::new();
+    for name in [deck.output.as_str(), "engine.stdout", "engine.stderr"] {
+        let t = std::fs::read(dir.join(name))
+            .map(|b| String::from_utf8_lossy(&b).into_owned())
+            .unwrap_or_default();
+        if !t.trim().is_empty() {
+            log += &format!(
+                "--- {name} (tail) ---\n{}\n",
+                crate::engine::process::tail(&t, 20)
+            );
+        }
+    }
+    Error::Engine(format!(
+        "{} failed on bulk config `{}`: {what}\n  deck: {}\n{log}",
+        deck.engine,
+        deck.case,
+        dir.join(deck.main_file()).display()
+    ))
+}
+
+/// Recorded engine metrics: `reference/<engine label>/bulk/<config>.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedBulk {
+    /// Engine label (`liggghts-3.8.0`).
+    pub engine: String,
+    /// Engine version string.
+    pub version: String,
+    /// Configuration file (relative to the repository).
+    pub config_file: String,
+    /// sha256 of the configuration file.
+    pub config_sha256: String,
+    /// Scale.
+    pub scale: f64,
+    /// Command line per seed.
+    pub command: String,
+    /// Runs (one per seed).
+    pub runs: Vec<BulkMetrics>,
+}
+
+/// Reference folder of an engine's bulk metrics.
+pub fn reference_dir(root: &Path, kind: EngineKind) -> PathBuf {
+    root.join(kind.label()).join("bulk")
+}
+
+/// Loads `reference/<label>/bulk/<stem>.json`.
+pub fn load_recorded(root: &Path, kind: EngineKind, stem: &str) -> Result<RecordedBulk> {
+    let p = reference_dir(root, kind).join(format!("{stem}.json"));
+    let text = std::fs::read_to_string(&p).map_err(|e| Error::Output {
+        path: p.clone(),
+        message: e.to_string(),
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::Invalid(format!("{}: {e}", p.display())))
+}
+
+/// Runs `seeds` seeds of `config` on `kind` in `work` and returns the record.
+pub fn record(kind: EngineKind, config: &Path, seeds: u64, scale: f64, work: &Path) -> Result<RecordedBulk> {
+    let exe = crate::engine::process::find_engine(kind)?;
+    let version = crate::engine::process::version(kind, &exe).unwrap_or_default();
+    let mut runs = Vec::new();
+    let mut command = String::new();
+    for seed in 1..=seeds {
+        let dir = work.join(format!("seed{seed}"));
+        let m = run_bulk(kind, config, seed, scale, &dir)?;
+        command = deck_bulk(kind, config, seed, scale)?.command();
+        runs.push(m);
+    }
+    Ok(RecordedBulk {
+        engine: kind.label().into(),
+        version,
+        config_file: config.display().to_string(),
+        config_sha256: crate::case::sha256_hex(&std::fs::read(config).unwrap_or_default()),
+        scale,
+        command,
+        runs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    #[test]
+    fn bulk_configs_are_recognised_by_their_tables() {
+        assert!(is_bulk_config(&root().join("fixtures/bulk/compression.toml")));
+        assert!(is_bulk_config(&root().join("fixtures/bulk/repose.toml")));
+        assert!(!is_bulk_config(&root().join("fixtures/cases/eepa_pp_cycle.toml")));
+        assert!(!is_bulk_config(&root().join("no/such/file.toml")));
+    }
+
+    #[test]
+    fn repose_deck_is_a_clear_error() {
+        let e = deck_bulk(EngineKind::Liggghts, &root().join("fixtures/bulk/repose.toml"), 1, 0.3)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("repose") && e.contains("not implemented"), "{e}");
+    }
+}

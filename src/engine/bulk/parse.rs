@@ -1,0 +1,264 @@
+//! The observables the bulk decks write, and the metrics computed from them. Both
+//! engines write the same whitespace-separated lines (SI units), LIGGGHTS through
+//! `print` into its log, YADE into `bulk.out`; every other line is ignored:
+//!
+//! ```text
+//! XCHECK SETTLED <time_s> <atoms> <rms_speed_m_s> <coordination> <top_m> <z_cm_m>
+//! XCHECK CURVE <time_s> <platen_z_m> <platen_force_n> <phase>     (1 loading, 2 unloading)
+//! XCHECK DONE <left|stroke>
+//! ```
+//!
+//! The metrics follow the native protocol (`protocol::compression`): h0 is the platen
+//! height where the force first reaches the seating force, h1 where it first returns to
+//! zero while unloading (both linearly interpolated between the two samples around the
+//! crossing), ε = (h0 − h1)/h0 (the paper's Eq. 1), peak stress = max F / A, solid
+//! fraction = particle volume / (A·h0), coordination = 2·(sphere–sphere contacts)/N
+//! after settling.
+
+use std::collections::BTreeMap;
+
+/// Metrics and the loading curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parsed {
+    /// Metrics by name.
+    pub metrics: BTreeMap<String, f64>,
+    /// Loading curve (strain, stress).
+    pub curve: Vec<(f64, f64)>,
+}
+
+/// One `CURVE` sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time [s].
+    pub time_s: f64,
+    /// Platen height [m].
+    pub z_m: f64,
+    /// Platen force [N], positive when the bed pushes the platen up.
+    pub force_n: f64,
+    /// 1 loading, 2 unloading.
+    pub phase: u8,
+}
+
+/// The settled state line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settled {
+    /// Simulated settling time [s].
+    pub time_s: f64,
+    /// Particles left.
+    pub atoms: f64,
+    /// RMS speed [m/s].
+    pub rms_m_s: f64,
+    /// Coordination number.
+    pub coordination: f64,
+    /// Highest sphere top [m].
+    pub top_m: f64,
+    /// Centre of mass height [m].
+    pub z_cm_m: f64,
+}
+
+/// Every `XCHECK` line parsed; errors name the line.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Output {
+    /// SETTLED line.
+    pub settled: Option<Settled>,
+    /// CURVE lines.
+    pub curve: Vec<Sample>,
+    /// DONE reason.
+    pub done: Option<String>,
+}
+
+fn nums(w: &[&str], n: usize, line: usize) -> Result<Vec<f64>, String> {
+    if w.len() < n {
+        return Err(format!("line {line}: expected {n} values, got {}", w.len()));
+    }
+    w[..n]
+        .iter()
+        .map(|t| {
+            let v: f64 = t
+                .parse()
+                .map_err(|_| format!("line {line}: `{t}` is not a number"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("line {line}: non-finite value `{t}` (the run went unstable)"))
+            }
+        })
+        .collect()
+}
+
+/// Parses the `XCHECK` lines of an engine output (never panics).
+pub fn parse(text: &str) -> Result<Output, String> {
+    let mut o = Output::default();
+    for (k, l) in text.lines().enumerate() {
+        let line = k + 1;
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if w.first() != Some(&"XCHECK") || w.len() < 2 {
+            continue;
+        }
+        match w[1] {
+            "SETTLED" => {
+                let v = nums(&w[2..], 6, line)?;
+                o.settled = Some(Settled {
+                    time_s: v[0],
+                    atoms: v[1],
+                    rms_m_s: v[2],
+                    coordination: v[3],
+                    top_m: v[4],
+                    z_cm_m: v[5],
+                });
+            }
+            "CURVE" => {
+                let v = nums(&w[2..], 4, line)?;
+                o.curve.push(Sample {
+                    time_s: v[0],
+                    z_m: v[1],
+                    force_n: v[2],
+                    phase: v[3] as u8,
+                });
+            }
+            "DONE" => o.done = Some(w.get(2).unwrap_or(&"").to_string()),
+            _ => {}
+        }
+    }
+    Ok(o)
+}
+
+/// Height where `f(sample)` crosses `level` between samples a and b (linear).
+fn cross(a: &Sample, b: &Sample, level: f64) -> f64 {
+    if b.force_n == a.force_n {
+        return b.z_m;
+    }
+    let s = ((level - a.force_n) / (b.force_n - a.force_n)).clamp(0.0, 1.0);
+    a.z_m + s * (b.z_m - a.z_m)
+}
+
+/// Keeps at most `n` evenly spaced points (first and last kept).
+pub fn decimate(c: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
+    if c.len() <= n || n < 2 {
+        return c.to_vec();
+    }
+    (0..n)
+        .map(|k| c[k * (c.len() - 1) / (n - 1)])
+        .collect()
+}
+
+/// Metrics of a compression output.
+pub fn compression_metrics(
+    text: &str,
+    g: &super::CompressionGeometry,
+    particle_volume_m3: f64,
+) -> Result<Parsed, String> {
+    let o = parse(text)?;
+    let s = o
+        .settled
+        .ok_or("no `XCHECK SETTLED` line: the run stopped before the bed settled")?;
+    if o.done.is_none() {
+        return Err(format!(
+            "no `XCHECK DONE` line: the output stops early after {} curve samples",
+            o.curve.len()
+        ));
+    }
+    let c = &o.curve;
+    let k0 = c
+        .iter()
+        .position(|p| p.force_n >= g.seating_n)
+        .ok_or_else(|| {
+            format!(
+                "the platen never reached the seating force {:.4} N ({} samples)",
+                g.seating_n,
+                c.len()
+            )
+        })?;
+    let h0 = if k0 == 0 {
+        c[0].z_m
+    } else {
+        cross(&c[k0 - 1], &c[k0], g.seating_n)
+    };
+    let k1 = c
+        .iter()
+        .enumerate()
+        .position(|(i, p)| i > k0 && p.phase == 2 && p.force_n <= 0.0)
+        .ok_or_else(|| {
+            format!(
+                "the platen never left the sample (DONE {:?}, last force {:.4} N)",
+                o.done,
+                c.last().map(|p| p.force_n).unwrap_or(f64::NAN)
+            )
+        })?;
+    let h1 = cross(&c[k1 - 1], &c[k1], 0.0);
+    let peak = c.iter().map(|p| p.force_n).fold(f64::NEG_INFINITY, f64::max);
+    if peak < g.target_n {
+        return Err(format!(
+            "peak force {peak:.4} N is below the target {:.4} N",
+            g.target_n
+        ));
+    }
+    let mut metrics = BTreeMap::new();
+    metrics.insert("axial_strain".into(), (h0 - h1) / h0);
+    metrics.insert("peak_stress_pa".into(), peak / g.area_m2);
+    metrics.insert("solid_fraction".into(), particle_volume_m3 / (g.area_m2 * h0));
+    metrics.insert("coordination".into(), s.coordination);
+    let loading: Vec<(f64, f64)> = c[k0..]
+        .iter()
+        .take_while(|p| p.phase == 1)
+        .map(|p| ((h0 - p.z_m) / h0, p.force_n / g.area_m2))
+        .collect();
+    Ok(Parsed {
+        metrics,
+        curve: decimate(&loading, 60),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geom() -> super::super::CompressionGeometry {
+        super::super::CompressionGeometry {
+            radius_m: 0.01,
+            height_m: 0.05,
+            area_m2: 1e-4,
+            seating_n: 0.05,
+            target_n: 1.0,
+        }
+    }
+
+    const GOOD: &str = "\
+print \"XCHECK SETTLED ${t}\"
+XCHECK SETTLED 0.3 100 0.004 4.5 0.021 0.01
+XCHECK CURVE 0.0 0.022 0.0 1
+XCHECK CURVE 0.1 0.020 0.0 1
+XCHECK CURVE 0.2 0.019 0.1 1
+XCHECK CURVE 0.3 0.018 1.2 1
+XCHECK CURVE 0.4 0.0185 0.4 2
+XCHECK CURVE 0.5 0.0190 -0.2 2
+XCHECK DONE left
+";
+
+    #[test]
+    fn metrics_by_hand() {
+        let p = compression_metrics(GOOD, &geom(), 1e-6).unwrap();
+        // h0: seating 0.05 N between (0.020, 0.0) and (0.019, 0.1): z = 0.0195.
+        // h1: zero between (0.0185, 0.4) and (0.0190, −0.2): z = 0.0185 + 2/3·0.0005.
+        let h0 = 0.0195;
+        let h1 = 0.0185 + 0.0005 * 0.4 / 0.6;
+        assert!((p.metrics["axial_strain"] - (h0 - h1) / h0).abs() < 1e-12);
+        assert!((p.metrics["peak_stress_pa"] - 1.2e4).abs() < 1e-9);
+        assert!((p.metrics["solid_fraction"] - 1e-6 / (1e-4 * h0)).abs() < 1e-12);
+        assert_eq!(p.metrics["coordination"], 4.5);
+        assert_eq!(p.curve.len(), 2);
+    }
+
+    #[test]
+    fn bad_outputs_are_errors_naming_the_problem() {
+        let nan = GOOD.replace("0.019 0.1 1", "0.019 nan 1");
+        assert!(compression_metrics(&nan, &geom(), 1e-6).unwrap_err().contains("line 5"));
+        let early = GOOD.replace("XCHECK DONE left\n", "");
+        assert!(compression_metrics(&early, &geom(), 1e-6).unwrap_err().contains("stops early"));
+        let unsettled: String = GOOD.lines().filter(|l| !l.contains("SETTLED 0")).collect::<Vec<_>>().join("\n");
+        assert!(compression_metrics(&unsettled, &geom(), 1e-6).unwrap_err().contains("SETTLED"));
+        let stuck = GOOD.replace("-0.2 2", "0.1 2");
+        assert!(compression_metrics(&stuck, &geom(), 1e-6).unwrap_err().contains("never left"));
+        assert!(compression_metrics("garbage\n\0\u{fffd}", &geom(), 1e-6).is_err());
+    }
+}

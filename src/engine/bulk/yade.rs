@@ -1,0 +1,184 @@
+//! YADE 2023.02a script of the sealed compression test (`/work/shared/notes/yade.md`
+//! §1c, §3, gotchas G1–G10). YADE has no EEPA: the elastic-limit configuration
+//! (Hertz normal, Mindlin tangential, Tsuji damping, rolling off) runs as
+//! `Law2_ScGeom_MindlinPhys_Mindlin` with βn = βs = √(5/6)|β(e)| (the LIGGGHTS/EDEM
+//! dashpot, Y §1c), `Ig2_*_Sphere_ScGeom(hertzian=True)` at walls (G2), and
+//! `NewtonIntegrator(damping=0)` (G4). Floor and platen are `utils.wall` planes; the
+//! cylinder is a `geom.facetCylinder` whose faces are tangent to the true radius.
+
+use super::CompressionGeometry;
+use crate::contact::normal::Stiffness;
+use crate::contact::{ContactLaw, DampingLaw, NormalLaw, RollingModel, TangentialModel};
+use crate::engine::{Deck, EngineKind, num};
+use crate::error::{Error, Result};
+use crate::protocol::config::CompressionConfig;
+use crate::protocol::export::{Packing, yade_text};
+
+/// Facets around the cylinder.
+pub const CYLINDER_SEGMENTS: usize = 48;
+
+/// Steps per curve sample / force check of the platen.
+pub const CHUNK_STEPS: u64 = 100;
+
+fn check_mindlin(l: &ContactLaw, who: &str) -> Result<f64> {
+    let bad = |m: String| Error::Invalid(format!("YADE bulk deck: {who}: {m}"));
+    match l.normal {
+        NormalLaw::Hertz(h) if matches!(h.k1, Stiffness::FromModulus) => {}
+        NormalLaw::Eepa(_) => {
+            return Err(bad(
+                "YADE has no EEPA with n = 1.5 and adhesion; use the elastic-limit (hertz) configuration".into(),
+            ));
+        }
+        other => return Err(bad(format!("no YADE bulk mapping for {other:?}"))),
+    }
+    if l.tangential.model != TangentialModel::Mindlin {
+        return Err(bad("YADE Mindlin has the Mindlin k_t only".into()));
+    }
+    if l.rolling.model != RollingModel::None {
+        return Err(bad("rolling resistance is not mapped to YADE Mindlin".into()));
+    }
+    match l.damping.normal {
+        DampingLaw::None => Ok(0.0),
+        DampingLaw::HertzTsuji => Ok((5.0f64 / 6.0).sqrt() * crate::contact::damping::beta(l.damping.restitution).abs()),
+        d => Err(bad(format!("damping {d:?}: YADE Mindlin maps hertz_tsuji only"))),
+    }
+}
+
+/// The compression script: `bulk.py` and `packing.txt`.
+pub fn compression_deck(
+    cfg: &CompressionConfig,
+    p: &Packing,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let g = CompressionGeometry::of(cfg, scale);
+    let beta_pp = check_mindlin(&c.particle_law, "law.particle")?;
+    let beta_pw = check_mindlin(&c.wall_law, "law.wall")?;
+    if (beta_pp - beta_pw).abs() > 1e-12 {
+        return Err(Error::Invalid(
+            "YADE bulk deck: βn is one Ip2 attribute: particle and wall restitution must be equal".into(),
+        ));
+    }
+    let (mu_pp, mu_pw) = (c.particle_law.tangential.friction, c.wall_law.tangential.friction);
+    if mu_pw > mu_pp {
+        return Err(Error::Invalid(format!(
+            "YADE bulk deck: YADE takes the smaller friction angle of the two materials, so the wall friction {mu_pw} cannot exceed the particle friction {mu_pp}"
+        )));
+    }
+    let soil = c.species[0].material;
+    let w = c.wall_material;
+    let dt = p.time_step_s;
+    let n = CYLINDER_SEGMENTS as f64;
+    let text = format!(
+        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
+import math
+from yade import ymport, geom
+R_CYL, H_CYL = {r}, {h}
+DT, V_STOP, T_MAX, GAP, RATE = {dt}, {vstop}, {tmax}, {gap}, {rate}
+TARGET, CHUNK = {target}, {chunk}
+out = open('bulk.out', 'w')
+def emit(s):
+    out.write('XCHECK ' + s + '\\n'); out.flush()
+O.reset()
+soil = O.materials.append(FrictMat(young={es}, poisson={nus}, density={rhos}, frictionAngle=math.atan({mu_pp})))
+steel = O.materials.append(FrictMat(young={ew}, poisson={nuw}, density={rhow}, frictionAngle=math.atan({mu_pw})))
+floor = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=steel))
+# Faces tangent to the true radius: vertices at R/cos(pi/N).
+cyl = O.bodies.append(geom.facetCylinder(center=(0, 0, H_CYL / 2), radius=R_CYL / math.cos(math.pi / {n}), height=H_CYL,
+                      segmentsNumber={segs}, wallMask=4, material=steel, fixed=True))
+sph = O.bodies.append(ymport.text('packing.txt', material=soil))
+sphs = set(sph)
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb()], verletDist={skin}),
+    InteractionLoop(
+        [Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(hertzian=True), Ig2_Facet_Sphere_ScGeom(hertzian=True)],
+        [Ip2_FrictMat_FrictMat_MindlinPhys(betan={beta}, betas={beta})],
+        [Law2_ScGeom_MindlinPhys_Mindlin()]),
+    NewtonIntegrator(damping=0.0, gravity=(0, 0, -9.81)),
+]
+O.dt = DT
+def rms():
+    return math.sqrt(sum(O.bodies[i].state.vel.squaredNorm() for i in sph) / len(sph))
+def coordination():
+    n = sum(1 for i in O.interactions if i.isReal and i.id1 in sphs and i.id2 in sphs)
+    return 2.0 * n / len(sph)
+check = max(1, int(round(1e-3 / DT)))
+O.run(max(1, int(round(0.05 / DT))), True)
+t_end = T_MAX
+while O.time < t_end and rms() >= V_STOP:
+    O.run(check, True)
+top = max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for i in sph)
+mass = sum(O.bodies[i].state.mass for i in sph)
+zcm = sum(O.bodies[i].state.mass * O.bodies[i].state.pos[2] for i in sph) / mass
+emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top, zcm))
+platen = O.bodies.append(utils.wall(top + GAP, axis=2, sense=-1, material=steel))
+O.bodies[platen].state.vel = (0, 0, -RATE)
+t0 = O.time
+max_chunks = int(2 * H_CYL / RATE / DT / CHUNK) + 10
+def sample(phase):
+    # Force of the spheres on the platen, + when the bed pushes it up.
+    f = O.forces.f(platen)[2]
+    emit('CURVE %.9e %.9e %.9e %d' % (O.time - t0, O.bodies[platen].state.pos[2], f, phase))
+    return f
+done = 'stroke'
+for k in range(max_chunks):
+    O.run(CHUNK, True)
+    if sample(1) >= TARGET:
+        O.bodies[platen].state.vel = (0, 0, RATE)
+        for m in range(max_chunks):
+            O.run(CHUNK, True)
+            if sample(2) <= 0.0:
+                done = 'left'
+                break
+            if O.bodies[platen].state.pos[2] > top + GAP:
+                break
+        break
+emit('DONE ' + done)
+out.close()
+",
+        ver = crate::engine::HARNESS_VERSION,
+        name = c.name,
+        r = num(g.radius_m),
+        h = num(g.height_m),
+        dt = num(dt),
+        vstop = num(c.solver.settle_velocity_m_s),
+        tmax = num(c.solver.max_settle_time_s),
+        gap = num(c.solver.skin_m.max(1e-3)),
+        rate = num(cfg.rate_m_s),
+        target = num(g.target_n),
+        chunk = CHUNK_STEPS,
+        es = num(soil.youngs_modulus_pa),
+        nus = num(soil.poisson_ratio),
+        rhos = num(soil.density_kg_m3),
+        ew = num(w.youngs_modulus_pa),
+        nuw = num(w.poisson_ratio),
+        rhow = num(w.density_kg_m3),
+        mu_pp = num(mu_pp),
+        mu_pw = num(mu_pw),
+        segs = CYLINDER_SEGMENTS,
+        skin = num(c.solver.skin_m),
+        beta = num(beta_pp),
+    );
+    Ok(Deck {
+        engine: EngineKind::Yade,
+        case: c.name.clone(),
+        case_sha256: sha.to_string(),
+        files: vec![
+            ("bulk.py".into(), text),
+            (
+                "packing.txt".into(),
+                yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+            ),
+        ],
+        output: "bulk.out".into(),
+        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
+        expected_points: 0,
+        timeout_s: 3600,
+    })
+}

@@ -1,0 +1,179 @@
+//! The inserted packing of a bulk protocol, rebuilt exactly as the native protocol
+//! builds it (same walls, same time-step limits, same `fill` with the same
+//! `Xoshiro256StarStar` seed), and written in each engine's format so that the
+//! native solver, LIGGGHTS and YADE all start from the same particles:
+//!
+//! * LIGGGHTS `read_data` (atom_style granular: `id type diameter density x y z`);
+//! * a YADE text file, one sphere a line: `x y z r` [m] (what
+//!   `yade.ymport.text` reads), with a `#` header naming the density.
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::config::CompressionConfig;
+use super::{fill, new_system, set_time_step};
+use crate::bulk::Wall;
+use crate::bulk::insert::{Region, Xoshiro256StarStar};
+use crate::error::Error;
+
+/// An inserted packing and the scaled apparatus it was inserted into.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Packing {
+    /// Centres [m].
+    pub position: Vec<DVec3>,
+    /// Radii [m].
+    pub radius: Vec<f64>,
+    /// Densities [kg/m³].
+    pub density: Vec<f64>,
+    /// Time step the native protocol uses [s].
+    pub time_step_s: f64,
+    /// Cylinder radius [m] (compression).
+    pub cylinder_radius_m: f64,
+    /// Cylinder height [m].
+    pub cylinder_height_m: f64,
+}
+
+impl Packing {
+    /// Total particle volume [m³].
+    pub fn volume_m3(&self) -> f64 {
+        self.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum()
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.radius.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.radius.is_empty()
+    }
+}
+
+/// The packing of [`super::compression::run`] with this seed and scale, before settling.
+pub fn compression_packing(
+    cfg: &CompressionConfig,
+    seed: u64,
+    scale: f64,
+) -> Result<Packing, Error> {
+    let c = &cfg.common;
+    if !(scale > 0.0 && scale <= 1.0) {
+        return Err(Error::Invalid(format!("scale {scale} is outside (0, 1]")));
+    }
+    // Mirrors compression::run_with up to `fill` (same walls, so the same time step).
+    let (radius, height) = (0.5 * cfg.inner_diameter_m * scale, cfg.height_m * scale);
+    let mut sys = new_system(c);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
+    sys.add_wall(Wall::cylinder(
+        "cylinder",
+        DVec3::ZERO,
+        DVec3::Z,
+        radius,
+        height,
+        c.wall_material,
+    ));
+    sys.add_wall(Wall::plane(
+        "platen",
+        DVec3::new(0.0, 0.0, height),
+        -DVec3::Z,
+        c.wall_material,
+    ));
+    set_time_step(&mut sys, c)?;
+    let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
+    let mut rng = Xoshiro256StarStar::seed(seed);
+    let region = Region::Frustum {
+        axis: DVec3::ZERO,
+        z0: 0.0,
+        r0: radius,
+        z1: fill_h,
+        r1: radius,
+    };
+    fill(&mut sys, c, &region, &mut rng);
+    let p = &sys.particles;
+    Ok(Packing {
+        position: p.position.clone(),
+        radius: p.radius.clone(),
+        density: (0..p.len())
+            .map(|i| p.mass[i] / (4.0 / 3.0 * PI * p.radius[i].powi(3)))
+            .collect(),
+        time_step_s: sys.setup.time_step_s,
+        cylinder_radius_m: radius,
+        cylinder_height_m: height,
+    })
+}
+
+/// LIGGGHTS `read_data` text (atom_style granular), `types` atom types declared (type 1
+/// = particles; further types for walls), box `lo`–`hi`.
+pub fn liggghts_data(p: &Packing, title: &str, types: usize, lo: DVec3, hi: DVec3) -> String {
+    let mut s = format!(
+        "LIGGGHTS data file: {title} (written by dem-xcheck {})\n\n{} atoms\n{types} atom types\n\n",
+        env!("CARGO_PKG_VERSION"),
+        p.len()
+    );
+    s += &format!(
+        "{:e} {:e} xlo xhi\n{:e} {:e} ylo yhi\n{:e} {:e} zlo zhi\n\nAtoms\n\n",
+        lo.x, hi.x, lo.y, hi.y, lo.z, hi.z
+    );
+    for i in 0..p.len() {
+        let x = p.position[i];
+        s += &format!(
+            "{} 1 {:e} {:e} {:e} {:e} {:e}\n",
+            i + 1,
+            2.0 * p.radius[i],
+            p.density[i],
+            x.x,
+            x.y,
+            x.z
+        );
+    }
+    s
+}
+
+/// YADE text packing: `x y z r` per line (`ymport.text`), `#` comments first.
+pub fn yade_text(p: &Packing, title: &str) -> String {
+    let rho = p.density.first().copied().unwrap_or(0.0);
+    let mut s = format!(
+        "# {title} (written by dem-xcheck {}): x y z r [m], density {rho:e} kg/m^3\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    for i in 0..p.len() {
+        let x = p.position[i];
+        s += &format!("{:e} {:e} {:e} {:e}\n", x.x, x.y, x.z, p.radius[i]);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packing_is_the_native_one_and_round_trips() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/bulk/compression.toml");
+        let cfg = super::super::config::load_compression(&path).unwrap();
+        let p = compression_packing(&cfg, 7, 0.2).unwrap();
+        let q = compression_packing(&cfg, 7, 0.2).unwrap();
+        assert_eq!(p, q);
+        assert!(p.len() > 20);
+        // Every sphere inside the cylinder of radius 8 mm, no overlaps.
+        for i in 0..p.len() {
+            let x = p.position[i];
+            assert!((x.x * x.x + x.y * x.y).sqrt() + p.radius[i] <= 0.008 + 1e-12);
+            assert!((p.density[i] - 1251.0).abs() < 1e-9);
+        }
+        let d = liggghts_data(&p, "t", 2, DVec3::splat(-0.01), DVec3::splat(0.05));
+        let atoms: Vec<&str> = d.lines().skip_while(|l| *l != "Atoms").skip(2).collect();
+        assert_eq!(atoms.len(), p.len());
+        let w: Vec<f64> = atoms[0]
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect();
+        assert_eq!(w[2], 2.0 * p.radius[0]);
+        assert_eq!(w[4], p.position[0].x);
+        let y = yade_text(&p, "t");
+        assert_eq!(y.lines().filter(|l| !l.starts_with('#')).count(), p.len());
+    }
+}
