@@ -97,7 +97,11 @@ pub fn welch(a: &Summary, b: &Summary) -> Option<Welch> {
     if se2 == 0.0 {
         let same = diff == 0.0;
         return Some(Welch {
-            t: if same { 0.0 } else { diff.signum() * f64::INFINITY },
+            t: if same {
+                0.0
+            } else {
+                diff.signum() * f64::INFINITY
+            },
             df: (a.n + b.n - 2) as f64,
             p: if same { 1.0 } else { 0.0 },
         });
@@ -212,7 +216,12 @@ fn tol_text(t: &Tolerance) -> String {
 }
 
 /// Compares one metric's samples of two engines.
-pub fn compare_metric(metric: &str, a: (&str, &[f64]), b: (&str, &[f64]), tol: Tolerance) -> PairRow {
+pub fn compare_metric(
+    metric: &str,
+    a: (&str, &[f64]),
+    b: (&str, &[f64]),
+    tol: Tolerance,
+) -> PairRow {
     let (sa, sb) = (summarize(a.1), summarize(b.1));
     let w = welch(&sa, &sb);
     let diff = (sb.mean - sa.mean).abs();
@@ -321,7 +330,10 @@ pub fn band(curves: &[Vec<(f64, f64)>], points: usize) -> Option<Band> {
     if mono.is_empty() || points < 2 {
         return None;
     }
-    let lo = mono.iter().map(|c| c[0].0).fold(f64::NEG_INFINITY, f64::max);
+    let lo = mono
+        .iter()
+        .map(|c| c[0].0)
+        .fold(f64::NEG_INFINITY, f64::max);
     let hi = mono
         .iter()
         .map(|c| c[c.len() - 1].0)
@@ -426,7 +438,10 @@ pub fn compare_config(
             );
             runs.push(m);
         }
-        laws.push((p.name().to_string(), crate::engine::bulk::law_label(p, &info)));
+        laws.push((
+            p.name().to_string(),
+            crate::engine::bulk::law_label(p, &info),
+        ));
         groups.push((p.name().to_string(), runs));
     }
     Ok(assemble(&info.name, &info.test, scale, groups, laws))
@@ -472,7 +487,13 @@ pub fn write_report(c: &BulkComparison, out: &Path) -> Result<()> {
     for r in &c.rows {
         let (t, df, p) = r
             .welch
-            .map(|w| (format!("{:.3}", w.t), format!("{:.2}", w.df), format!("{:.4}", w.p)))
+            .map(|w| {
+                (
+                    format!("{:.3}", w.t),
+                    format!("{:.2}", w.df),
+                    format!("{:.4}", w.p),
+                )
+            })
             .unwrap_or(("–".into(), "–".into(), "–".into()));
         md += &format!(
             "| {} | {} | {} | {} | {:.6} | {} | {t} | {df} | {p} |\n",
@@ -516,7 +537,13 @@ pub fn write_report(c: &BulkComparison, out: &Path) -> Result<()> {
             let w = 0.2;
             chart.series.push(Series {
                 name: name.clone(),
-                points: vec![(x - w, q1), (x + w, q1), (x + w, q3), (x - w, q3), (x - w, q1)],
+                points: vec![
+                    (x - w, q1),
+                    (x + w, q1),
+                    (x + w, q3),
+                    (x - w, q3),
+                    (x - w, q1),
+                ],
                 color: col.clone(),
                 style: Style::Line,
             });
@@ -528,10 +555,16 @@ pub fn write_report(c: &BulkComparison, out: &Path) -> Result<()> {
             });
             chart.series.push(Series {
                 name: String::new(),
-                points: vec![(x, v[0]), (x, q1), (x, f64::NAN), (x, q3), (x, v[v.len() - 1])]
-                    .into_iter()
-                    .filter(|p| p.1.is_finite())
-                    .collect(),
+                points: vec![
+                    (x, v[0]),
+                    (x, q1),
+                    (x, f64::NAN),
+                    (x, q3),
+                    (x, v[v.len() - 1]),
+                ]
+                .into_iter()
+                .filter(|p| p.1.is_finite())
+                .collect(),
                 color: col.clone(),
                 style: Style::Dashed,
             });
@@ -676,10 +709,20 @@ mod tests {
     fn pass_rule_and_degenerate_cases() {
         let tol = Tolerance { abs: 0.1, rel: 0.0 };
         // Clearly different but within tolerance: passes.
-        let r = compare_metric("m", ("a", &[1.0, 1.001, 0.999]), ("b", &[1.05, 1.051, 1.049]), tol);
+        let r = compare_metric(
+            "m",
+            ("a", &[1.0, 1.001, 0.999]),
+            ("b", &[1.05, 1.051, 1.049]),
+            tol,
+        );
         assert!(r.welch.unwrap().p < 0.05 && r.pass);
         // Clearly different, outside tolerance: fails and names the metric.
-        let r = compare_metric("axial_strain", ("a", &[1.0, 1.001, 0.999]), ("b", &[1.5, 1.501, 1.499]), tol);
+        let r = compare_metric(
+            "axial_strain",
+            ("a", &[1.0, 1.001, 0.999]),
+            ("b", &[1.5, 1.501, 1.499]),
+            tol,
+        );
         assert!(!r.pass && r.line().starts_with("FAIL axial_strain"));
         // Zero spread.
         assert_eq!(welch_samples(&[1.0, 1.0], &[1.0, 1.0]).unwrap().p, 1.0);

@@ -84,6 +84,11 @@ pub struct CompareBulkArgs {
     /// Output directory (report.md, comparison.json, SVG plots, engine runs).
     #[arg(long)]
     pub out: PathBuf,
+    /// Also write each engine's runs as a reference record under
+    /// DIR/<engine label>/bulk/<config stem>.json (+ manifest.json); used by
+    /// scripts/regenerate-bulk-reference.sh.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
 }
 
 /// Runs the seeds on every producer, writes the report; exit 1 when a metric fails.
@@ -111,6 +116,22 @@ pub fn compare_bulk(args: &CompareBulkArgs) -> Result<i32> {
         &args.out,
     )?;
     crate::compare_bulk::write_report(&c, &args.out)?;
+    if let Some(root) = &args.record {
+        for (name, runs) in &c.groups {
+            if let Some(kind) = EngineKind::parse(name) {
+                let cmd =
+                    crate::engine::bulk::deck_bulk(kind, &args.config, 1, args.scale)?.command();
+                crate::engine::bulk::write_record(
+                    root,
+                    kind,
+                    &args.config,
+                    args.scale,
+                    &cmd,
+                    runs,
+                )?;
+            }
+        }
+    }
     for r in &c.rows {
         println!("{}", r.line());
     }

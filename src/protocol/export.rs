@@ -151,8 +151,8 @@ mod tests {
 
     #[test]
     fn packing_is_the_native_one_and_round_trips() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("fixtures/bulk/compression.toml");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/bulk/compression.toml");
         let cfg = super::super::config::load_compression(&path).unwrap();
         let p = compression_packing(&cfg, 7, 0.2).unwrap();
         let q = compression_packing(&cfg, 7, 0.2).unwrap();

@@ -95,10 +95,14 @@ pub fn law_lines(
                     differences.push(format!("{who}: Thakur variant run as LIGGGHTS `edinburgh` (cap, wall Δγ, reload radius differ)"));
                 }
                 if !matches!(e.k1, Stiffness::FromModulus) {
-                    return Err(bad(format!("{who}.normal.k1 is given; `edinburgh` derives k1 from E* (use the modulus)")));
+                    return Err(bad(format!(
+                        "{who}.normal.k1 is given; `edinburgh` derives k1 from E* (use the modulus)"
+                    )));
                 }
                 if !matches!(e.adhesion, Adhesion::SurfaceEnergy(_)) {
-                    return Err(bad(format!("{who}: fixed k_adh needs `fixKc on`, which is wrong for n ≠ 1 (L §1.7 item 6)")));
+                    return Err(bad(format!(
+                        "{who}: fixed k_adh needs `fixKc on`, which is wrong for n ≠ 1 (L §1.7 item 6)"
+                    )));
                 }
             }
             let g = |e: &crate::contact::normal::Eepa| match e.adhesion {
@@ -113,13 +117,21 @@ pub fn law_lines(
             props.push(pair_matrix("coefficientAdhesionStiffness", 0.0, 0.0));
             props.push(pair_matrix("pullOffForce", p.f0_n, w.f0_n));
             props.push(pair_matrix("surfaceEnergy", g(&p), g(&w)));
-            props.push(format!("property/global overlapExponent scalar {}", num(p.n)));
-            props.push(format!("property/global adhesionExponent scalar {}", num(p.x)));
+            props.push(format!(
+                "property/global overlapExponent scalar {}",
+                num(p.n)
+            ));
+            props.push(format!(
+                "property/global adhesionExponent scalar {}",
+                num(p.x)
+            ));
             ("edinburgh", DampingLaw::LinearK1)
         }
         (NormalLaw::Hertz(p), NormalLaw::Hertz(w)) => {
             if !matches!(p.k1, Stiffness::FromModulus) || !matches!(w.k1, Stiffness::FromModulus) {
-                return Err(bad("`hertz` derives k1 from E*; the configuration gives k1".into()));
+                return Err(bad(
+                    "`hertz` derives k1 from E*; the configuration gives k1".into(),
+                ));
             }
             ("hertz", DampingLaw::HertzTsuji)
         }
@@ -160,7 +172,9 @@ pub fn law_lines(
             }
         }
         if l.tangential.friction_limit != crate::contact::FrictionLimit::TotalNormal {
-            differences.push(format!("{who}: Thakur friction limit; LIGGGHTS uses μ|F_n| (L §1.7 item 9)"));
+            differences.push(format!(
+                "{who}: Thakur friction limit; LIGGGHTS uses μ|F_n| (L §1.7 item 9)"
+            ));
         }
     }
     let rolling = match (particle.rolling.model, wall.rolling.model) {
@@ -252,7 +266,13 @@ pub fn compression_deck(
     let r = g.radius_m;
     let lo = DVec3::new(-r - 3e-3, -r - 3e-3, -2e-3);
     let hi = DVec3::new(r + 3e-3, r + 3e-3, g.height_m + 0.02);
-    let data = liggghts_data(p, &format!("{} seed {seed} scale {scale}", c.name), 2, lo, hi);
+    let data = liggghts_data(
+        p,
+        &format!("{} seed {seed} scale {scale}", c.name),
+        2,
+        lo,
+        hi,
+    );
     let steps = |t: f64| ((t / dt).round() as u64).max(1);
     let check = steps(1e-3);
     let min_steps = steps(0.05);
@@ -393,7 +413,10 @@ label finish
         model = law.model,
         switches = law.switches,
         floor = wall("wfloor", "primitive type 2 zplane 0.0"),
-        cyl = wall("wcyl", &format!("primitive type 2 zcylinder {} 0.0 0.0", num(r))),
+        cyl = wall(
+            "wcyl",
+            &format!("primitive type 2 zcylinder {} 0.0 0.0", num(r))
+        ),
         wlid = wall("wlid", "mesh n_meshes 1 meshes lid"),
         dt = num(dt),
         chunk = CHUNK_STEPS,

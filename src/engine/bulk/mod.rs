@@ -103,7 +103,9 @@ pub fn is_bulk_config(path: &Path) -> bool {
     let Ok(v) = text.parse::<toml::Table>() else {
         return false;
     };
-    BULK_TABLES.iter().any(|k| v.get(*k).is_some_and(|t| t.is_table()))
+    BULK_TABLES
+        .iter()
+        .any(|k| v.get(*k).is_some_and(|t| t.is_table()))
 }
 
 fn test_of(path: &Path) -> Result<String> {
@@ -219,7 +221,9 @@ pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result
             let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
             let sha = crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default());
             match kind {
-                EngineKind::Liggghts => liggghts::compression_deck(&cfg, &packing, seed, scale, &sha),
+                EngineKind::Liggghts => {
+                    liggghts::compression_deck(&cfg, &packing, seed, scale, &sha)
+                }
                 EngineKind::Yade => yade::compression_deck(&cfg, &packing, seed, scale, &sha),
             }
         }
@@ -288,8 +292,7 @@ pub fn run_bulk(
         metrics: m.metrics,
         curve: m.curve,
     };
-    let json =
-        serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
     crate::io::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
     Ok(metrics)
 }
@@ -337,7 +340,13 @@ pub fn run_native(path: &Path, seed: u64, scale: f64) -> Result<BulkMetrics> {
 }
 
 /// Runs a producer; engine runs go to `dir`.
-pub fn run_producer(p: Producer, path: &Path, seed: u64, scale: f64, dir: &Path) -> Result<BulkMetrics> {
+pub fn run_producer(
+    p: Producer,
+    path: &Path,
+    seed: u64,
+    scale: f64,
+    dir: &Path,
+) -> Result<BulkMetrics> {
     match p {
         Producer::Rust => run_native(path, seed, scale),
         Producer::Engine(k) => run_bulk(k, path, seed, scale, dir),
@@ -361,9 +370,13 @@ pub fn run_engine(exe: &Path, deck: &Deck, dir: &Path) -> Result<String> {
         .stdout(so)
         .stderr(se)
         .env("OMP_NUM_THREADS", "1");
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| Error::Engine(format!("{}: cannot start {}: {e}", deck.engine, exe.display())))?;
+    let mut child = cmd.spawn().map_err(|e| {
+        Error::Engine(format!(
+            "{}: cannot start {}: {e}",
+            deck.engine,
+            exe.display()
+        ))
+    })?;
     let start = Instant::now();
     let status = loop {
         match child.try_wait() {
@@ -371,7 +384,11 @@ pub fn run_engine(exe: &Path, deck: &Deck, dir: &Path) -> Result<String> {
             Ok(None) if start.elapsed() > Duration::from_secs(deck.timeout_s) => {
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(fail(deck, dir, &format!("timed out after {} s", deck.timeout_s)));
+                return Err(fail(
+                    deck,
+                    dir,
+                    &format!("timed out after {} s", deck.timeout_s),
+                ));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(50)),
             Err(e) => return Err(fail(deck, dir, &format!("wait failed: {e}"))),
@@ -449,27 +466,84 @@ pub fn load_recorded(root: &Path, kind: EngineKind, stem: &str) -> Result<Record
     serde_json::from_str(&text).map_err(|e| Error::Invalid(format!("{}: {e}", p.display())))
 }
 
-/// Runs `seeds` seeds of `config` on `kind` in `work` and returns the record.
-pub fn record(kind: EngineKind, config: &Path, seeds: u64, scale: f64, work: &Path) -> Result<RecordedBulk> {
+/// One line of `reference/<label>/bulk/manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BulkManifestEntry {
+    /// Record file name.
+    pub file: String,
+    /// Configuration file.
+    pub config_file: String,
+    /// sha256 of the configuration file.
+    pub config_sha256: String,
+    /// Scale.
+    pub scale: f64,
+    /// Seeds recorded.
+    pub seeds: usize,
+    /// Command line (seed 1).
+    pub command: String,
+    /// Engine version string.
+    pub version: String,
+}
+
+/// Writes `root/<label>/bulk/<stem>.json` and updates its `manifest.json`.
+pub fn write_record(
+    root: &Path,
+    kind: EngineKind,
+    config: &Path,
+    scale: f64,
+    command: &str,
+    runs: &[BulkMetrics],
+) -> Result<()> {
     let exe = crate::engine::process::find_engine(kind)?;
     let version = crate::engine::process::version(kind, &exe).unwrap_or_default();
-    let mut runs = Vec::new();
-    let mut command = String::new();
-    for seed in 1..=seeds {
-        let dir = work.join(format!("seed{seed}"));
-        let m = run_bulk(kind, config, seed, scale, &dir)?;
-        command = deck_bulk(kind, config, seed, scale)?.command();
-        runs.push(m);
-    }
-    Ok(RecordedBulk {
+    let sha = crate::case::sha256_hex(&std::fs::read(config).unwrap_or_default());
+    let stem = config
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let rec = RecordedBulk {
         engine: kind.label().into(),
-        version,
+        version: version.clone(),
         config_file: config.display().to_string(),
-        config_sha256: crate::case::sha256_hex(&std::fs::read(config).unwrap_or_default()),
+        config_sha256: sha.clone(),
         scale,
-        command,
-        runs,
-    })
+        command: command.into(),
+        runs: runs.to_vec(),
+    };
+    let dir = reference_dir(root, kind);
+    let file = format!("{stem}.json");
+    let json = |v: &dyn erased::Ser| v.json();
+    crate::io::write_atomic(&dir.join(&file), json(&rec)?.as_bytes())?;
+    let mpath = dir.join("manifest.json");
+    let mut entries: Vec<BulkManifestEntry> = std::fs::read_to_string(&mpath)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    entries.retain(|e| e.file != file);
+    entries.push(BulkManifestEntry {
+        file,
+        config_file: rec.config_file.clone(),
+        config_sha256: sha,
+        scale,
+        seeds: runs.len(),
+        command: command.into(),
+        version,
+    });
+    entries.sort_by(|a, b| a.file.cmp(&b.file));
+    crate::io::write_atomic(&mpath, json(&entries)?.as_bytes())
+}
+
+mod erased {
+    /// Pretty JSON of any serialisable value.
+    pub trait Ser {
+        fn json(&self) -> crate::error::Result<String>;
+    }
+    impl<T: serde::Serialize> Ser for T {
+        fn json(&self) -> crate::error::Result<String> {
+            serde_json::to_string_pretty(self)
+                .map_err(|e| crate::error::Error::Invalid(e.to_string()))
+        }
+    }
 }
 
 #[cfg(test)]
@@ -482,17 +556,26 @@ mod tests {
 
     #[test]
     fn bulk_configs_are_recognised_by_their_tables() {
-        assert!(is_bulk_config(&root().join("fixtures/bulk/compression.toml")));
+        assert!(is_bulk_config(
+            &root().join("fixtures/bulk/compression.toml")
+        ));
         assert!(is_bulk_config(&root().join("fixtures/bulk/repose.toml")));
-        assert!(!is_bulk_config(&root().join("fixtures/cases/eepa_pp_cycle.toml")));
+        assert!(!is_bulk_config(
+            &root().join("fixtures/cases/eepa_pp_cycle.toml")
+        ));
         assert!(!is_bulk_config(&root().join("no/such/file.toml")));
     }
 
     #[test]
     fn repose_deck_is_a_clear_error() {
-        let e = deck_bulk(EngineKind::Liggghts, &root().join("fixtures/bulk/repose.toml"), 1, 0.3)
-            .unwrap_err()
-            .to_string();
+        let e = deck_bulk(
+            EngineKind::Liggghts,
+            &root().join("fixtures/bulk/repose.toml"),
+            1,
+            0.3,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("repose") && e.contains("not implemented"), "{e}");
     }
 }

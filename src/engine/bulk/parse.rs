@@ -80,7 +80,9 @@ fn nums(w: &[&str], n: usize, line: usize) -> Result<Vec<f64>, String> {
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(format!("line {line}: non-finite value `{t}` (the run went unstable)"))
+                Err(format!(
+                    "line {line}: non-finite value `{t}` (the run went unstable)"
+                ))
             }
         })
         .collect()
@@ -137,9 +139,7 @@ pub fn decimate(c: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
     if c.len() <= n || n < 2 {
         return c.to_vec();
     }
-    (0..n)
-        .map(|k| c[k * (c.len() - 1) / (n - 1)])
-        .collect()
+    (0..n).map(|k| c[k * (c.len() - 1) / (n - 1)]).collect()
 }
 
 /// Metrics of a compression output.
@@ -186,7 +186,10 @@ pub fn compression_metrics(
             )
         })?;
     let h1 = cross(&c[k1 - 1], &c[k1], 0.0);
-    let peak = c.iter().map(|p| p.force_n).fold(f64::NEG_INFINITY, f64::max);
+    let peak = c
+        .iter()
+        .map(|p| p.force_n)
+        .fold(f64::NEG_INFINITY, f64::max);
     if peak < g.target_n {
         return Err(format!(
             "peak force {peak:.4} N is below the target {:.4} N",
@@ -196,7 +199,10 @@ pub fn compression_metrics(
     let mut metrics = BTreeMap::new();
     metrics.insert("axial_strain".into(), (h0 - h1) / h0);
     metrics.insert("peak_stress_pa".into(), peak / g.area_m2);
-    metrics.insert("solid_fraction".into(), particle_volume_m3 / (g.area_m2 * h0));
+    metrics.insert(
+        "solid_fraction".into(),
+        particle_volume_m3 / (g.area_m2 * h0),
+    );
     metrics.insert("coordination".into(), s.coordination);
     let loading: Vec<(f64, f64)> = c[k0..]
         .iter()
@@ -252,13 +258,33 @@ XCHECK DONE left
     #[test]
     fn bad_outputs_are_errors_naming_the_problem() {
         let nan = GOOD.replace("0.019 0.1 1", "0.019 nan 1");
-        assert!(compression_metrics(&nan, &geom(), 1e-6).unwrap_err().contains("line 5"));
+        assert!(
+            compression_metrics(&nan, &geom(), 1e-6)
+                .unwrap_err()
+                .contains("line 5")
+        );
         let early = GOOD.replace("XCHECK DONE left\n", "");
-        assert!(compression_metrics(&early, &geom(), 1e-6).unwrap_err().contains("stops early"));
-        let unsettled: String = GOOD.lines().filter(|l| !l.contains("SETTLED 0")).collect::<Vec<_>>().join("\n");
-        assert!(compression_metrics(&unsettled, &geom(), 1e-6).unwrap_err().contains("SETTLED"));
+        assert!(
+            compression_metrics(&early, &geom(), 1e-6)
+                .unwrap_err()
+                .contains("stops early")
+        );
+        let unsettled: String = GOOD
+            .lines()
+            .filter(|l| !l.contains("SETTLED 0"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(
+            compression_metrics(&unsettled, &geom(), 1e-6)
+                .unwrap_err()
+                .contains("SETTLED")
+        );
         let stuck = GOOD.replace("-0.2 2", "0.1 2");
-        assert!(compression_metrics(&stuck, &geom(), 1e-6).unwrap_err().contains("never left"));
+        assert!(
+            compression_metrics(&stuck, &geom(), 1e-6)
+                .unwrap_err()
+                .contains("never left")
+        );
         assert!(compression_metrics("garbage\n\0\u{fffd}", &geom(), 1e-6).is_err());
     }
 }

@@ -35,12 +35,18 @@ fn check_mindlin(l: &ContactLaw, who: &str) -> Result<f64> {
         return Err(bad("YADE Mindlin has the Mindlin k_t only".into()));
     }
     if l.rolling.model != RollingModel::None {
-        return Err(bad("rolling resistance is not mapped to YADE Mindlin".into()));
+        return Err(bad(
+            "rolling resistance is not mapped to YADE Mindlin".into()
+        ));
     }
     match l.damping.normal {
         DampingLaw::None => Ok(0.0),
-        DampingLaw::HertzTsuji => Ok((5.0f64 / 6.0).sqrt() * crate::contact::damping::beta(l.damping.restitution).abs()),
-        d => Err(bad(format!("damping {d:?}: YADE Mindlin maps hertz_tsuji only"))),
+        DampingLaw::HertzTsuji => {
+            Ok((5.0f64 / 6.0).sqrt() * crate::contact::damping::beta(l.damping.restitution).abs())
+        }
+        d => Err(bad(format!(
+            "damping {d:?}: YADE Mindlin maps hertz_tsuji only"
+        ))),
     }
 }
 
@@ -58,10 +64,14 @@ pub fn compression_deck(
     let beta_pw = check_mindlin(&c.wall_law, "law.wall")?;
     if (beta_pp - beta_pw).abs() > 1e-12 {
         return Err(Error::Invalid(
-            "YADE bulk deck: βn is one Ip2 attribute: particle and wall restitution must be equal".into(),
+            "YADE bulk deck: βn is one Ip2 attribute: particle and wall restitution must be equal"
+                .into(),
         ));
     }
-    let (mu_pp, mu_pw) = (c.particle_law.tangential.friction, c.wall_law.tangential.friction);
+    let (mu_pp, mu_pw) = (
+        c.particle_law.tangential.friction,
+        c.wall_law.tangential.friction,
+    );
     if mu_pw > mu_pp {
         return Err(Error::Invalid(format!(
             "YADE bulk deck: YADE takes the smaller friction angle of the two materials, so the wall friction {mu_pw} cannot exceed the particle friction {mu_pp}"

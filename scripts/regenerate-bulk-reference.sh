@@ -1,0 +1,37 @@
+#!/bin/sh
+# Regenerates reference/liggghts-3.8.0/bulk and reference/yade-2023.02a/bulk: the bulk
+# metrics per seed of both engines on the CI-scale configurations (fixtures/bulk/ci/).
+# Everything is run in a temporary directory; the two bulk/ folders are replaced only
+# when every configuration succeeded on every engine it is recorded for.
+#   SEEDS=3 SCALE=0.25 scripts/regenerate-bulk-reference.sh
+set -eu
+cd "$(dirname "$0")/.."
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+SEEDS="${SEEDS:-3}"
+SCALE="${SCALE:-0.25}"
+cargo build -j1 --release --bin xcheck
+X="$CARGO_TARGET_DIR/release/xcheck"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+# configuration : producers (the native run is included for the report only)
+for spec in \
+    "fixtures/bulk/ci/compression_hertz.toml:rust,liggghts,yade" \
+    "fixtures/bulk/ci/compression_eepa.toml:rust,liggghts"; do
+    cfg="${spec%%:*}"
+    engines="${spec#*:}"
+    stem="$(basename "$cfg" .toml)"
+    # Exit 1 (a metric differs) is a finding, not a failed regeneration; exit 2 is.
+    rc=0
+    "$X" compare-bulk "$cfg" --engines "$engines" --seeds "$SEEDS" --scale "$SCALE" \
+        --out "$TMP/runs/$stem" --record "$TMP/reference" || rc=$?
+    if [ "$rc" -ge 2 ]; then
+        echo "regenerate-bulk-reference: $cfg failed (exit $rc); reference/ left unchanged" >&2
+        exit "$rc"
+    fi
+done
+for label in liggghts-3.8.0 yade-2023.02a; do
+    rm -rf "reference/$label/bulk"
+    mkdir -p "reference/$label"
+    mv "$TMP/reference/$label/bulk" "reference/$label/bulk"
+done
+git status --short reference || true

@@ -1,0 +1,44 @@
+//! Live bulk runs of the CI-scale decks on LIGGGHTS and YADE (feature `live-engines`):
+//! seed 1 of each recorded configuration is run now and its metrics must be within the
+//! stated tolerance (`compare_bulk::tolerance`) of the recorded seed-1 metrics. About
+//! 2 minutes in all on this machine (the `edinburgh` deck dominates: its step is 4×
+//! the native one, see docs/engines.md, Bulk).
+#![cfg(feature = "live-engines")]
+
+use std::path::PathBuf;
+
+use dem_xcheck::compare_bulk::tolerance;
+use dem_xcheck::engine::EngineKind;
+use dem_xcheck::engine::bulk::{load_recorded, run_bulk};
+
+#[test]
+fn engines_reproduce_their_recorded_bulk_metrics() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let mut bad = Vec::new();
+    for (stem, kind) in [
+        ("compression_hertz", EngineKind::Liggghts),
+        ("compression_hertz", EngineKind::Yade),
+        ("compression_eepa", EngineKind::Liggghts),
+    ] {
+        let cfg = root.join(format!("fixtures/bulk/ci/{stem}.toml"));
+        let rec = load_recorded(&root.join("reference"), kind, stem).unwrap();
+        let want = rec
+            .runs
+            .iter()
+            .find(|r| r.seed == 1)
+            .expect("seed 1 recorded");
+        let dir = tmp.path().join(format!("{stem}.{kind}"));
+        let got = run_bulk(kind, &cfg, 1, rec.scale, &dir).unwrap_or_else(|e| panic!("{e}"));
+        for (m, &w) in &want.metrics {
+            let g = got.metrics[m];
+            let t = tolerance(m);
+            let d = (g - w).abs();
+            eprintln!("{stem} {kind} {m}: live {g} recorded {w}");
+            if !(d <= t.abs.max(t.rel * w.abs())) {
+                bad.push(format!("{stem} {kind} {m}: live {g}, recorded {w}"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
