@@ -14,15 +14,19 @@ X="$CARGO_TARGET_DIR/release/xcheck"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 # configuration : producers (the native run is included for the report only)
+# (settle has no apparatus to scale: it always runs at scale 1)
 for spec in \
     "fixtures/bulk/ci/compression_hertz.toml:rust,liggghts,yade" \
-    "fixtures/bulk/ci/compression_eepa.toml:rust,liggghts"; do
+    "fixtures/bulk/ci/compression_eepa.toml:rust,liggghts" \
+    "fixtures/bulk/ci/settle.toml:rust,liggghts,yade"; do
     cfg="${spec%%:*}"
     engines="${spec#*:}"
     stem="$(basename "$cfg" .toml)"
+    scale="$SCALE"
+    [ "$stem" = settle ] && scale=1
     # Exit 1 (a metric differs) is a finding, not a failed regeneration; exit 2 is.
     rc=0
-    "$X" compare-bulk "$cfg" --engines "$engines" --seeds "$SEEDS" --scale "$SCALE" \
+    "$X" compare-bulk "$cfg" --engines "$engines" --seeds "$SEEDS" --scale "$scale" \
         --out "$TMP/runs/$stem" --record "$TMP/reference" || rc=$?
     if [ "$rc" -ge 2 ]; then
         echo "regenerate-bulk-reference: $cfg failed (exit $rc); reference/ left unchanged" >&2

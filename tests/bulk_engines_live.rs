@@ -20,6 +20,8 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
         ("compression_hertz", EngineKind::Liggghts),
         ("compression_hertz", EngineKind::Yade),
         ("compression_eepa", EngineKind::Liggghts),
+        ("settle", EngineKind::Liggghts),
+        ("settle", EngineKind::Yade),
     ] {
         let cfg = root.join(format!("fixtures/bulk/ci/{stem}.toml"));
         let rec = load_recorded(&root.join("reference"), kind, stem).unwrap();

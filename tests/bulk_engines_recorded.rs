@@ -41,7 +41,8 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
         "{stem} {kind}: {} seeds",
         rec.runs.len()
     );
-    for r in &rec.runs {
+    let compression = stem.starts_with("compression");
+    for r in rec.runs.iter().filter(|_| compression) {
         let s = r.metrics["peak_stress_pa"];
         // Loading stops once the force passes the target: overshoot of one 100-step chunk.
         assert!(
@@ -64,7 +65,11 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
         ("rust".to_string(), runs.clone()),
         (kind.name().to_string(), rec.runs.clone()),
     ]);
-    assert_eq!(rows.len(), 4, "{stem} {kind}: metrics {rows:?}");
+    assert_eq!(
+        rows.len(),
+        if compression { 4 } else { 2 },
+        "{stem} {kind}: metrics {rows:?}"
+    );
     for r in &rows {
         eprintln!("{stem}: {}", r.line());
     }

@@ -443,3 +443,46 @@ label finish
         timeout_s: 3600,
     })
 }
+
+/// The settle deck: the perf-settle `in.settle` of `protocol::settle` (same data file),
+/// with the result written as `XCHECK SETTLE z_cm coordination atoms`.
+pub fn settle_deck(name: &str, c: &crate::protocol::settle::SettleCase, sha: &str) -> Deck {
+    let sys = crate::protocol::settle::system(c);
+    let text = crate::protocol::settle::liggghts_deck(c)
+        .replace("c_csum/atoms", "c_csum/count(all)")
+        .replace(
+            "atom_modify  map array",
+            "atom_modify  map array sort 0 0.0",
+        )
+        + "variable natoms equal count(all)\nprint \"XCHECK SETTLE ${zcm} ${coord} ${natoms}\"\n";
+    Deck {
+        engine: EngineKind::Liggghts,
+        case: name.to_string(),
+        case_sha256: sha.to_string(),
+        files: vec![
+            (
+                "in.settle".into(),
+                format!(
+                    "# dem-xcheck settle `{name}` seed {} config sha256 {sha}\n# time_step_s {}\n{text}",
+                    c.seed,
+                    num(c.time_step_s)
+                ),
+            ),
+            (
+                "data.settle".into(),
+                crate::protocol::settle::liggghts_data(&sys, c),
+            ),
+        ],
+        output: "log.bulk".into(),
+        args: vec![
+            "-in".into(),
+            "in.settle".into(),
+            "-log".into(),
+            "log.bulk".into(),
+            "-screen".into(),
+            "/dev/null".into(),
+        ],
+        expected_points: 0,
+        timeout_s: 3600,
+    }
+}

@@ -7,8 +7,9 @@
 //! same observables, written as `XCHECK` lines (format in [`parse`] and
 //! `docs/engines.md`, "Bulk").
 //!
-//! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin).
-//! Not implemented (errors that say so): repose and settle decks.
+//! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin)
+//! and the settle case (LIGGGHTS `hertz`, YADE Hertz–Mindlin). Not implemented (an
+//! error that says so): the repose decks.
 
 pub mod liggghts;
 pub mod parse;
@@ -172,6 +173,10 @@ pub fn describe(path: &Path) -> Result<ConfigInfo> {
             let c = config::load_repose(path)?;
             (c.common.name.clone(), law_text(&c.common.particle_law))
         }
+        "settle" => (
+            load_settle(path, 1)?.0,
+            "Hertz; damping HertzTsuji/HertzTsuji e = 0.4; tangential Mindlin μ = 0.55; rolling None (perf-settle CASE.md)".into(),
+        ),
         _ => (
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -216,6 +221,20 @@ fn unsupported(test: &str, what: &str) -> Error {
 pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result<Deck> {
     let test = test_of(path)?;
     match test.as_str() {
+        "settle" => {
+            let (name, c) = load_settle(path, seed)?;
+            if scale != 1.0 {
+                return Err(Error::Invalid(format!(
+                    "{}: the settle case has no apparatus to scale (--scale {scale}); set settle.n_side",
+                    path.display()
+                )));
+            }
+            let sha = crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default());
+            Ok(match kind {
+                EngineKind::Liggghts => liggghts::settle_deck(&name, &c, &sha),
+                EngineKind::Yade => yade::settle_deck(&name, &c, &sha),
+            })
+        }
         "compression" => {
             let cfg = config::load_compression(path)?;
             let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
@@ -229,6 +248,87 @@ pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result
         }
         t => Err(unsupported(t, &format!("the {kind} deck"))),
     }
+}
+
+/// `[settle]` table of a settle configuration (defaults: the perf-settle CASE.md).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSettle {
+    n_side: Option<usize>,
+    spacing_m: Option<f64>,
+    radius_m: Option<f64>,
+    jitter_m: Option<f64>,
+    steps: Option<u64>,
+    time_step_s: Option<f64>,
+    skin_m: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct RawSettleFile {
+    name: String,
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: String,
+    settle: RawSettle,
+}
+
+/// Loads a settle configuration: the perf-settle case (`protocol::settle`) with the
+/// `[settle]` overrides; `seed` replaces the jitter seed. `scale` must be 1 (the
+/// case has no apparatus to scale; use `n_side`).
+pub fn load_settle(
+    path: &Path,
+    seed: u64,
+) -> Result<(String, crate::protocol::settle::SettleCase)> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Error::Case(crate::error::CaseError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    })?;
+    let raw: RawSettleFile = toml::from_str(&text).map_err(|e| {
+        Error::Case(crate::error::CaseError::Syntax {
+            file: path.to_path_buf(),
+            line: e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+                .unwrap_or(0),
+            message: e.message().trim().to_string(),
+        })
+    })?;
+    let d = crate::protocol::settle::SettleCase::default();
+    let r = raw.settle;
+    let c = crate::protocol::settle::SettleCase {
+        n_side: r.n_side.unwrap_or(d.n_side),
+        spacing_m: r.spacing_m.unwrap_or(d.spacing_m),
+        radius_m: r.radius_m.unwrap_or(d.radius_m),
+        jitter_m: r.jitter_m.unwrap_or(d.jitter_m),
+        seed,
+        steps: r.steps.unwrap_or(d.steps),
+        time_step_s: r.time_step_s.unwrap_or(d.time_step_s),
+        skin_m: r.skin_m.unwrap_or(d.skin_m),
+    };
+    let bad = |field: &str, msg: String| {
+        Error::Case(crate::error::CaseError::Field {
+            file: path.to_path_buf(),
+            line: crate::case::line_of(&text, field),
+            field: field.into(),
+            message: msg,
+            allowed: "> 0; 2·radius + 2·jitter < spacing".into(),
+        })
+    };
+    if c.n_side == 0 || c.steps == 0 || !(c.time_step_s > 0.0) || !(c.radius_m > 0.0) {
+        return Err(bad(
+            "settle",
+            "n_side, steps, time_step_s, radius_m must be positive".into(),
+        ));
+    }
+    if 2.0 * (c.radius_m + c.jitter_m) >= c.spacing_m {
+        return Err(bad(
+            "settle.spacing_m",
+            format!("{} m lets jittered spheres overlap", c.spacing_m),
+        ));
+    }
+    Ok((raw.name, c))
 }
 
 /// Scaled constants of a compression run (shared by the decks and the parser).
@@ -273,6 +373,25 @@ pub fn run_bulk(
     deck.write(out)?;
     let exe = crate::engine::process::find_engine(kind)?;
     let text = run_engine(&exe, &deck, out)?;
+    if test_of(path)? == "settle" {
+        let (name, c) = load_settle(path, seed)?;
+        let m = parse::settle_metrics(&text).map_err(|e| fail(&deck, out, &e))?;
+        let metrics = BulkMetrics {
+            producer: kind.name().into(),
+            test: "settle".into(),
+            config: name,
+            seed,
+            scale,
+            particles: c.n_side.pow(3),
+            time_step_s: c.time_step_s,
+            metrics: m,
+            curve: vec![],
+        };
+        let json =
+            serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
+        crate::io::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
+        return Ok(metrics);
+    }
     let cfg = config::load_compression(path)?;
     let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
     let m = parse::compression_metrics(
@@ -309,6 +428,24 @@ pub fn deck_time_step(deck: &Deck) -> Option<f64> {
 /// Runs the native protocol with the same seed and scale.
 pub fn run_native(path: &Path, seed: u64, scale: f64) -> Result<BulkMetrics> {
     let test = test_of(path)?;
+    if test == "settle" {
+        let (name, c) = load_settle(path, seed)?;
+        let r = crate::protocol::settle::run_native(&c, 1, false)?;
+        let mut metrics = BTreeMap::new();
+        metrics.insert("z_cm_m".into(), r.z_cm_m);
+        metrics.insert("coordination".into(), r.coordination);
+        return Ok(BulkMetrics {
+            producer: "rust".into(),
+            test,
+            config: name,
+            seed,
+            scale,
+            particles: r.particles,
+            time_step_s: c.time_step_s,
+            metrics,
+            curve: vec![],
+        });
+    }
     if test != "compression" {
         return Err(unsupported(&test, "the statistical comparison"));
     }

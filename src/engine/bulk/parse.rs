@@ -142,6 +142,21 @@ pub fn decimate(c: &[(f64, f64)], n: usize) -> Vec<(f64, f64)> {
     (0..n).map(|k| c[k * (c.len() - 1) / (n - 1)]).collect()
 }
 
+/// Metrics of a settle output: `XCHECK SETTLE <z_cm_m> <coordination> <atoms>`.
+pub fn settle_metrics(text: &str) -> Result<BTreeMap<String, f64>, String> {
+    for (k, l) in text.lines().enumerate() {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if w.len() >= 2 && w[0] == "XCHECK" && w[1] == "SETTLE" {
+            let v = nums(&w[2..], 3, k + 1)?;
+            let mut m = BTreeMap::new();
+            m.insert("z_cm_m".into(), v[0]);
+            m.insert("coordination".into(), v[1]);
+            return Ok(m);
+        }
+    }
+    Err("no `XCHECK SETTLE` line: the run stopped early".into())
+}
+
 /// Metrics of a compression output.
 pub fn compression_metrics(
     text: &str,

@@ -192,3 +192,74 @@ out.close()
         timeout_s: 3600,
     })
 }
+
+/// The settle script: the perf-settle case (`protocol::settle`) on YADE Hertz–Mindlin:
+/// the same jittered lattice, five `utils.wall` planes (`hertzian=True`), E = 3.6 MPa,
+/// ν = 0.38, ρ = 1251, μ = 0.55, βn = βs = √(5/6)|β(0.4)|, no rolling, no numerical
+/// damping, the same step and step count.
+pub fn settle_deck(name: &str, c: &crate::protocol::settle::SettleCase, sha: &str) -> Deck {
+    let sys = crate::protocol::settle::system(c);
+    let m = crate::protocol::settle::material();
+    let beta = (5.0f64 / 6.0).sqrt() * crate::contact::damping::beta(0.4).abs();
+    let l = c.n_side as f64 * c.spacing_m;
+    let mut pk = format!("# settle `{name}` seed {}: x y z r [m]\n", c.seed);
+    for i in 0..sys.particles.len() {
+        let x = sys.particles.position[i];
+        pk += &format!(
+            "{:e} {:e} {:e} {:e}\n",
+            x.x, x.y, x.z, sys.particles.radius[i]
+        );
+    }
+    let text = format!(
+        "# dem-xcheck {ver}: settle `{name}` (seed {seed}) config sha256 {sha}
+# time_step_s {dt}
+import math
+from yade import ymport
+out = open('bulk.out', 'w')
+O.reset()
+mat = O.materials.append(FrictMat(young={e}, poisson={nu}, density={rho}, frictionAngle=math.atan(0.55)))
+L = {l}
+for w in [utils.wall(0, axis=2, sense=1, material=mat), utils.wall(0, axis=0, sense=1, material=mat),
+          utils.wall(L, axis=0, sense=-1, material=mat), utils.wall(0, axis=1, sense=1, material=mat),
+          utils.wall(L, axis=1, sense=-1, material=mat)]:
+    O.bodies.append(w)
+sph = O.bodies.append(ymport.text('packing.txt', material=mat))
+sphs = set(sph)
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], verletDist={skin}),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom(hertzian=True)],
+                    [Ip2_FrictMat_FrictMat_MindlinPhys(betan={beta}, betas={beta})],
+                    [Law2_ScGeom_MindlinPhys_Mindlin()]),
+    NewtonIntegrator(damping=0.0, gravity=(0, 0, -9.81)),
+]
+O.dt = {dt}
+O.run({steps}, True)
+mass = sum(O.bodies[i].state.mass for i in sph)
+zcm = sum(O.bodies[i].state.mass * O.bodies[i].state.pos[2] for i in sph) / mass
+n = sum(1 for i in O.interactions if i.isReal and i.id1 in sphs and i.id2 in sphs)
+out.write('XCHECK SETTLE %.9e %.9e %d\\n' % (zcm, 2.0 * n / len(sph), len(sph)))
+out.close()
+",
+        ver = crate::engine::HARNESS_VERSION,
+        seed = c.seed,
+        dt = num(c.time_step_s),
+        e = num(m.youngs_modulus_pa),
+        nu = num(m.poisson_ratio),
+        rho = num(m.density_kg_m3),
+        l = num(l),
+        skin = num(c.skin_m),
+        beta = num(beta),
+        steps = c.steps,
+    );
+    Deck {
+        engine: EngineKind::Yade,
+        case: name.to_string(),
+        case_sha256: sha.to_string(),
+        files: vec![("bulk.py".into(), text), ("packing.txt".into(), pk)],
+        output: "bulk.out".into(),
+        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
+        expected_points: 0,
+        timeout_s: 3600,
+    }
+}
