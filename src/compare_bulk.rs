@@ -575,13 +575,15 @@ pub fn write_report(c: &BulkComparison, out: &Path) -> Result<()> {
                 style: Style::Markers,
             });
         }
-        // Pad the x range.
-        chart.series.push(Series {
-            name: String::new(),
-            points: vec![(0.5, f64::NAN), (c.groups.len() as f64 + 0.5, f64::NAN)],
-            color: "none".into(),
-            style: Style::Markers,
-        });
+        // Pad the x range with invisible points at an existing value.
+        if let Some(y) = c.groups.iter().flat_map(|g| values(&g.1, m)).next() {
+            chart.series.push(Series {
+                name: String::new(),
+                points: vec![(0.5, y), (c.groups.len() as f64 + 0.5, y)],
+                color: "none".into(),
+                style: Style::Markers,
+            });
+        }
         let file = format!("box_{m}.svg");
         write(&out.join(&file), &chart.to_svg())?;
         md += &format!("![{m}]({file})\n\n");
@@ -739,5 +741,56 @@ mod tests {
         // at 0.5: 5 and 10 → mean 7.5, sd = 5/√2·… = 3.5355
         assert!((b.mean[1] - 7.5).abs() < 1e-12 && (b.sd[1] - 3.535_533_9).abs() < 1e-6);
         assert!((b.mean[2] - 15.0).abs() < 1e-12);
+    }
+
+    fn run(p: &str, seed: u64, strain: f64) -> BulkMetrics {
+        BulkMetrics {
+            producer: p.into(),
+            test: "compression".into(),
+            config: "t".into(),
+            seed,
+            scale: 0.25,
+            particles: 10,
+            time_step_s: 1e-5,
+            metrics: [("axial_strain".to_string(), strain)].into_iter().collect(),
+            curve: vec![(0.0, 0.0), (strain, 6e4)],
+        }
+    }
+
+    #[test]
+    fn report_has_tables_plots_and_names_failures() {
+        let groups = vec![
+            (
+                "rust".to_string(),
+                vec![
+                    run("rust", 1, 0.20),
+                    run("rust", 2, 0.21),
+                    run("rust", 3, 0.22),
+                ],
+            ),
+            (
+                "liggghts".to_string(),
+                vec![
+                    run("liggghts", 1, 0.40),
+                    run("liggghts", 2, 0.41),
+                    run("liggghts", 3, 0.42),
+                ],
+            ),
+        ];
+        let c = assemble("t", "compression", 0.25, groups, vec![]);
+        assert_eq!(c.failures().len(), 1);
+        assert_eq!(c.failures()[0].metric, "axial_strain");
+        let dir = tempfile::tempdir().unwrap();
+        write_report(&c, dir.path()).unwrap();
+        let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+        assert!(
+            md.contains("| **FAIL** | axial_strain | rust | liggghts | 0.200000 |"),
+            "{md}"
+        );
+        assert!(md.contains("Failing metrics: axial_strain (rust vs liggghts)"));
+        for f in ["box_axial_strain.svg", "stress_strain_bands.svg"] {
+            let svg = std::fs::read_to_string(dir.path().join(f)).unwrap();
+            assert!(svg.starts_with("<svg") && !svg.contains("NaN"), "{f}");
+        }
     }
 }
