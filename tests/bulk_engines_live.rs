@@ -37,7 +37,7 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
             let t = tolerance(m);
             let d = (g - w).abs();
             eprintln!("{stem} {kind} {m}: live {g} recorded {w}");
-            if !(d <= t.abs.max(t.rel * w.abs())) {
+            if d.is_nan() || d > t.abs.max(t.rel * w.abs()) {
                 bad.push(format!("{stem} {kind} {m}: live {g}, recorded {w}"));
             }
         }

@@ -46,7 +46,7 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
         let s = r.metrics["peak_stress_pa"];
         // Loading stops once the force passes the target: overshoot of one 100-step chunk.
         assert!(
-            s >= TARGET_STRESS_PA && s < 1.1 * TARGET_STRESS_PA,
+            (TARGET_STRESS_PA..1.1 * TARGET_STRESS_PA).contains(&s),
             "{stem} {kind} seed {}: peak stress {s}",
             r.seed
         );

@@ -316,7 +316,13 @@ pub fn load_settle(
             allowed: "> 0; 2·radius + 2·jitter < spacing".into(),
         })
     };
-    if c.n_side == 0 || c.steps == 0 || !(c.time_step_s > 0.0) || !(c.radius_m > 0.0) {
+    if c.n_side == 0
+        || c.steps == 0
+        || c.time_step_s.is_nan()
+        || c.time_step_s <= 0.0
+        || c.radius_m.is_nan()
+        || c.radius_m <= 0.0
+    {
         return Err(bad(
             "settle",
             "n_side, steps, time_step_s, radius_m must be positive".into(),
