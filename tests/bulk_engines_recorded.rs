@@ -19,12 +19,13 @@ fn root() -> PathBuf {
 const TARGET_STRESS_PA: f64 = 59_683.1;
 
 /// (configuration stem, engines recorded for it)
-const RECORDED: [(&str, &[EngineKind]); 2] = [
+const RECORDED: [(&str, &[EngineKind]); 3] = [
     (
         "compression_hertz",
         &[EngineKind::Liggghts, EngineKind::Yade],
     ),
     ("compression_eepa", &[EngineKind::Liggghts]),
+    ("settle", &[EngineKind::Liggghts, EngineKind::Yade]),
 ];
 
 fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) -> Vec<String> {
@@ -101,16 +102,32 @@ fn recorded_engines_have_finite_spread() {
     for (stem, kinds) in RECORDED {
         for &k in kinds {
             let rec = load_recorded(Path::new(&root().join("reference")), k, stem).unwrap();
-            let strain: Vec<f64> = rec.runs.iter().map(|r| r.metrics["axial_strain"]).collect();
-            let s = summarize(&strain);
+            let key = if stem == "settle" {
+                "z_cm_m"
+            } else {
+                "axial_strain"
+            };
+            let v: Vec<f64> = rec.runs.iter().map(|r| r.metrics[key]).collect();
+            let s = summarize(&v);
             assert!(
                 s.sd.is_finite() && s.ci_lo <= s.mean && s.mean <= s.ci_hi,
                 "{stem} {k}: {s:?}"
             );
-            assert!(
-                rec.runs.iter().all(|r| r.curve.len() >= 2),
-                "{stem} {k}: no curve"
-            );
+            if stem == "settle" {
+                // 512 spheres of r = 2.5 mm in a 48 mm box: V = 512·(4/3)π(2.5 mm)³ =
+                // 3.351e-5 m³; a bed of solid fraction 0.45–0.64 is V/(φ·0.048²) =
+                // 32.3–22.7 mm high, so z_cm, about half of it, is 11.4–16.2 mm.
+                assert!(
+                    (0.0114..0.0162).contains(&s.mean),
+                    "{stem} {k}: z_cm {}",
+                    s.mean
+                );
+            } else {
+                assert!(
+                    rec.runs.iter().all(|r| r.curve.len() >= 2),
+                    "{stem} {k}: no curve"
+                );
+            }
         }
     }
 }
