@@ -213,7 +213,7 @@ pub fn law_label(p: Producer, info: &ConfigInfo) -> String {
 
 fn unsupported(test: &str, what: &str) -> Error {
     Error::Invalid(format!(
-        "bulk {test}: {what} is not implemented (issue 5: compression only; see docs/engines.md, Bulk)"
+        "bulk {test}: {what} is not implemented (issue 5: compression and settle only; see docs/engines.md §9)"
     ))
 }
 
