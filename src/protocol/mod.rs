@@ -8,6 +8,7 @@
 pub mod compression;
 pub mod config;
 pub mod dense_compression;
+pub mod export;
 pub mod plot;
 pub mod repose;
 pub mod settle;
