@@ -26,10 +26,32 @@ pub struct CalibrateArgs {
     /// Parallel jobs on local cores (default: all).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Run every design point with this engine instead of the plan's simulator.
+    #[arg(long, value_enum)]
+    pub engine: Option<crate::engine::cli::EngineArg>,
 }
 
-/// Builds the simulator a plan names.
-pub fn simulator(plan: &Plan) -> Result<Box<dyn Simulator>> {
+/// Builds the simulator a plan names (or the engine given on the command line).
+pub fn simulator(
+    plan: &Plan,
+    engine: Option<crate::engine::cli::EngineArg>,
+    out: &std::path::Path,
+) -> Result<Box<dyn Simulator>> {
+    let configs = || {
+        plan.plan
+            .configs
+            .iter()
+            .map(|(t, p)| (t.clone(), plan.dir.join(p)))
+            .collect()
+    };
+    if let Some(e) = engine {
+        return Ok(Box::new(super::native::EngineSimulator {
+            kind: e.into(),
+            configs: configs(),
+            scale: plan.plan.scale,
+            work: out.join("engine-runs"),
+        }));
+    }
     match plan.plan.simulator.as_str() {
         "surrogate" => Ok(Box::new(SurrogateSimulator {
             noise: plan.plan.surrogate_noise,
@@ -52,7 +74,7 @@ pub fn simulator(plan: &Plan) -> Result<Box<dyn Simulator>> {
 /// Runs the command.
 pub fn run(a: &CalibrateArgs) -> Result<i32> {
     let plan = Plan::load(&a.plan)?;
-    let sim = simulator(&plan)?;
+    let sim = simulator(&plan, a.engine, &a.out)?;
     let campaign = Campaign {
         plan: &plan,
         dir: a.out.clone(),

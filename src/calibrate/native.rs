@@ -113,3 +113,52 @@ mod tests {
         );
     }
 }
+
+/// An external engine as a calibration simulator (`xcheck calibrate --engine
+/// liggghts`): each design point's overridden configuration is written to the
+/// campaign directory, turned into a deck by `engine::bulk` and run; responses are
+/// read back from the engine output. Tests without an engine deck (today: repose)
+/// fail with the engine's error, recorded per point like any failed run.
+#[derive(Debug, Clone)]
+pub struct EngineSimulator {
+    /// Engine.
+    pub kind: crate::engine::EngineKind,
+    /// Bulk configuration per test.
+    pub configs: BTreeMap<String, PathBuf>,
+    /// Geometry scale.
+    pub scale: f64,
+    /// Where decks, logs and overridden configurations go.
+    pub work: PathBuf,
+}
+
+impl Simulator for EngineSimulator {
+    fn name(&self) -> String {
+        format!(
+            "{} through engine::bulk (scale {})",
+            self.kind.label(),
+            self.scale
+        )
+    }
+
+    fn run(&self, test: &str, params: &[(String, f64)], seed: u64) -> Result<Responses, String> {
+        let file = self
+            .configs
+            .get(test)
+            .ok_or_else(|| format!("no configuration for test \"{test}\""))?;
+        let text = overridden(file, params)?;
+        let key = crate::case::sha256_hex(format!("{test}{seed}{params:?}").as_bytes());
+        let dir = self.work.join(format!("{test}-s{seed}-{}", &key[..12]));
+        let cfg = dir.join("config.toml");
+        crate::io::write_atomic(&cfg, text.as_bytes()).map_err(|e| e.to_string())?;
+        let m = crate::engine::bulk::run_bulk(self.kind, &cfg, seed, self.scale, &dir)
+            .map_err(|e| e.to_string())?;
+        let mut r = Responses::new();
+        for (k, v) in &m.metrics {
+            r.insert(k.clone(), *v);
+        }
+        if let Some(e) = m.metrics.get("axial_strain") {
+            r.insert("axial_strain_pct".into(), 100.0 * e);
+        }
+        Ok(r)
+    }
+}
