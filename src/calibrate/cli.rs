@@ -29,6 +29,9 @@ pub struct CalibrateArgs {
     /// Run every design point with this engine instead of the plan's simulator.
     #[arg(long, value_enum)]
     pub engine: Option<crate::engine::cli::EngineArg>,
+    /// With `--engine liggghts`: run each point under `mpirun -np N`.
+    #[arg(long)]
+    pub mpi: Option<u32>,
 }
 
 /// Builds the simulator a plan names (or the engine given on the command line).
@@ -73,6 +76,11 @@ pub fn simulator(
 
 /// Runs the command.
 pub fn run(a: &CalibrateArgs) -> Result<i32> {
+    if let Some(n) = a.mpi {
+        // SAFETY: set once at start-up, before any thread of this process exists;
+        // read by engine::bulk::launcher.
+        unsafe { std::env::set_var("XCHECK_MPI_RANKS", n.to_string()) };
+    }
     let plan = Plan::load(&a.plan)?;
     let sim = simulator(&plan, a.engine, &a.out)?;
     let campaign = Campaign {

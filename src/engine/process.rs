@@ -99,6 +99,15 @@ fn read_lossy(p: &Path) -> String {
 
 /// Runs a deck written in `dir` and parses its output, checking it is complete.
 pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
+    let text = run_to_text(exe, deck, dir, &[])?;
+    check_output(deck, dir, &text)
+}
+
+/// Runs a written deck (optionally under a launcher such as `mpirun -np N`) with
+/// the deck's timeout, and returns the text of its output file. A launch failure,
+/// a timeout, a non-zero exit, a signal or a missing output is an error with the
+/// tail of the engine's logs and the deck's path.
+pub fn run_to_text(exe: &Path, deck: &Deck, dir: &Path, launcher: &[String]) -> Result<String> {
     let stdout_path = dir.join("engine.stdout");
     let stderr_path = dir.join("engine.stderr");
     let _ = std::fs::remove_file(dir.join(&deck.output));
@@ -107,20 +116,29 @@ pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
     let se = std::fs::File::create(&stderr_path)
         .map_err(|e| Error::Engine(format!("{}: {e}", stderr_path.display())))?;
     let deck_path = dir.join(deck.main_file());
-    let mut cmd = Command::new(exe);
+    let mut cmd = match launcher.split_first() {
+        Some((l, rest)) => {
+            let mut c = Command::new(l);
+            c.args(rest).arg(exe);
+            c
+        }
+        None => Command::new(exe),
+    };
     cmd.args(&deck.args)
         .current_dir(dir)
         .stdin(Stdio::null())
         .stdout(so)
-        .stderr(se);
-    if deck.engine == EngineKind::Yade {
-        cmd.env("OMP_NUM_THREADS", "1");
-    }
+        .stderr(se)
+        .env("OMP_NUM_THREADS", "1");
     let mut child = cmd.spawn().map_err(|e| {
         Error::Engine(format!(
             "{}: cannot start {}: {e} (deck {})",
             deck.engine,
-            exe.display(),
+            launcher
+                .first()
+                .map(PathBuf::from)
+                .unwrap_or_else(|| exe.to_path_buf())
+                .display(),
             deck_path.display()
         ))
     })?;
@@ -154,8 +172,7 @@ pub fn run_deck(exe: &Path, deck: &Deck, dir: &Path) -> Result<EngineOutput> {
     let out_path = dir.join(&deck.output);
     let text = std::fs::read(&out_path)
         .map_err(|e| fail(deck, dir, &format!("no output {}: {e}", out_path.display())))?;
-    let text = String::from_utf8_lossy(&text);
-    check_output(deck, dir, &text)
+    Ok(String::from_utf8_lossy(&text).into_owned())
 }
 
 /// Parses an output text and checks it is complete and finite.
@@ -178,7 +195,12 @@ pub fn check_output(deck: &Deck, dir: &Path, text: &str) -> Result<EngineOutput>
 /// An engine error with the tail of the engine's log and the deck path.
 fn fail(deck: &Deck, dir: &Path, what: &str) -> Error {
     let mut log = String::new();
-    for name in ["log.liggghts", "engine.stdout", "engine.stderr"] {
+    for name in [
+        "log.liggghts",
+        deck.output.as_str(),
+        "engine.stdout",
+        "engine.stderr",
+    ] {
         let t = read_lossy(&dir.join(name));
         if !t.trim().is_empty() {
             log.push_str(&format!(

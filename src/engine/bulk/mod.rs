@@ -17,8 +17,6 @@ pub mod yade;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
@@ -499,58 +497,27 @@ pub fn run_producer(
 /// Runs a written deck with its timeout; returns the text of its output file.
 /// Crash, non-zero exit, timeout → an error with the tail of the logs.
 pub fn run_engine(exe: &Path, deck: &Deck, dir: &Path) -> Result<String> {
-    let so_path = dir.join("engine.stdout");
-    let se_path = dir.join("engine.stderr");
-    let _ = std::fs::remove_file(dir.join(&deck.output));
-    let so = std::fs::File::create(&so_path)
-        .map_err(|e| Error::Engine(format!("{}: {e}", so_path.display())))?;
-    let se = std::fs::File::create(&se_path)
-        .map_err(|e| Error::Engine(format!("{}: {e}", se_path.display())))?;
-    let mut cmd = Command::new(exe);
-    cmd.args(&deck.args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(so)
-        .stderr(se)
-        .env("OMP_NUM_THREADS", "1");
-    let mut child = cmd.spawn().map_err(|e| {
-        Error::Engine(format!(
-            "{}: cannot start {}: {e}",
-            deck.engine,
-            exe.display()
-        ))
-    })?;
-    let start = Instant::now();
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(s)) => break s,
-            Ok(None) if start.elapsed() > Duration::from_secs(deck.timeout_s) => {
-                let _ = child.kill();
-                let _ = child.wait();
-                return Err(fail(
-                    deck,
-                    dir,
-                    &format!("timed out after {} s", deck.timeout_s),
-                ));
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
-            Err(e) => return Err(fail(deck, dir, &format!("wait failed: {e}"))),
+    crate::engine::process::run_to_text(exe, deck, dir, &launcher(deck.engine))
+}
+
+/// `mpirun --allow-run-as-root -np N` when `XCHECK_MPI_RANKS` = N > 1 and the engine
+/// is LIGGGHTS (one rank otherwise). Several ranks bring back LIGGGHTS's history
+/// sign flip under re-neighbouring (docs/engines.md §9, B4).
+pub fn launcher(kind: EngineKind) -> Vec<String> {
+    match std::env::var("XCHECK_MPI_RANKS")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    {
+        Some(n) if n > 1 && kind == EngineKind::Liggghts => {
+            vec![
+                "mpirun".into(),
+                "--allow-run-as-root".into(),
+                "-np".into(),
+                n.to_string(),
+            ]
         }
-    };
-    if !status.success() {
-        #[cfg(unix)]
-        {
-            use std::os::unix::process::ExitStatusExt;
-            if let Some(sig) = status.signal() {
-                return Err(fail(deck, dir, &format!("crashed with signal {sig}")));
-            }
-        }
-        return Err(fail(deck, dir, &format!("exited with {status}")));
+        _ => vec![],
     }
-    let p = dir.join(&deck.output);
-    std::fs::read(&p)
-        .map(|b| String::from_utf8_lossy(&b).into_owned())
-        .map_err(|e| fail(deck, dir, &format!("no output {}: {e}", p.display())))
 }
 
 /// An engine error naming the deck, with the tail of its logs.
