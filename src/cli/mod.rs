@@ -61,6 +61,8 @@ pub enum BulkCommand {
     Repose(crate::bulk::cli::ReposeArgs),
     /// Sealed uniaxial compression: metrics.json, stress–strain CSV and SVG.
     Compression(crate::bulk::cli::CompressionArgs),
+    /// High-speed tillage soil bin: ditch width, draught and soil displacement against speed.
+    Tillage(crate::tillage::cli::TillageArgs),
 }
 
 /// `xcheck reference …`
@@ -93,6 +95,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::FuzzEngines(a) => crate::engine::cli::fuzz(&a),
         Command::Bulk(BulkCommand::Repose(a)) => crate::bulk::cli::repose(&a),
         Command::Bulk(BulkCommand::Compression(a)) => crate::bulk::cli::compression(&a),
+        Command::Bulk(BulkCommand::Tillage(a)) => crate::tillage::cli::tillage(&a),
         Command::Bench(a) => crate::bulk::cli::bench(&a),
         Command::Calibrate(a) => crate::calibrate::cli::run(&a),
         Command::Gap(c) => crate::gap::cli::run(&c),

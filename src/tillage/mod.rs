@@ -1,5 +1,12 @@
 //! The high-speed tillage soil-bin test (seed paper, "Validation test"): tool
-//! geometry, bed measurements (ditch width, disturbed width, tracer regions).
+//! geometry, bed preparation and passes on the native solver, bed measurements
+//! (ditch width, disturbed width, tracer regions), the CLI and the LIGGGHTS deck.
+//! See `docs/tillage.md`.
 
+pub mod cli;
+pub mod coarse;
+pub mod config;
+pub mod liggghts;
 pub mod measure;
+pub mod run;
 pub mod tool;
