@@ -47,6 +47,8 @@ struct RawTillage {
     record_every_s: Option<f64>,
     coarse_graining: Option<f64>,
     bed_settle_time_s: Option<f64>,
+    settle_velocity_m_s: Option<f64>,
+    max_settle_time_s: Option<f64>,
 }
 
 /// The validated tillage configuration at full size (the run applies `scale`).
@@ -153,9 +155,16 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
     })?;
     let c = Ctx { text, file };
     let soil_file = relative(file, &raw.soil);
-    let common = crate::protocol::config::load_compression(&soil_file)?.common;
+    let mut common = crate::protocol::config::load_compression(&soil_file)?.common;
     let t = &raw.tillage;
     let f = |k: &str| format!("tillage.{k}");
+    // Overrides of the soil file's settling numerics (CI beds).
+    if let Some(v) = t.settle_velocity_m_s {
+        common.solver.settle_velocity_m_s = c.positive(&f("settle_velocity_m_s"), v)?;
+    }
+    if let Some(v) = t.max_settle_time_s {
+        common.solver.max_settle_time_s = c.positive(&f("max_settle_time_s"), v)?;
+    }
     let cfg = TillageConfig {
         name: raw.name.clone(),
         description: raw.description.clone(),

@@ -367,16 +367,18 @@ pub struct PassResult {
     pub particle_steps_per_s: f64,
 }
 
-/// Cross-section positions: `n` uniform random x in the measured section (seeded;
-/// the same for every speed), sorted.
+/// Cross-section positions: `n` random x in the measured section (seeded; the same
+/// for every speed), stratified: one uniform random position in each of `n` equal
+/// sub-intervals, so the sections spread over the section and both halves hold some.
 pub fn cross_sections(g: &Geometry, n: usize, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256StarStar::seed(seed ^ 0x7111_a6e5_ec71_0115);
+    let mut rng = Xoshiro256StarStar::seed(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(7));
     let (a, b) = g.measured_m;
-    // Keep one largest diameter (the profile slab) inside the section.
-    let (a, b) = (a + g.d_max_m, b - g.d_max_m);
-    let mut xs: Vec<f64> = (0..n).map(|_| a + (b - a) * rng.uniform()).collect();
-    xs.sort_by(f64::total_cmp);
-    xs
+    // Keep half a largest diameter (the profile slab) inside the section.
+    let (a, b) = (a + 0.5 * g.d_max_m, b - 0.5 * g.d_max_m);
+    let w = (b - a) / n as f64;
+    (0..n)
+        .map(|i| a + w * (i as f64 + rng.uniform()))
+        .collect()
 }
 
 /// Tracer boxes: `n` regions along the tool line, centres evenly spaced across the
