@@ -40,6 +40,7 @@ struct RawTillage {
     lift_at: f64,
     speeds_kmh: Vec<f64>,
     settle_after_s: f64,
+    settle_after_max_s: Option<f64>,
     ditch_threshold_m: f64,
     disturbed_threshold_m: Option<f64>,
     cross_sections: Option<usize>,
@@ -84,8 +85,12 @@ pub struct TillageConfig {
     pub lift_at: f64,
     /// Default speeds [km/h] (paper 12, 13, 14).
     pub speeds_kmh: Vec<f64>,
-    /// Settling time after the tool has left, before measuring [s].
+    /// Minimum settling time after the tool has left, before measuring [s]; the
+    /// settling then goes on until the RMS particle speed is below the soil's
+    /// `settle_velocity_m_s` (thrown soil has landed) or `settle_after_max_s`.
     pub settle_after_s: f64,
+    /// Longest settling after the pass [s].
+    pub settle_after_max_s: f64,
     /// Ditch threshold at full scale [m]: ditch = surface more than this below the
     /// undisturbed surface.
     pub ditch_threshold_m: f64,
@@ -192,6 +197,11 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
             .map(|&v| c.positive(&f("speeds_kmh"), v))
             .collect::<Result<_, _>>()?,
         settle_after_s: c.positive(&f("settle_after_s"), t.settle_after_s)?,
+        settle_after_max_s: c.positive(
+            &f("settle_after_max_s"),
+            t.settle_after_max_s
+                .unwrap_or((10.0 * t.settle_after_s).max(t.settle_after_s)),
+        )?,
         ditch_threshold_m: c.positive(&f("ditch_threshold_m"), t.ditch_threshold_m)?,
         disturbed_threshold_m: c.positive(
             &f("disturbed_threshold_m"),
@@ -214,6 +224,13 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
                 cfg.measured_start, cfg.measured_end, cfg.lift_at
             ),
             "measured_start < measured_end < lift_at <= 1",
+        ));
+    }
+    if cfg.settle_after_max_s < cfg.settle_after_s {
+        return Err(c.err(
+            &f("settle_after_max_s"),
+            format!("{} is below settle_after_s", cfg.settle_after_max_s),
+            ">= tillage.settle_after_s",
         ));
     }
     if cfg.tool_depth_m >= cfg.soil_depth_m {

@@ -177,7 +177,7 @@ pub fn write_deck(
     let n_travel = ((lift_x - x_tip0) / v / dt).ceil() as u64;
     let lift_h = bed.surface_z_m + 3.0 * g.d_max_m - (z_tip + bottom);
     let n_lift = (lift_h / v / dt).ceil() as u64;
-    let n_settle = (cfg.settle_after_s / dt).ceil() as u64;
+    let n_settle = (cfg.settle_after_max_s / dt).ceil() as u64;
     let print_every = ((cfg.record_every_s / dt).round() as u64).max(1);
     let soil = c.species[0].material;
     let steel = c.wall_material;
@@ -193,7 +193,7 @@ pub fn write_deck(
 variable np index {ranks}
 atom_style   granular
 atom_modify  map array
-boundary     f f f
+boundary     f f m
 newton       off
 communicate  single vel yes
 units        si

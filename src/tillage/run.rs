@@ -309,6 +309,10 @@ pub struct PassMetrics {
     pub time_step_s: f64,
     /// Steps of the pass.
     pub steps: u64,
+    /// Settling time after the tool left [s].
+    pub settle_after_s: f64,
+    /// RMS particle speed when measured [m/s].
+    pub rms_speed_at_measure_m_s: f64,
     /// Particles before / after; total mass before / after [kg].
     pub particles_before: usize,
     /// Particles after.
@@ -503,7 +507,9 @@ pub fn run_pass(
     let mut t_free = f64::NAN;
     let travel_time = (g.lift_x_m - x_tip0) / v;
     let lift_height = bed.surface_z_m + g.d_max_m - (z_tip + bottom) + 2.0 * g.d_max_m;
-    let max_steps = ((travel_time + lift_height / v + cfg.settle_after_s) / dt * 1.2) as u64 + 100;
+    let max_steps =
+        ((travel_time + lift_height / v + cfg.settle_after_max_s) / dt * 1.2) as u64 + 100;
+    let settle_time: f64;
     let mut k = 0u64;
     let mut frames = 0u64;
     loop {
@@ -542,8 +548,16 @@ pub fn run_pass(
                 vt.frame(&s.system)?;
             }
         }
-        if phase == 2 && s.system.time_s - t_free >= cfg.settle_after_s {
-            break;
+        if phase == 2 {
+            let since = s.system.time_s - t_free;
+            if since >= cfg.settle_after_max_s
+                || (since >= cfg.settle_after_s
+                    && k.is_multiple_of(record)
+                    && crate::protocol::rms_speed(&s.system) < c.solver.settle_velocity_m_s)
+            {
+                settle_time = since;
+                break;
+            }
         }
         if k >= max_steps {
             return Err(Error::Invalid(format!(
@@ -651,6 +665,8 @@ pub fn run_pass(
         geometry: g,
         time_step_s: dt,
         steps,
+        settle_after_s: settle_time,
+        rms_speed_at_measure_m_s: crate::protocol::rms_speed(sys),
         particles_before: n_before,
         particles_after: sys.particles.len(),
         mass_before_kg: mass_before,
