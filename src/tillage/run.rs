@@ -714,3 +714,76 @@ pub fn undisturbed_ditch_widths(cfg: &TillageConfig, bed: &Bed) -> Vec<f64> {
 pub fn kinetic_energy(bed: &Bed) -> f64 {
     diagnostics::kinetic_energy(&bed.system)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry() -> Geometry {
+        Geometry {
+            scale: 1.0,
+            coarse_graining: 1.0,
+            length_m: 1.0,
+            width_m: 0.3,
+            depth_m: 0.2,
+            tool_depth_m: 0.06,
+            measured_m: (0.3, 0.8),
+            lift_x_m: 0.9,
+            ditch_threshold_m: 0.01,
+            disturbed_threshold_m: 0.005,
+            d_max_m: 0.005,
+            d_min_m: 0.003,
+        }
+    }
+
+    #[test]
+    fn random_cross_sections_are_seeded_stratified_and_inside_the_section() {
+        let g = geometry();
+        let a = cross_sections(&g, 5, 1);
+        assert_eq!(a, cross_sections(&g, 5, 1));
+        assert_ne!(a, cross_sections(&g, 5, 2));
+        let (lo, hi) = (0.3 + 0.0025, 0.8 - 0.0025);
+        let w = (hi - lo) / 5.0;
+        for (i, x) in a.iter().enumerate() {
+            // One section in each fifth of the measured section (so both halves hold some).
+            assert!(*x >= lo + i as f64 * w && *x < lo + (i + 1) as f64 * w, "{a:?}");
+        }
+        assert!(a.windows(2).all(|p| p[0] < p[1]));
+    }
+
+    #[test]
+    fn tracer_boxes_are_evenly_spaced_along_the_tool_line() {
+        let g = geometry();
+        let b = tracer_boxes(&g, 0.04, 0.2, 10);
+        assert_eq!(b.len(), 10);
+        let centres: Vec<f64> = b.iter().map(|(lo, hi)| 0.5 * (lo[0] + hi[0])).collect();
+        for p in centres.windows(2) {
+            assert!((p[1] - p[0] - 0.05).abs() < 1e-12);
+        }
+        assert!((b[0].0[1] + 0.02).abs() < 1e-12 && (b[0].1[1] - 0.02).abs() < 1e-12);
+        assert!((b[0].0[2] - 0.14).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_random_section_through_a_synthetic_trench_reads_its_width() {
+        // A grid bed with a straight trench along the tool line (11 spheres of 5 mm
+        // removed, a 55 mm gap): every random cross-section reads it to a bin width.
+        let g = geometry();
+        let r = 0.0025;
+        let mut grains = Vec::new();
+        for ix in 0..200 {
+            for iy in -60..=60 {
+                let y = iy as f64 * 2.0 * r;
+                if y.abs() < 0.03 {
+                    continue;
+                }
+                grains.push(Grain { x: [ix as f64 * 2.0 * r, y, 0.2 - r], r });
+            }
+        }
+        for x in cross_sections(&g, 5, 7) {
+            let p = measure::surface_profile(&grains, x, r, (-0.15, 0.15), 300, 0.0);
+            let w = measure::ditch_width(&p, 0.2, g.ditch_threshold_m, 0.0);
+            assert!((w - 0.055).abs() <= 0.0011, "{x}: {w}");
+        }
+    }
+}
