@@ -29,6 +29,8 @@ fn cli_writes_metrics_csv_svg_and_reuses_the_bed() {
         vtk: true,
         progress: false,
         liggghts_deck: false,
+        liggghts: None,
+        no_native: false,
     };
     assert_eq!(tillage(&args).unwrap(), 0);
     let m: serde_json::Value =

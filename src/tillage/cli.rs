@@ -44,9 +44,16 @@ pub struct TillageArgs {
     /// Print progress on stderr.
     #[arg(long)]
     pub progress: bool,
-    /// Also write the LIGGGHTS deck of the same test (`liggghts/`).
+    /// Also write the LIGGGHTS decks of the same test (`liggghts/`, default and full bin).
     #[arg(long)]
     pub liggghts_deck: bool,
+    /// Also run the default-bin LIGGGHTS deck of seed 1 for every speed on this many
+    /// MPI ranks and add its measurements to metrics.json (`liggghts` section).
+    #[arg(long)]
+    pub liggghts: Option<usize>,
+    /// Skip the native passes (bed, decks and LIGGGHTS only).
+    #[arg(long)]
+    pub no_native: bool,
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
@@ -131,7 +138,7 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
             bed.bulk_density_kg_m3,
             bed.wall_time_s
         );
-        for &v in &speeds {
+        for &v in speeds.iter().filter(|_| !args.no_native) {
             let mut vtk = if args.vtk {
                 Some(crate::bulk::vtk::VtkSeries::new(
                     &out.join("vtk"),
@@ -200,8 +207,34 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
         .iter()
         .map(|r| r.metrics.steps as f64 * r.metrics.particles_before as f64)
         .sum();
+    let mut lig = Vec::new();
+    if let Some(ranks) = args.liggghts {
+        let bed = bed_for(&cfg, args.scale, 1, &out.join("bed_seed1.json"))?;
+        for &v in &speeds {
+            let info = super::liggghts::write_deck(
+                &cfg,
+                &bed,
+                v,
+                super::liggghts::Bin::Default,
+                ranks.max(1),
+                &out.join(format!("liggghts/run_{v}kmh")),
+            )?;
+            let wall = super::liggghts::run_deck(&info, 24 * 3600)?;
+            let m = super::liggghts::read_back(&cfg, &bed, &info, v, wall)?;
+            eprintln!(
+                "  LIGGGHTS {v} km/h: ditch {:.1} mm, draught {:.2} N, vertical {:.2} N ({:.1} s, {:.2e} particle-steps/s on {ranks} ranks)",
+                m.ditch_width_mean_m * 1e3,
+                m.draught_mean_n,
+                m.vertical_mean_n,
+                wall,
+                m.particle_steps_per_s
+            );
+            lig.push(m);
+        }
+    }
     let doc = json!({
         "test": "tillage_soil_bin",
+        "liggghts": lig,
         "config": cfg.name,
         "soil": cfg.common.name,
         "scale": scale,

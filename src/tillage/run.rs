@@ -104,8 +104,11 @@ pub struct Bed {
 /// The key of a bed for `cfg` (soil and bin), `scale` and `seed`.
 pub fn bed_key(cfg: &TillageConfig, scale: f64, seed: u64) -> String {
     use sha2::Digest;
+    // The progress interval is output only, not an input of the bed.
+    let mut common = cfg.common.clone();
+    common.solver.progress_every_s = None;
     let text = serde_json::to_string(&(
-        &cfg.common,
+        &common,
         cfg.bin_length_m,
         cfg.bin_width_m,
         cfg.soil_depth_m,
