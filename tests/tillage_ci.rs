@@ -25,8 +25,10 @@ fn bed() -> &'static Bed {
     static BED: OnceLock<Bed> = OnceLock::new();
     BED.get_or_init(|| {
         let c = cfg();
-        let path = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("tillage_ci_bed_{}.json", run::bed_key(&c, SCALE, 1)));
+        let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+            "tillage_ci_bed_{}.json",
+            run::bed_key(&c, SCALE, 1)
+        ));
         bed_for(&c, SCALE, 1, &path).unwrap()
     })
 }
@@ -42,7 +44,11 @@ fn pass(v: f64) -> &'static PassResult {
 fn settled_bed_is_level_and_has_zero_ditch_width() {
     let c = cfg();
     let b = bed();
-    assert!(b.system.particles.len() > 800, "{}", b.system.particles.len());
+    assert!(
+        b.system.particles.len() > 800,
+        "{}",
+        b.system.particles.len()
+    );
     let g = b.geometry;
     assert!(
         b.surface_z_m > 0.6 * g.depth_m && b.surface_z_m <= g.depth_m + g.d_max_m,
@@ -75,12 +81,20 @@ fn pass_conserves_particles_and_mass() {
 fn ditch_width_and_draught_increase_with_speed() {
     let (slow, fast) = (&pass(6.0).metrics, &pass(20.0).metrics);
     for m in [slow, fast] {
-        assert!(m.draught_mean_n.is_finite() && m.draught_mean_n > 0.0, "{}", m.draught_mean_n);
+        assert!(
+            m.draught_mean_n.is_finite() && m.draught_mean_n > 0.0,
+            "{}",
+            m.draught_mean_n
+        );
         assert!(m.ditch_width_mean_m.is_finite());
         assert_eq!(m.sections.len(), 5);
         assert_eq!(m.tracers.len(), 10);
         // The tracer regions on the tool path are carried forwards.
-        let moved = m.tracers.iter().filter(|t| t.displacement_m[0] > 0.0).count();
+        let moved = m
+            .tracers
+            .iter()
+            .filter(|t| t.displacement_m[0] > 0.0)
+            .count();
         assert!(moved >= 5, "{:?}", m.tracers);
     }
     // Draught: inertial soil acceleration grows ~v², so 20 km/h must be clearly above 6.

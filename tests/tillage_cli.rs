@@ -14,8 +14,10 @@ fn cli_writes_metrics_csv_svg_and_reuses_the_bed() {
     std::fs::create_dir_all(&out).unwrap();
     // Reuse the CI bed cached by the other tillage tests when present.
     let cfg = config::load(Path::new("fixtures/tillage/ci.toml")).unwrap();
-    let cached = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("tillage_ci_bed_{}.json", run::bed_key(&cfg, 0.2, 1)));
+    let cached = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "tillage_ci_bed_{}.json",
+        run::bed_key(&cfg, 0.2, 1)
+    ));
     if cached.is_file() {
         std::fs::copy(&cached, out.join("bed_seed1.json")).unwrap();
     }
@@ -60,7 +62,8 @@ fn cli_writes_metrics_csv_svg_and_reuses_the_bed() {
     assert!(csv.starts_with("time_s,tip_x_m,draught_n,vertical_n,lateral_n,r0_dx_m"));
     // The saved bed is keyed by its inputs.
     let bed: run::Bed =
-        serde_json::from_str(&std::fs::read_to_string(out.join("bed_seed1.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("bed_seed1.json")).unwrap())
+            .unwrap();
     assert_eq!(bed.key, run::bed_key(&cfg, 0.2, 1));
 }
 
@@ -69,16 +72,28 @@ fn bad_configuration_names_file_field_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string("fixtures/tillage/ci.toml")
         .unwrap()
-        .replace("soil = \"../bulk/compression.toml\"", &format!(
-            "soil = \"{}\"",
-            std::fs::canonicalize("fixtures/bulk/compression.toml").unwrap().display()
-        ))
+        .replace(
+            "soil = \"../bulk/compression.toml\"",
+            &format!(
+                "soil = \"{}\"",
+                std::fs::canonicalize("fixtures/bulk/compression.toml")
+                    .unwrap()
+                    .display()
+            ),
+        )
         .replace("tool_depth_m = 0.06", "tool_depth_m = 0.3");
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, &text).unwrap();
     let e = config::load(&p).unwrap_err().to_string();
-    let line = text.lines().position(|l| l.starts_with("tool_depth_m")).unwrap() + 1;
-    assert!(e.contains("bad.toml") && e.contains("tillage.tool_depth_m"), "{e}");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("tool_depth_m"))
+        .unwrap()
+        + 1;
+    assert!(
+        e.contains("bad.toml") && e.contains("tillage.tool_depth_m"),
+        "{e}"
+    );
     assert!(e.contains(&format!("{line}")), "{e}");
     let e = config::parse("name = \"x\"\nsoil = \"nope.toml\"\n[tillage]\n", &p)
         .unwrap_err()

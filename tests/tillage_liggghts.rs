@@ -13,8 +13,10 @@ const SCALE: f64 = 0.2;
 
 fn setup() -> (config::TillageConfig, Bed) {
     let c = config::load(Path::new("fixtures/tillage/ci.toml")).unwrap();
-    let path = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("tillage_ci_bed_{}.json", run::bed_key(&c, SCALE, 1)));
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "tillage_ci_bed_{}.json",
+        run::bed_key(&c, SCALE, 1)
+    ));
     let bed = bed_for(&c, SCALE, 1, &path).unwrap();
     (c, bed)
 }
@@ -45,7 +47,12 @@ fn deck_has_the_bed_the_tool_and_a_grid_along_the_bin() {
     }
     let data = std::fs::read_to_string(dir.path().join("d/data.bed")).unwrap();
     assert!(data.contains(&format!("{n} atoms")));
-    assert_eq!(data.lines().filter(|l| l.split_whitespace().count() == 7).count(), n);
+    assert_eq!(
+        data.lines()
+            .filter(|l| l.split_whitespace().count() == 7)
+            .count(),
+        n
+    );
     let stl = std::fs::read_to_string(dir.path().join("d/tool.stl")).unwrap();
     assert_eq!(stl.matches("facet normal").count(), 12);
 }

@@ -101,7 +101,13 @@ pub fn samples_csv(r: &PassResult) -> String {
 pub fn profiles_csv(r: &PassResult) -> String {
     let mut s = String::from("section,x_m,y_m,z_before_m,z_after_m\n");
     for (k, sec) in r.metrics.sections.iter().enumerate() {
-        for ((y, zb), za) in sec.before.y_m.iter().zip(&sec.before.z_m).zip(&sec.after.z_m) {
+        for ((y, zb), za) in sec
+            .before
+            .y_m
+            .iter()
+            .zip(&sec.before.z_m)
+            .zip(&sec.after.z_m)
+        {
             s += &format!("{k},{:e},{:e},{:e},{:e}\n", sec.x_m, y, zb, za);
         }
     }
@@ -117,9 +123,14 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
     if args.progress {
         cfg.common.solver.progress_every_s = Some(10.0);
     }
-    let speeds = args.speeds.clone().unwrap_or_else(|| cfg.speeds_kmh.clone());
+    let speeds = args
+        .speeds
+        .clone()
+        .unwrap_or_else(|| cfg.speeds_kmh.clone());
     if speeds.is_empty() || speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-        return Err(Error::Invalid(format!("--speeds {speeds:?}: need positive km/h values")));
+        return Err(Error::Invalid(format!(
+            "--speeds {speeds:?}: need positive km/h values"
+        )));
     }
     let out = &args.out;
     std::fs::create_dir_all(out).map_err(|e| Error::Output {
@@ -130,7 +141,12 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
     let mut beds = Vec::new();
     let mut runs: Vec<PassResult> = Vec::new();
     for seed in 1..=args.seeds.max(1) {
-        let bed = bed_for(&cfg, args.scale, seed, &out.join(format!("bed_seed{seed}.json")))?;
+        let bed = bed_for(
+            &cfg,
+            args.scale,
+            seed,
+            &out.join(format!("bed_seed{seed}.json")),
+        )?;
         eprintln!(
             "tillage bed seed {seed}: {} particles, surface {:.4} m, bulk density {:.0} kg/m³ ({:.1} s)",
             bed.system.particles.len(),
@@ -300,8 +316,14 @@ fn write_plots_for_pass(out: &Path, stem: &str, r: &PassResult) -> Result<()> {
             "time [s]",
             "force [N]",
             &[
-                Series { label: "draught".into(), points: t(|p| p.draught_n) },
-                Series { label: "vertical".into(), points: t(|p| p.vertical_n) },
+                Series {
+                    label: "draught".into(),
+                    points: t(|p| p.draught_n),
+                },
+                Series {
+                    label: "vertical".into(),
+                    points: t(|p| p.vertical_n),
+                },
             ],
         ),
     )?;
@@ -332,12 +354,24 @@ fn write_plots_for_pass(out: &Path, stem: &str, r: &PassResult) -> Result<()> {
     for (k, s) in m.sections.iter().enumerate() {
         prof.push(Series {
             label: format!("x = {:.0} mm after", s.x_m * 1e3),
-            points: s.after.y_m.iter().zip(&s.after.z_m).map(|(y, z)| (y * 1e3, z * 1e3)).collect(),
+            points: s
+                .after
+                .y_m
+                .iter()
+                .zip(&s.after.z_m)
+                .map(|(y, z)| (y * 1e3, z * 1e3))
+                .collect(),
         });
         if k == 0 {
             prof.push(Series {
                 label: "before".into(),
-                points: s.before.y_m.iter().zip(&s.before.z_m).map(|(y, z)| (y * 1e3, z * 1e3)).collect(),
+                points: s
+                    .before
+                    .y_m
+                    .iter()
+                    .zip(&s.before.z_m)
+                    .map(|(y, z)| (y * 1e3, z * 1e3))
+                    .collect(),
             });
         }
     }
@@ -357,7 +391,11 @@ fn write_summary_plots(out: &Path, scale: f64, speeds: &[f64], runs: &[PassResul
         speeds
             .iter()
             .map(|&v| {
-                let x: Vec<f64> = runs.iter().filter(|r| r.metrics.speed_kmh == v).map(f).collect();
+                let x: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| r.metrics.speed_kmh == v)
+                    .map(f)
+                    .collect();
                 (v, mean_sd(&x).0)
             })
             .collect()
@@ -377,12 +415,20 @@ fn write_summary_plots(out: &Path, scale: f64, speeds: &[f64], runs: &[PassResul
                         .map(|(v, w)| (v, w / scale))
                         .collect(),
                 },
-                Series { label: "paper field".into(), points: paper(&PAPER_FIELD_MM) },
-                Series { label: "paper EDEM".into(), points: paper(&PAPER_EDEM_MM) },
+                Series {
+                    label: "paper field".into(),
+                    points: paper(&PAPER_FIELD_MM),
+                },
+                Series {
+                    label: "paper EDEM".into(),
+                    points: paper(&PAPER_EDEM_MM),
+                },
             ],
         ),
     )?;
-    let mut csv = String::from("seed,speed_kmh,ditch_width_mean_m,ditch_width_sd_m,draught_mean_n,draught_sd_n,vertical_mean_n,disturbed_width_m,steady_draught,steady_ditch,steps,wall_time_s\n");
+    let mut csv = String::from(
+        "seed,speed_kmh,ditch_width_mean_m,ditch_width_sd_m,draught_mean_n,draught_sd_n,vertical_mean_n,disturbed_width_m,steady_draught,steady_ditch,steps,wall_time_s\n",
+    );
     for r in runs {
         let m = &r.metrics;
         csv += &format!(
@@ -406,7 +452,12 @@ fn write_summary_plots(out: &Path, scale: f64, speeds: &[f64], runs: &[PassResul
         .iter()
         .map(|r| Series {
             label: format!("{} km/h seed {}", r.metrics.speed_kmh, r.metrics.seed),
-            points: r.metrics.samples.iter().map(|p| (p.time_s, p.draught_n)).collect(),
+            points: r
+                .metrics
+                .samples
+                .iter()
+                .map(|p| (p.time_s, p.draught_n))
+                .collect(),
         })
         .collect();
     write(

@@ -78,13 +78,12 @@ mod tests {
 
     #[test]
     fn surface_energy_and_f0_scale_so_forces_grow_as_k_squared() {
-        let common =
-            crate::protocol::config::load_compression(std::path::Path::new(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/fixtures/bulk/compression.toml"
-            )))
-            .unwrap()
-            .common;
+        let common = crate::protocol::config::load_compression(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/bulk/compression.toml"
+        )))
+        .unwrap()
+        .common;
         let c2 = coarse_grain(&common, 2.0).unwrap();
         assert_eq!(c2.species[0].radius_m, 2.0 * common.species[0].radius_m);
         let (NormalLaw::Eepa(a), NormalLaw::Eepa(b)) =

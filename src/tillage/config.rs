@@ -178,10 +178,8 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
         bin_length_m: c.positive(&f("bin_length_m"), t.bin_length_m)?,
         bin_width_m: c.positive(&f("bin_width_m"), t.bin_width_m)?,
         soil_depth_m: c.positive(&f("soil_depth_m"), t.soil_depth_m)?,
-        full_bin_length_m: c.positive(
-            &f("full_bin_length_m"),
-            t.full_bin_length_m.unwrap_or(4.0),
-        )?,
+        full_bin_length_m: c
+            .positive(&f("full_bin_length_m"), t.full_bin_length_m.unwrap_or(4.0))?,
         tool_depth_m: c.positive(&f("tool_depth_m"), t.tool_depth_m)?,
         tool: t.tool.unwrap_or_default(),
         tool_stl: t
@@ -211,10 +209,8 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
         tracer_regions: t.tracer_regions.unwrap_or(10),
         record_every_s: c.positive(&f("record_every_s"), t.record_every_s.unwrap_or(5e-4))?,
         coarse_graining: c.positive(&f("coarse_graining"), t.coarse_graining.unwrap_or(1.0))?,
-        bed_settle_time_s: c.positive(
-            &f("bed_settle_time_s"),
-            t.bed_settle_time_s.unwrap_or(0.2),
-        )?,
+        bed_settle_time_s: c
+            .positive(&f("bed_settle_time_s"), t.bed_settle_time_s.unwrap_or(0.2))?,
     };
     if !(cfg.measured_start < cfg.measured_end && cfg.measured_end < cfg.lift_at) {
         return Err(c.err(

@@ -66,7 +66,10 @@ pub struct DeckInfo {
     pub ranks: usize,
 }
 
-fn law_props(l: &ContactLaw) -> Result<(f64, f64, f64, f64, f64, f64, f64, f64)> {
+/// (λp, n, X, Δγ, f0, e, μ, μr) of a law.
+type LawProps = (f64, f64, f64, f64, f64, f64, f64, f64);
+
+fn law_props(l: &ContactLaw) -> Result<LawProps> {
     // (λp, n, X, Δγ, f0, e, μ, μr)
     let NormalLaw::Eepa(e) = l.normal else {
         return Err(Error::Invalid(
@@ -118,7 +121,9 @@ pub fn write_deck(
     }
     let tiles = match bin {
         Bin::Default => 1,
-        Bin::Full => ((cfg.full_bin_length_m * g.scale) / g.length_m).round().max(1.0) as usize,
+        Bin::Full => ((cfg.full_bin_length_m * g.scale) / g.length_m)
+            .round()
+            .max(1.0) as usize,
     };
     let length = g.length_m * tiles as f64;
     let sys = &bed.system;
@@ -380,9 +385,12 @@ pub fn run_deck(info: &DeckInfo, timeout_s: u64) -> Result<f64> {
     .stdout(Stdio::null())
     .stderr(Stdio::null());
     let clock = Instant::now();
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| Error::Engine(format!("cannot start LIGGGHTS in {}: {e}", info.dir.display())))?;
+    let mut child = cmd.spawn().map_err(|e| {
+        Error::Engine(format!(
+            "cannot start LIGGGHTS in {}: {e}",
+            info.dir.display()
+        ))
+    })?;
     let status = loop {
         match child.try_wait() {
             Ok(Some(s)) => break s,
@@ -432,7 +440,10 @@ pub fn read_back(
         }
         let v: Vec<f64> = line
             .split_whitespace()
-            .map(|s| s.parse::<f64>().map_err(|_| parse_err(&fpath, k + 1, "not a number")))
+            .map(|s| {
+                s.parse::<f64>()
+                    .map_err(|_| parse_err(&fpath, k + 1, "not a number"))
+            })
             .collect::<Result<_>>()?;
         if v.len() != 4 {
             return Err(parse_err(&fpath, k + 1, "expected 4 columns"));
@@ -442,7 +453,10 @@ pub fn read_back(
     let t_travel = info.steps.0 as f64 * info.time_step_s;
     // Measured section of the first tile (same fractions as the native run for the
     // default bin; for the full bin the fractions of the full length).
-    let (a, b) = (cfg.measured_start * info.length_m, cfg.measured_end * info.length_m);
+    let (a, b) = (
+        cfg.measured_start * info.length_m,
+        cfg.measured_end * info.length_m,
+    );
     let sel: Vec<&Vec<f64>> = forces
         .iter()
         .filter(|f| {
@@ -450,9 +464,8 @@ pub fn read_back(
             f[0] <= t_travel && x >= a && x <= b
         })
         .collect();
-    let mean = |k: usize, s: f64| {
-        sel.iter().map(|f| s * f[k]).sum::<f64>() / sel.len().max(1) as f64
-    };
+    let mean =
+        |k: usize, s: f64| sel.iter().map(|f| s * f[k]).sum::<f64>() / sel.len().max(1) as f64;
     let dpath = info.dir.join("dump.final");
     let text = std::fs::read_to_string(&dpath).map_err(|e| parse_err(&dpath, 0, &e.to_string()))?;
     let mut after: Vec<Option<Grain>> = vec![None; info.atoms];
@@ -467,7 +480,10 @@ pub fn read_back(
         }
         let v: Vec<f64> = line
             .split_whitespace()
-            .map(|s| s.parse::<f64>().map_err(|_| parse_err(&dpath, k + 1, "not a number")))
+            .map(|s| {
+                s.parse::<f64>()
+                    .map_err(|_| parse_err(&dpath, k + 1, "not a number"))
+            })
             .collect::<Result<_>>()?;
         if v.len() < 6 {
             return Err(parse_err(&dpath, k + 1, "expected id type radius x y z"));
@@ -484,7 +500,13 @@ pub fn read_back(
     let tiles = info.atoms / bed.system.particles.len().max(1);
     let mut before = Vec::with_capacity(info.atoms);
     for t in 0..tiles {
-        for (p, &r) in bed.system.particles.position.iter().zip(&bed.system.particles.radius) {
+        for (p, &r) in bed
+            .system
+            .particles
+            .position
+            .iter()
+            .zip(&bed.system.particles.radius)
+        {
             before.push(Grain {
                 x: [p.x + t as f64 * g.length_m, p.y, p.z],
                 r,

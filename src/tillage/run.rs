@@ -138,8 +138,18 @@ fn bin_walls(sys: &mut System, g: &Geometry, c: &BulkCommon) {
     let m = c.wall_material;
     let w = 0.5 * g.width_m;
     sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, m));
-    sys.add_wall(Wall::plane("side_y-", DVec3::new(0.0, -w, 0.0), DVec3::Y, m));
-    sys.add_wall(Wall::plane("side_y+", DVec3::new(0.0, w, 0.0), -DVec3::Y, m));
+    sys.add_wall(Wall::plane(
+        "side_y-",
+        DVec3::new(0.0, -w, 0.0),
+        DVec3::Y,
+        m,
+    ));
+    sys.add_wall(Wall::plane(
+        "side_y+",
+        DVec3::new(0.0, w, 0.0),
+        -DVec3::Y,
+        m,
+    ));
     sys.add_wall(Wall::plane("end_x0", DVec3::ZERO, DVec3::X, m));
     sys.add_wall(Wall::plane(
         "end_x1",
@@ -215,7 +225,12 @@ pub fn prepare_bed(cfg: &TillageConfig, scale: f64, seed: u64) -> Result<Bed, Er
     );
     let mut s = Solver::new(sys);
     s.progress_every_s = c.solver.progress_every_s;
-    let mut t_settle = settle(&mut s, &c, cfg.bed_settle_time_s, c.solver.max_settle_time_s)?;
+    let mut t_settle = settle(
+        &mut s,
+        &c,
+        cfg.bed_settle_time_s,
+        c.solver.max_settle_time_s,
+    )?;
     // Strike-off: rebuild the system from the particles below the soil depth (their
     // contact histories restart; the second settling rebuilds them).
     let old = s.system;
@@ -229,9 +244,16 @@ pub fn prepare_bed(cfg: &TillageConfig, scale: f64, seed: u64) -> Result<Bed, Er
     }
     let mut s = Solver::new(sys);
     s.progress_every_s = c.solver.progress_every_s;
-    t_settle += settle(&mut s, &c, 0.25 * cfg.bed_settle_time_s, c.solver.max_settle_time_s)?;
+    t_settle += settle(
+        &mut s,
+        &c,
+        0.25 * cfg.bed_settle_time_s,
+        c.solver.max_settle_time_s,
+    )?;
     let sys = s.system;
-    let xs: Vec<f64> = (0..9).map(|k| (k as f64 + 0.5) / 9.0 * g.length_m).collect();
+    let xs: Vec<f64> = (0..9)
+        .map(|k| (k as f64 + 0.5) / 9.0 * g.length_m)
+        .collect();
     let surface = xs
         .iter()
         .map(|&x| profile_mean(&profile(&sys, &g, x), &g))
@@ -378,21 +400,25 @@ pub struct PassResult {
 /// for every speed), stratified: one uniform random position in each of `n` equal
 /// sub-intervals, so the sections spread over the section and both halves hold some.
 pub fn cross_sections(g: &Geometry, n: usize, seed: u64) -> Vec<f64> {
-    let mut rng = Xoshiro256StarStar::seed(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(7));
+    let mut rng =
+        Xoshiro256StarStar::seed(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(7));
     let (a, b) = g.measured_m;
     // Keep half a largest diameter (the profile slab) inside the section.
     let (a, b) = (a + 0.5 * g.d_max_m, b - 0.5 * g.d_max_m);
     let w = (b - a) / n as f64;
-    (0..n)
-        .map(|i| a + w * (i as f64 + rng.uniform()))
-        .collect()
+    (0..n).map(|i| a + w * (i as f64 + rng.uniform())).collect()
 }
 
 /// Tracer boxes: `n` regions along the tool line, centres evenly spaced across the
 /// measured section (150 mm in the paper's 1500 mm area; here the section length /
 /// n), each half a spacing long, the tool width wide, from the surface down to the
 /// working depth.
-pub fn tracer_boxes(g: &Geometry, tool_width: f64, surface: f64, n: usize) -> Vec<([f64; 3], [f64; 3])> {
+pub fn tracer_boxes(
+    g: &Geometry,
+    tool_width: f64,
+    surface: f64,
+    n: usize,
+) -> Vec<([f64; 3], [f64; 3])> {
     let (a, b) = g.measured_m;
     let dx = (b - a) / n as f64;
     let half_len = (0.25 * dx).max(g.d_max_m);
@@ -446,20 +472,14 @@ pub fn run_pass(
     let g = bed.geometry;
     let v = crate::units::kmh_to_m_s(speed_kmh);
     if !(v.is_finite() && v > 0.0) {
-        return Err(Error::Invalid(format!("speed {speed_kmh} km/h is not positive")));
+        return Err(Error::Invalid(format!(
+            "speed {speed_kmh} km/h is not positive"
+        )));
     }
     let c = coarse_grain(&cfg.common, cfg.coarse_graining)?;
     let (tris, tool_width) = tool_triangles(cfg, g.scale)?;
-    let front = tris
-        .iter()
-        .flatten()
-        .map(|p| p.x)
-        .fold(f64::MIN, f64::max);
-    let bottom = tris
-        .iter()
-        .flatten()
-        .map(|p| p.z)
-        .fold(f64::MAX, f64::min);
+    let front = tris.iter().flatten().map(|p| p.x).fold(f64::MIN, f64::max);
+    let bottom = tris.iter().flatten().map(|p| p.z).fold(f64::MAX, f64::min);
     let z_tip = bed.surface_z_m - g.tool_depth_m;
     let x_tip0 = -front - g.d_max_m;
     let start = DVec3::new(x_tip0, 0.0, z_tip);
@@ -516,7 +536,8 @@ pub fn run_pass(
     let mut k = 0u64;
     let mut frames = 0u64;
     loop {
-        s.step().map_err(|e| Error::Invalid(format!("{}: {e}", cfg.name)))?;
+        s.step()
+            .map_err(|e| Error::Invalid(format!("{}: {e}", cfg.name)))?;
         k += 1;
         let w = &s.system.walls[tool];
         let tip = start + w.offset;
@@ -569,7 +590,7 @@ pub fn run_pass(
             )));
         }
     }
-    if let Some(vt) = vtk.as_deref_mut() {
+    if let Some(vt) = vtk {
         vt.frame(&s.system)?;
     }
     let sys = &s.system;
@@ -620,8 +641,16 @@ pub fn run_pass(
     let widths: Vec<f64> = sections.iter().map(|s| s.ditch_width_m).collect();
     let (wm, wsd) = mean_sd(&widths);
     let mid = 0.5 * (a + b);
-    let w1: Vec<f64> = sections.iter().filter(|s| s.x_m < mid).map(|s| s.ditch_width_m).collect();
-    let w2: Vec<f64> = sections.iter().filter(|s| s.x_m >= mid).map(|s| s.ditch_width_m).collect();
+    let w1: Vec<f64> = sections
+        .iter()
+        .filter(|s| s.x_m < mid)
+        .map(|s| s.ditch_width_m)
+        .collect();
+    let w2: Vec<f64> = sections
+        .iter()
+        .filter(|s| s.x_m >= mid)
+        .map(|s| s.ditch_width_m)
+        .collect();
     let (h1, h2) = (mean_sd(&w1), mean_sd(&w2));
     let steady_ditch = if w1.is_empty() || w2.is_empty() {
         false
@@ -749,7 +778,10 @@ mod tests {
         let w = (hi - lo) / 5.0;
         for (i, x) in a.iter().enumerate() {
             // One section in each fifth of the measured section (so both halves hold some).
-            assert!(*x >= lo + i as f64 * w && *x < lo + (i + 1) as f64 * w, "{a:?}");
+            assert!(
+                *x >= lo + i as f64 * w && *x < lo + (i + 1) as f64 * w,
+                "{a:?}"
+            );
         }
         assert!(a.windows(2).all(|p| p[0] < p[1]));
     }
@@ -780,7 +812,10 @@ mod tests {
                 if y.abs() < 0.03 {
                     continue;
                 }
-                grains.push(Grain { x: [ix as f64 * 2.0 * r, y, 0.2 - r], r });
+                grains.push(Grain {
+                    x: [ix as f64 * 2.0 * r, y, 0.2 - r],
+                    r,
+                });
             }
         }
         for x in cross_sections(&g, 5, 7) {
