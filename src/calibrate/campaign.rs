@@ -473,7 +473,18 @@ impl Campaign<'_> {
             .map(|t| (t.response.clone(), t.value))
             .collect();
         let importance: Vec<u8> = self.plan.targets.iter().map(|t| t.importance).collect();
-        let models: Vec<FitModel> = fits.iter().map(|f| f.0.clone()).collect();
+        let mut models: Vec<FitModel> = fits.iter().map(|f| f.0.clone()).collect();
+        for (m, t) in models.iter_mut().zip(&self.plan.targets) {
+            // Derringer–Suich target-is-best needs L < T < U; by default L and U are the
+            // observed extremes. A target outside them is an extrapolation: widen the
+            // limits to include it (as a Design-Expert user would) and say so.
+            if !(m.y_min < t.value && t.value < m.y_max) {
+                let pad = 0.1 * (m.y_max - m.y_min).abs().max(t.value.abs() * 1e-3);
+                warnings.push(format!("{}: target {} lies outside the observed range [{:.4}, {:.4}] of the design; desirability limits widened (extrapolation)", t.response, t.value, m.y_min, m.y_max));
+                m.y_min = m.y_min.min(t.value - pad);
+                m.y_max = m.y_max.max(t.value + pad);
+            }
+        }
         let opt = optimize_models(models, &targets, &importance, RegionKind::Circle, 0.95)
             .map_err(invalid)?;
         let chosen = opt
