@@ -217,3 +217,29 @@ fn native_simulator_runs_one_compression_point() {
             .contains("no configuration")
     );
 }
+
+/// A target outside the responses the design observed is an extrapolation: the
+/// campaign still optimises (limits widened) and warns instead of stopping.
+#[test]
+fn a_target_outside_the_design_is_a_warning() {
+    let mut plan = plan();
+    // The surrogate's angle of repose stays below ≈ 60° over the CCD (Eq. 2 at ±√2).
+    plan.targets[0].value = 90.0;
+    let dir = tempfile::tempdir().unwrap();
+    let sim = SurrogateSimulator { noise: 0.05 };
+    let s = Campaign {
+        plan: &plan,
+        dir: dir.path().into(),
+        sim: &sim,
+    }
+    .run()
+    .unwrap();
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("angle_of_repose_deg: target 90 lies outside the observed range")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(!s.optima.is_empty());
+}
