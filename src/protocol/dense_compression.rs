@@ -16,7 +16,6 @@
 //!   dt = 5e-6 s, skin 1.5 mm.
 
 use std::path::Path;
-use std::process::Command;
 use std::time::Instant;
 
 use glam::DVec3;
@@ -347,33 +346,11 @@ pub fn run_liggghts(
     super::write_file(&dir.join("data.compress"), &liggghts_data(c, bed))?;
     super::write_file(&dir.join("lid.stl"), &lid_stl(c))?;
     super::write_file(&dir.join("in.compress"), &liggghts_deck(c, bed))?;
-    let log = format!("log.np{ranks}");
-    let mut cmd = if ranks > 1 {
-        let mut m = Command::new("mpirun");
-        m.args(["--allow-run-as-root", "-np", &ranks.to_string(), "liggghts"]);
-        m
-    } else {
-        Command::new("liggghts")
-    };
-    // `-screen none` with a mesh fix crashes LIGGGHTS 3.8.0 (note §4): use /dev/null.
-    cmd.current_dir(dir)
-        .args(["-in", "in.compress", "-log", &log, "-screen", "/dev/null"]);
-    let out = cmd
-        .output()
-        .map_err(|e| Error::Engine(format!("liggghts not found or not runnable: {e}")))?;
-    let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
-    if !out.status.success() {
-        let tail: Vec<&str> = text.lines().rev().take(10).collect();
-        return Err(Error::Engine(format!(
-            "liggghts failed ({}): {}",
-            out.status,
-            tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-        )));
-    }
+    let text = settle::run_liggghts_timed(dir, "in.compress", ranks)?;
     parse_log(&text, ranks, bed.len(), c.steps).ok_or_else(|| {
         Error::Engine(format!(
             "no `Loop time` line in {}",
-            dir.join(&log).display()
+            dir.join(format!("log.np{ranks}")).display()
         ))
     })
 }

@@ -279,32 +279,11 @@ pub fn run_liggghts(c: &SettleCase, ranks: usize, dir: &Path) -> Result<BenchRun
     let sys = system(c);
     super::write_file(&dir.join("data.settle"), &liggghts_data(&sys, c))?;
     super::write_file(&dir.join("in.settle"), &liggghts_deck(c))?;
-    let log = format!("log.np{ranks}");
-    let mut cmd = if ranks > 1 {
-        let mut m = Command::new("mpirun");
-        m.args(["--allow-run-as-root", "-np", &ranks.to_string(), "liggghts"]);
-        m
-    } else {
-        Command::new("liggghts")
-    };
-    cmd.current_dir(dir)
-        .args(["-in", "in.settle", "-log", &log, "-screen", "none"]);
-    let out = cmd
-        .output()
-        .map_err(|e| Error::Engine(format!("liggghts not found or not runnable: {e}")))?;
-    let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
-    if !out.status.success() {
-        let tail: Vec<&str> = text.lines().rev().take(10).collect();
-        return Err(Error::Engine(format!(
-            "liggghts failed ({}): {}",
-            out.status,
-            tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-        )));
-    }
+    let text = run_liggghts_timed(dir, "in.settle", ranks)?;
     parse_log(&text, ranks, sys.particles.len(), c.steps).ok_or_else(|| {
         Error::Engine(format!(
             "no `Loop time` line in {}",
-            dir.join(&log).display()
+            dir.join(format!("log.np{ranks}")).display()
         ))
     })
 }
@@ -332,4 +311,33 @@ pub fn parse_log(text: &str, ranks: usize, n: usize, steps: u64) -> Option<Bench
         coordination,
         stages_s: None,
     })
+}
+
+/// Runs the LIGGGHTS deck `deck` in `dir` on `ranks` MPI ranks (`mpirun` when > 1)
+/// and returns the text of its log `log.np<ranks>`. `-screen none` with a mesh fix
+/// crashes LIGGGHTS 3.8.0 (liggghts note §4), so the screen goes to /dev/null.
+pub fn run_liggghts_timed(dir: &Path, deck: &str, ranks: usize) -> Result<String, Error> {
+    let log = format!("log.np{ranks}");
+    let mut cmd = if ranks > 1 {
+        let mut m = Command::new("mpirun");
+        m.args(["--allow-run-as-root", "-np", &ranks.to_string(), "liggghts"]);
+        m
+    } else {
+        Command::new("liggghts")
+    };
+    cmd.current_dir(dir)
+        .args(["-in", deck, "-log", &log, "-screen", "/dev/null"]);
+    let out = cmd
+        .output()
+        .map_err(|e| Error::Engine(format!("liggghts not found or not runnable: {e}")))?;
+    let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
+    if !out.status.success() {
+        let tail: Vec<&str> = text.lines().rev().take(10).collect();
+        return Err(Error::Engine(format!(
+            "liggghts failed ({}): {}",
+            out.status,
+            tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+        )));
+    }
+    Ok(text)
 }
