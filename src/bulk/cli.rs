@@ -135,6 +135,19 @@ fn summary(values: &[f64]) -> serde_json::Value {
     json!({ "mean": m, "sd": sd, "values": values })
 }
 
+/// A VTK series `DIR/vtk/<name>.pvd` when requested.
+fn vtk_series(
+    on: bool,
+    out: &std::path::Path,
+    name: &str,
+) -> Result<Option<super::vtk::VtkSeries>> {
+    Ok(if on {
+        Some(super::vtk::VtkSeries::new(&out.join("vtk"), name)?)
+    } else {
+        None
+    })
+}
+
 /// Runs the repose test over the seeds; writes `metrics.json`.
 pub fn repose(args: &ReposeArgs) -> Result<i32> {
     let mut cfg = config::load_repose(&args.config)?;
@@ -144,14 +157,7 @@ pub fn repose(args: &ReposeArgs) -> Result<i32> {
     mkdir(&args.out)?;
     let mut runs = Vec::new();
     for seed in 1..=args.seeds.max(1) {
-        let mut vtk = if args.vtk {
-            Some(super::vtk::VtkSeries::new(
-                &args.out.join("vtk"),
-                &format!("repose_seed{seed}"),
-            )?)
-        } else {
-            None
-        };
+        let mut vtk = vtk_series(args.vtk, &args.out, &format!("repose_seed{seed}"))?;
         let m = repose::run_with(&cfg, seed, args.scale, vtk.as_mut())?;
         eprintln!(
             "repose seed {seed}: angle {:.2}° ± {:.2}° ({} particles, {:.1} s)",
@@ -190,14 +196,7 @@ pub fn compression(args: &CompressionArgs) -> Result<i32> {
     let mut runs = Vec::new();
     let mut series = Vec::new();
     for seed in 1..=args.seeds.max(1) {
-        let mut vtk = if args.vtk {
-            Some(super::vtk::VtkSeries::new(
-                &args.out.join("vtk"),
-                &format!("compression_seed{seed}"),
-            )?)
-        } else {
-            None
-        };
+        let mut vtk = vtk_series(args.vtk, &args.out, &format!("compression_seed{seed}"))?;
         let r = compression::run_with(&cfg, seed, args.scale, vtk.as_mut())?;
         eprintln!(
             "compression seed {seed}: strain {:.4} (h0 {:.4} m, h1 {:.4} m, {} particles, {:.1} s)",

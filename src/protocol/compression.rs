@@ -70,6 +70,57 @@ pub struct CompressionResult {
     pub curve: Vec<CurvePoint>,
 }
 
+/// The cylinder, floor and parked platen with their loose random fill: the state
+/// both the native run and the engine decks (`protocol::export`) start from.
+pub(crate) struct Filled {
+    /// The system after insertion (time step set).
+    pub sys: crate::bulk::System,
+    /// Index of the platen wall.
+    pub platen: usize,
+    /// Particles inserted.
+    pub n: usize,
+}
+
+/// Builds the walls and inserts the fill of a compression test (seeded).
+pub(crate) fn filled_cylinder(
+    cfg: &CompressionConfig,
+    seed: u64,
+    scale: f64,
+) -> Result<Filled, Error> {
+    let c = &cfg.common;
+    let (radius, height) = (0.5 * cfg.inner_diameter_m * scale, cfg.height_m * scale);
+    let mut sys = new_system(c);
+    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
+    sys.add_wall(Wall::cylinder(
+        "cylinder",
+        DVec3::ZERO,
+        DVec3::Z,
+        radius,
+        height,
+        c.wall_material,
+    ));
+    // Platen: a plane facing down, parked above the cylinder while filling.
+    let platen = sys.add_wall(Wall::plane(
+        "platen",
+        DVec3::new(0.0, 0.0, height),
+        -DVec3::Z,
+        c.wall_material,
+    ));
+    set_time_step(&mut sys, c)?;
+    // Loose random fill; settled solid fraction ≈ 0.6, so the fill is taller by 0.6/φ_insert.
+    let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
+    let mut rng = Xoshiro256StarStar::seed(seed);
+    let region = Region::Frustum {
+        axis: DVec3::ZERO,
+        z0: 0.0,
+        r0: radius,
+        z1: fill_h,
+        r1: radius,
+    };
+    let n = fill(&mut sys, c, &region, &mut rng);
+    Ok(Filled { sys, platen, n })
+}
+
 /// Runs the test. `vtk`: a series written during the run (settled state and every
 /// curve sample ×10).
 pub fn run(cfg: &CompressionConfig, seed: u64, scale: f64) -> Result<CompressionResult, Error> {
@@ -92,36 +143,7 @@ pub fn run_with(
     let area = PI * radius * radius;
     let target = cfg.target_force_n * scale * scale;
     let seating = cfg.seating_stress_pa * area;
-    let mut sys = new_system(c);
-    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
-    sys.add_wall(Wall::cylinder(
-        "cylinder",
-        DVec3::ZERO,
-        DVec3::Z,
-        radius,
-        height,
-        c.wall_material,
-    ));
-    // Platen: a plane facing down, parked above the cylinder while filling.
-    let platen = sys.add_wall(Wall::plane(
-        "platen",
-        DVec3::new(0.0, 0.0, height),
-        -DVec3::Z,
-        c.wall_material,
-    ));
-    let lim = set_time_step(&mut sys, c)?;
-    let _ = lim;
-    // Loose random fill; settled solid fraction ≈ 0.6, so the fill is taller by 0.6/φ_insert.
-    let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
-    let mut rng = Xoshiro256StarStar::seed(seed);
-    let region = Region::Frustum {
-        axis: DVec3::ZERO,
-        z0: 0.0,
-        r0: radius,
-        z1: fill_h,
-        r1: radius,
-    };
-    let n = fill(&mut sys, c, &region, &mut rng);
+    let Filled { sys, platen, n } = filled_cylinder(cfg, seed, scale)?;
     let dt = sys.setup.time_step_s;
     let mut s = Solver::new(sys);
     s.progress_every_s = c.solver.progress_every_s;

@@ -13,9 +13,6 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::config::CompressionConfig;
-use super::{fill, new_system, set_time_step};
-use crate::bulk::Wall;
-use crate::bulk::insert::{Region, Xoshiro256StarStar};
 use crate::error::Error;
 
 /// An inserted packing and the scaled apparatus it was inserted into.
@@ -58,39 +55,11 @@ pub fn compression_packing(
     seed: u64,
     scale: f64,
 ) -> Result<Packing, Error> {
-    let c = &cfg.common;
     if !(scale > 0.0 && scale <= 1.0) {
         return Err(Error::Invalid(format!("scale {scale} is outside (0, 1]")));
     }
-    // Mirrors compression::run_with up to `fill` (same walls, so the same time step).
     let (radius, height) = (0.5 * cfg.inner_diameter_m * scale, cfg.height_m * scale);
-    let mut sys = new_system(c);
-    sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, c.wall_material));
-    sys.add_wall(Wall::cylinder(
-        "cylinder",
-        DVec3::ZERO,
-        DVec3::Z,
-        radius,
-        height,
-        c.wall_material,
-    ));
-    sys.add_wall(Wall::plane(
-        "platen",
-        DVec3::new(0.0, 0.0, height),
-        -DVec3::Z,
-        c.wall_material,
-    ));
-    set_time_step(&mut sys, c)?;
-    let fill_h = (cfg.sample_height_m * scale * 0.6 / c.solver.insert_fraction).min(height);
-    let mut rng = Xoshiro256StarStar::seed(seed);
-    let region = Region::Frustum {
-        axis: DVec3::ZERO,
-        z0: 0.0,
-        r0: radius,
-        z1: fill_h,
-        r1: radius,
-    };
-    fill(&mut sys, c, &region, &mut rng);
+    let sys = super::compression::filled_cylinder(cfg, seed, scale)?.sys;
     let p = &sys.particles;
     Ok(Packing {
         position: p.position.clone(),
