@@ -418,3 +418,45 @@ fn sphere_sits_in_a_faceted_stl_funnel_in_force_balance() {
         "fell through the outlet"
     );
 }
+
+#[test]
+fn separated_pair_in_the_verlet_list_carries_no_load_and_a_fresh_history() {
+    // Head-on elastic collision of equal spheres (e = 1, frictionless Hertz, no
+    // gravity): the velocities exchange (momentum and energy conservation of a
+    // central elastic impact). Afterwards the pair is still in the neighbour list
+    // (gap < skin) but apart: its history is fresh and each sphere feels exactly
+    // zero force, through a neighbour rebuild as well.
+    let r = 2.5e-3;
+    let mut sys = system(&[r], hertz(1.0, 0.0, Rolling::default()), 0.0);
+    sys.add_particle(0, DVec3::new(0.0, 0.0, 0.0));
+    sys.add_particle(0, DVec3::new(2.0 * r + 2e-4, 0.0, 0.0));
+    sys.particles.velocity[0] = DVec3::new(0.05, 0.0, 0.0);
+    sys.particles.velocity[1] = DVec3::new(-0.05, 0.0, 0.0);
+    set_dt(&mut sys);
+    let mut s = Solver::new(sys);
+    // Contact lasts well under 1 ms at 0.1 m/s; stop while the gap is below the skin.
+    let gap = |s: &Solver| {
+        let p = &s.system.particles.position;
+        (p[1] - p[0]).length() - 2.0 * r
+    };
+    s.run_while(1_000_000, |sys| {
+        let p = &sys.particles.position;
+        sys.particles.velocity[0].x >= 0.0 || (p[1] - p[0]).length() - 2.0 * r < 1e-4
+    })
+    .unwrap();
+    assert!(gap(&s) > 0.0 && gap(&s) < 1e-3, "gap {}", gap(&s));
+    let v = &s.system.particles.velocity;
+    // Exchange to the velocity-Verlet energy error of the contact (5e-3, as the
+    // elastic gas); momentum exactly (equal and opposite loads).
+    assert!((v[0].x / -0.05 - 1.0).abs() < 5e-3, "{v:?}");
+    assert_eq!(v[0], -v[1]);
+    assert_eq!(s.system.pair_contacts.pairs, vec![(0, 1)]);
+    assert_eq!(s.touching_pairs(), 0);
+    for _ in 0..3 {
+        s.run(1).unwrap();
+        assert_eq!(s.system.particles.force, vec![DVec3::ZERO; 2]);
+        // A rebuild re-derives which pairs touch; the apart pair stays load-free.
+        s.system.positions_at_build.clear();
+    }
+    assert_eq!(s.system.pair_contacts.states[0], Default::default());
+}

@@ -121,6 +121,12 @@ pub struct ForceBuffers {
     hits: Vec<WallHit>,
     skip: Vec<bool>,
     pub(crate) packed: Vec<Packed>,
+    /// Per pair contact: touching in the last evaluation (its history is not the
+    /// fresh state and its load is valid). Apart pairs (most of the Verlet list)
+    /// then cost neither a history read nor a load write or gather.
+    touching: Vec<bool>,
+    /// Neighbour build (`System::builds`) that `touching` was derived for.
+    touching_build: Option<u64>,
 }
 
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
@@ -170,7 +176,9 @@ pub fn pack(sys: &System, buf: &mut ForceBuffers) {
 }
 
 /// Evaluates every sphere–sphere contact into `buf.pair`. `buf.packed` must hold
-/// the current particle state ([`pack`]).
+/// the current particle state ([`pack`]). A pair that stays apart is neither read
+/// nor written: its history is fresh and its load zero since it separated (or
+/// since the rebuild, [`refresh_touching`]).
 pub fn pair_forces(
     sys: &mut System,
     inter: &Interactions,
@@ -179,6 +187,7 @@ pub fn pair_forces(
 ) {
     let dt = sys.setup.time_step_s;
     debug_assert_eq!(buf.packed.len(), sys.particles.len());
+    refresh_touching(sys, buf);
     let packed = &buf.packed;
     let pc = &mut sys.pair_contacts;
     buf.pair.resize(pc.pairs.len(), PairLoad::default());
@@ -186,11 +195,60 @@ pub fn pair_forces(
         .par_chunks(PAIR_CHUNK)
         .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
         .zip(buf.pair.par_chunks_mut(PAIR_CHUNK))
-        .for_each(|((pairs, states), outs)| {
-            for ((&(i, j), st), out) in pairs.iter().zip(states).zip(outs) {
-                *out = pair_load(law, inter, &packed[i as usize], &packed[j as usize], st, dt);
+        .zip(buf.touching.par_chunks_mut(PAIR_CHUNK))
+        .for_each(|(((pairs, states), outs), touching)| {
+            let rows = pairs.iter().zip(states).zip(outs).zip(touching);
+            for (((&(i, j), st), out), t) in rows {
+                let (a, b) = (&packed[i as usize], &packed[j as usize]);
+                *t = match pair_load(law, inter, a, b, st, dt) {
+                    Some(l) => {
+                        *out = l;
+                        true
+                    }
+                    None => {
+                        if *t {
+                            st.reset();
+                            *out = PairLoad::default();
+                        }
+                        false
+                    }
+                };
             }
         });
+}
+
+impl ForceBuffers {
+    /// Forgets the touching flags: call after the pair histories were replaced
+    /// outside the stages (they are re-derived at the next evaluation).
+    pub(crate) fn invalidate_touching(&mut self) {
+        self.touching_build = None;
+    }
+}
+
+/// Re-derives the touching flags from the histories after a neighbour rebuild (or
+/// a restored state): a pair touches when its history has been evaluated. The
+/// loads of the pairs apart are zeroed, so the gather can sum every slot without
+/// a branch (a data-dependent branch there costs more than the zero it skips).
+fn refresh_touching(sys: &System, buf: &mut ForceBuffers) {
+    let states = &sys.pair_contacts.states;
+    if buf.touching_build == Some(sys.builds) && buf.touching.len() == states.len() {
+        return;
+    }
+    buf.touching.clear();
+    buf.touching.resize(states.len(), false);
+    buf.pair.resize(states.len(), PairLoad::default());
+    buf.touching
+        .par_iter_mut()
+        .zip(buf.pair.par_iter_mut())
+        .zip(states.par_iter())
+        .with_min_len(4096)
+        .for_each(|((t, l), s)| {
+            *t = s.normal.evaluations != 0;
+            if !*t {
+                *l = PairLoad::default();
+            }
+        });
+    buf.touching_build = Some(sys.builds);
 }
 
 /// Contacts per parallel work item.
@@ -198,8 +256,8 @@ const PAIR_CHUNK: usize = 512;
 /// Particles per parallel work item.
 pub(crate) const PARTICLE_CHUNK: usize = 512;
 
-/// The law at one sphere–sphere contact (no force while apart).
-#[inline]
+/// The law at one sphere–sphere contact; `None` while apart (surface gap ≥ 0).
+#[inline(always)]
 fn pair_load(
     law: &ContactLaw,
     inter: &Interactions,
@@ -207,16 +265,13 @@ fn pair_load(
     b: &Packed,
     st: &mut ContactState,
     dt: f64,
-) -> PairLoad {
+) -> Option<PairLoad> {
     let d = b.x - a.x;
     let (ri, rj) = (a.r, b.r);
     let dist2 = d.length_squared();
     let sum = ri + rj;
     if dist2 >= sum * sum {
-        if st.normal.evaluations != 0 {
-            st.reset();
-        }
-        return PairLoad::default();
+        return None;
     }
     let dist = dist2.sqrt();
     let n = d / dist;
@@ -224,10 +279,10 @@ fn pair_load(
     let k = inter.pair(a.species, b.species);
     let f = evaluate(law, k, &kin, st, dt);
     let cross = n.cross(f.tangential);
-    PairLoad {
+    Some(PairLoad {
         force: f.tangential - n * f.normal,
         torque: [cross * ri + f.rolling_torque, cross * rj - f.rolling_torque],
-    }
+    })
 }
 
 /// Evaluates every sphere–wall contact into `buf.wall`. Mesh contacts of one

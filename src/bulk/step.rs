@@ -55,6 +55,7 @@ impl Solver {
             self.forces_only();
             self.system.pair_contacts.states = pair_states;
             self.system.wall_contacts.states = wall_states;
+            self.buffers.invalidate_touching();
         }
         self.primed = (self.system.particles.len(), self.system.walls.len());
     }

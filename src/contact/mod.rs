@@ -159,9 +159,9 @@ pub fn evaluate(
         if !sliding {
             let gamma_t = k.damping_tangential.coefficient(k_t);
             tangential -= gamma_t * kin.tangential_velocity;
-            let length = tangential.length();
-            if length > limit {
-                tangential *= limit / length;
+            let length2 = tangential.length_squared();
+            if length2 > limit * limit {
+                tangential *= limit / length2.sqrt();
             }
         }
     }

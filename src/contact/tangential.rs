@@ -82,19 +82,20 @@ impl Tangential {
         dt: f64,
         limit: f64,
     ) -> bool {
-        let magnitude = spring.length();
+        let magnitude2 = spring.length_squared();
         let projected = *spring - normal * spring.dot(normal);
-        let plen = projected.length();
-        // Keep the magnitude through the rotation (YADE `rotate`, LIGGGHTS shear rotation).
-        *spring = if plen > 0.0 {
-            projected * (magnitude / plen)
+        let plen2 = projected.length_squared();
+        // Keep the magnitude through the rotation (YADE `rotate`, LIGGGHTS shear
+        // rotation): scale by |F|/|F_proj| = √(|F|²/|F_proj|²), one root.
+        *spring = if plen2 > 0.0 {
+            projected * (magnitude2 / plen2).sqrt()
         } else {
             DVec3::ZERO
         };
         *spring -= k_t * v_t * dt;
-        let f = spring.length();
-        if f > limit {
-            *spring *= if f > 0.0 { limit / f } else { 0.0 };
+        let f2 = spring.length_squared();
+        if f2 > limit * limit {
+            *spring *= limit / f2.sqrt();
             true
         } else {
             false
