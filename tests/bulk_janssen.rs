@@ -9,7 +9,7 @@ use dem_xcheck::bulk::{Motion, Setup, Solver, Species, System, Wall, diagnostics
 use dem_xcheck::contact::normal::{Hertz, Stiffness};
 use dem_xcheck::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel,
-    Tangential, TangentialModel,
+    Tangential, TangentialModel, TangentialSpring,
 };
 use glam::DVec3;
 
@@ -33,6 +33,7 @@ fn law(mu: f64) -> ContactLaw {
             friction: mu,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         },
         rolling: Rolling {
             model: RollingModel::Epsd2,

@@ -6,7 +6,7 @@ use dem_xcheck::bulk::{Setup, Solver, Species, System, Wall, diagnostics, timest
 use dem_xcheck::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Hertz, Stiffness};
 use dem_xcheck::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, RollingModel,
-    Tangential, TangentialModel,
+    Tangential, TangentialModel, TangentialSpring,
 };
 use glam::DVec3;
 
@@ -34,6 +34,7 @@ fn hertz(e: f64, mu: f64, rolling: Rolling) -> ContactLaw {
             friction: mu,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         },
         rolling,
     }
@@ -62,6 +63,7 @@ fn eepa() -> ContactLaw {
             friction: 0.55,
             stiffness_factor: 0.575,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         },
         rolling: Rolling {
             model: RollingModel::Epsd2,

@@ -17,7 +17,7 @@ use crate::contact::normal::{
 };
 use crate::contact::{
     Body, ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, PairParams, Rolling,
-    RollingModel, Tangential, TangentialModel,
+    RollingModel, Tangential, TangentialModel, TangentialSpring,
 };
 use crate::error::CaseError;
 pub use locate::line_of;
@@ -625,6 +625,14 @@ impl Validator<'_> {
                 &[
                     ("total_normal", FrictionLimit::TotalNormal),
                     ("thakur", FrictionLimit::Thakur),
+                ],
+            )?,
+            spring: self.choice(
+                "law.tangential.spring",
+                t.spring.as_deref().unwrap_or("incremental"),
+                &[
+                    ("incremental", TangentialSpring::Incremental),
+                    ("total_displacement", TangentialSpring::TotalDisplacement),
                 ],
             )?,
         })

@@ -96,6 +96,7 @@ pub struct RawTangential {
     pub friction: Option<f64>,
     pub stiffness_factor: Option<f64>,
     pub friction_limit: Option<String>,
+    pub spring: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -17,7 +17,7 @@ pub use mixing::{Body, Material, PairParams};
 pub use normal::{NormalConstants, NormalLaw, NormalResponse};
 pub use rolling::{Rolling, RollingInput, RollingModel};
 pub use state::{Branch, ContactState, NormalHistory};
-pub use tangential::{FrictionLimit, Tangential, TangentialModel};
+pub use tangential::{FrictionLimit, Tangential, TangentialModel, TangentialSpring};
 
 /// A complete contact law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -147,20 +147,32 @@ pub fn evaluate(
     };
     if t.model != TangentialModel::None {
         let limit = t.friction * friction_load(t.friction_limit, normal, &r, kin.overlap);
-        sliding = t.update_spring(
-            &mut state.shear_force,
-            kin.normal,
-            kin.tangential_velocity,
-            k_t,
-            dt,
-            limit,
-        );
+        let (n, v_t) = (kin.normal, kin.tangential_velocity);
+        sliding = match t.spring {
+            TangentialSpring::Incremental => {
+                t.update_spring(&mut state.shear_force, n, v_t, k_t, dt, limit)
+            }
+            TangentialSpring::TotalDisplacement => {
+                let (f, slid) = Tangential::update_displacement(
+                    &mut state.shear_displacement,
+                    n,
+                    v_t,
+                    k_t,
+                    dt,
+                    limit,
+                );
+                state.shear_force = f;
+                slid
+            }
+        };
         tangential = state.shear_force;
         if !sliding {
             let gamma_t = k.damping_tangential.coefficient(k_t);
-            tangential -= gamma_t * kin.tangential_velocity;
+            tangential -= gamma_t * v_t;
+            // The incremental spring caps the damped force too; LIGGGHTS caps only
+            // the spring part (`tangential_model_history.h`).
             let length2 = tangential.length_squared();
-            if length2 > limit * limit {
+            if t.spring == TangentialSpring::Incremental && length2 > limit * limit {
                 tangential *= limit / length2.sqrt();
             }
         }
@@ -221,6 +233,7 @@ mod tests {
                 friction: 0.5,
                 stiffness_factor: 0.0,
                 friction_limit: limit,
+                spring: TangentialSpring::Incremental,
             },
             rolling: Rolling {
                 model: RollingModel::Cdt,
@@ -312,5 +325,91 @@ mod tests {
         let r = law.respond(&k, &pair, 8e-6, &mut h);
         assert_eq!(r.branch, Branch::Unloading);
         assert!((r.force - 1.5e4 * (8e-6 - dp)).abs() < 1e-15, "{}", r.force);
+    }
+
+    fn hertz_mindlin(spring: TangentialSpring, friction: f64) -> ContactLaw {
+        ContactLaw {
+            normal: NormalLaw::Hertz(super::normal::Hertz {
+                k1: Stiffness::FromModulus,
+            }),
+            damping: Damping::default(),
+            tangential: Tangential {
+                model: TangentialModel::Mindlin,
+                friction,
+                stiffness_factor: 0.0,
+                friction_limit: FrictionLimit::TotalNormal,
+                spring,
+            },
+            rolling: Rolling::default(),
+        }
+    }
+
+    /// Shears a contact by `steps` × 1 µm at δ1, then lowers the overlap to δ2 with
+    /// no tangential motion; returns the tangential force before and after.
+    fn shear_then_unload(spring: TangentialSpring, d1: f64, d2: f64) -> (DVec3, DVec3) {
+        let law = hertz_mindlin(spring, 10.0);
+        let k = law.constants(soil_pair());
+        let mut st = ContactState::default();
+        let dt = 1e-6;
+        let kin = |overlap: f64, vy: f64| Kinematics {
+            overlap,
+            normal: DVec3::X,
+            tangential_velocity: DVec3::new(0.0, vy, 0.0),
+            ..Default::default()
+        };
+        let mut f1 = DVec3::ZERO;
+        for _ in 0..5 {
+            f1 = evaluate(&law, &k, &kin(d1, 1.0), &mut st, dt).tangential;
+        }
+        let f2 = evaluate(&law, &k, &kin(d2, 0.0), &mut st, dt).tangential;
+        (f1, f2)
+    }
+
+    #[test]
+    fn total_displacement_spring_follows_the_mindlin_stiffness_and_incremental_keeps_its_force() {
+        // Mindlin k_t = 8G*√(R*δ): after 5 µm of shear at δ1 both springs hold
+        // −k_t(δ1)·5 µm. Lowering δ to δ2 at rest: the total-displacement spring
+        // (LIGGGHTS `tangential history`) gives −k_t(δ2)·5 µm = F1·√(δ2/δ1); the
+        // incremental one (YADE) keeps F1.
+        let p = soil_pair();
+        let (d1, d2) = (40e-6, 10e-6);
+        let kt1 = 8.0 * p.g_star * (p.r_star * d1).sqrt();
+        for spring in [
+            TangentialSpring::Incremental,
+            TangentialSpring::TotalDisplacement,
+        ] {
+            let (f1, f2) = shear_then_unload(spring, d1, d2);
+            assert!(
+                (f1.y / (-kt1 * 5e-6) - 1.0).abs() < 1e-12,
+                "{spring:?} {f1}"
+            );
+            let want = match spring {
+                TangentialSpring::Incremental => f1.y,
+                TangentialSpring::TotalDisplacement => f1.y * (d2 / d1).sqrt(),
+            };
+            assert!(
+                (f2.y / want - 1.0).abs() < 1e-12,
+                "{spring:?} {f2} vs {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn total_displacement_spring_slides_at_the_coulomb_limit_and_keeps_the_matching_displacement() {
+        let law = hertz_mindlin(TangentialSpring::TotalDisplacement, 0.3);
+        let k = law.constants(soil_pair());
+        let mut st = ContactState::default();
+        let kin = Kinematics {
+            overlap: 20e-6,
+            normal: DVec3::X,
+            tangential_velocity: DVec3::new(0.0, 0.0, 5.0),
+            ..Default::default()
+        };
+        let f = evaluate(&law, &k, &kin, &mut st, 1e-5);
+        let fn_hertz = k.normal.k1 * 20e-6f64.powf(1.5);
+        assert!(f.sliding);
+        assert!((f.tangential.length() / (0.3 * fn_hertz) - 1.0).abs() < 1e-12);
+        let kt = 8.0 * k.pair.g_star * (k.pair.r_star * 20e-6).sqrt();
+        assert!((st.shear_displacement + f.tangential / kt).length() < 1e-18);
     }
 }

@@ -73,8 +73,11 @@ pub struct NormalHistory {
 pub struct ContactState {
     /// Normal slot.
     pub normal: NormalHistory,
-    /// Tangential spring force [N] (incremental, kept in the tangent plane).
+    /// Tangential spring force [N] (kept in the tangent plane).
     pub shear_force: DVec3,
+    /// Tangential spring displacement [m] (`total_displacement` springs only).
+    #[serde(default)]
+    pub shear_displacement: DVec3,
     /// Rolling spring torque [N·m] (EPSD2 only).
     pub rolling_torque: DVec3,
 }

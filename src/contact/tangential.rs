@@ -23,6 +23,21 @@ pub enum TangentialModel {
     Linear,
 }
 
+/// How the spring remembers the tangential motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentialSpring {
+    /// The force is the history: F_t ← R·F_t − k_t v_t Δt, rotated with its
+    /// magnitude kept (YADE `Law2_ScGeom_MindlinPhys_Mindlin`, incremental).
+    #[default]
+    Incremental,
+    /// The displacement is the history: s ← P(s + v_t Δt) (projection onto the
+    /// tangent plane, magnitude not kept), F_t = −k_t s with the current k_t, so a
+    /// varying k_t rescales the whole force (LIGGGHTS 3.8 `tangential history`,
+    /// `tangential_model_history.h`).
+    TotalDisplacement,
+}
+
 /// What bounds the tangential force.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -44,6 +59,9 @@ pub struct Tangential {
     pub stiffness_factor: f64,
     /// Coulomb limit policy.
     pub friction_limit: FrictionLimit,
+    /// Spring history (incremental force or total displacement).
+    #[serde(default)]
+    pub spring: TangentialSpring,
 }
 
 impl Default for Tangential {
@@ -53,6 +71,7 @@ impl Default for Tangential {
             friction: 0.0,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         }
     }
 }
@@ -99,6 +118,32 @@ impl Tangential {
             true
         } else {
             false
+        }
+    }
+
+    /// Advances a total-displacement spring (LIGGGHTS `tangential history`): add
+    /// v_t Δt to `displacement`, project it onto the plane normal to `normal`, take
+    /// F_t = −k_t s; above `limit` the force is scaled to the limit and the
+    /// displacement follows (s = −F_t/k_t). Returns (spring force, sliding?).
+    #[inline]
+    pub fn update_displacement(
+        displacement: &mut DVec3,
+        normal: DVec3,
+        v_t: DVec3,
+        k_t: f64,
+        dt: f64,
+        limit: f64,
+    ) -> (DVec3, bool) {
+        let s = *displacement + v_t * dt;
+        *displacement = s - normal * s.dot(normal);
+        let force = -k_t * *displacement;
+        let f2 = force.length_squared();
+        if f2 > limit * limit {
+            let capped = force * (limit / f2.sqrt());
+            *displacement = -capped / k_t;
+            (capped, true)
+        } else {
+            (force, false)
         }
     }
 }

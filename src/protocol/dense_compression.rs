@@ -27,7 +27,7 @@ use crate::bulk::{Motion, Setup, Solver, Species, System, Wall, diagnostics};
 use crate::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Stiffness};
 use crate::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential,
-    TangentialModel,
+    TangentialModel, TangentialSpring,
 };
 use crate::error::Error;
 
@@ -109,6 +109,7 @@ pub fn law() -> ContactLaw {
             friction: 0.5,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         },
         rolling: Rolling::default(),
     }

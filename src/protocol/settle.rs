@@ -16,7 +16,7 @@ use crate::bulk::{Setup, Solver, Species, System, Wall, diagnostics};
 use crate::contact::normal::{Hertz, Stiffness};
 use crate::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential,
-    TangentialModel,
+    TangentialModel, TangentialSpring,
 };
 use crate::error::Error;
 
@@ -84,6 +84,7 @@ pub fn law() -> ContactLaw {
             friction: 0.55,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
+            spring: TangentialSpring::Incremental,
         },
         rolling: Rolling::default(),
     }
