@@ -148,24 +148,15 @@ pub fn evaluate(
     if t.model != TangentialModel::None {
         let limit = t.friction * friction_load(t.friction_limit, normal, &r, kin.overlap);
         let (n, v_t) = (kin.normal, kin.tangential_velocity);
-        sliding = match t.spring {
+        (tangential, sliding) = match t.spring {
             TangentialSpring::Incremental => {
-                t.update_spring(&mut state.shear_force, n, v_t, k_t, dt, limit)
+                let slid = t.update_spring(&mut state.shear_spring, n, v_t, k_t, dt, limit);
+                (state.shear_spring, slid)
             }
             TangentialSpring::TotalDisplacement => {
-                let (f, slid) = Tangential::update_displacement(
-                    &mut state.shear_displacement,
-                    n,
-                    v_t,
-                    k_t,
-                    dt,
-                    limit,
-                );
-                state.shear_force = f;
-                slid
+                Tangential::update_displacement(&mut state.shear_spring, n, v_t, k_t, dt, limit)
             }
         };
-        tangential = state.shear_force;
         if !sliding {
             let gamma_t = k.damping_tangential.coefficient(k_t);
             tangential -= gamma_t * v_t;
@@ -410,6 +401,6 @@ mod tests {
         assert!(f.sliding);
         assert!((f.tangential.length() / (0.3 * fn_hertz) - 1.0).abs() < 1e-12);
         let kt = 8.0 * k.pair.g_star * (k.pair.r_star * 20e-6).sqrt();
-        assert!((st.shear_displacement + f.tangential / kt).length() < 1e-18);
+        assert!((st.shear_spring + f.tangential / kt).length() < 1e-18);
     }
 }

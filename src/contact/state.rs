@@ -73,11 +73,10 @@ pub struct NormalHistory {
 pub struct ContactState {
     /// Normal slot.
     pub normal: NormalHistory,
-    /// Tangential spring force [N] (kept in the tangent plane).
-    pub shear_force: DVec3,
-    /// Tangential spring displacement [m] (`total_displacement` springs only).
-    #[serde(default)]
-    pub shear_displacement: DVec3,
+    /// Tangential spring history, kept in the tangent plane: its force [N] for an
+    /// incremental spring, its displacement [m] for a total-displacement one.
+    #[serde(alias = "shear_force")]
+    pub shear_spring: DVec3,
     /// Rolling spring torque [N·m] (EPSD2 only).
     pub rolling_torque: DVec3,
 }
