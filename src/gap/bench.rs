@@ -86,25 +86,14 @@ pub struct StiffnessScale;
 /// Instance.
 pub static STIFFNESS_SCALE: StiffnessScale = StiffnessScale;
 impl Effect for StiffnessScale {
-    fn name(&self) -> &'static str {
-        "stiffness_scale"
-    }
-    fn summary(&self) -> &'static str {
-        "k1 × s (bench only: not in the catalogue)"
-    }
-    fn source(&self) -> &'static str {
-        "bench"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
+    super::effects::describe!(
+        "stiffness_scale",
+        "k1 × s (bench only: not in the catalogue)",
+        "bench",
+        Contact
+    );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec {
-            name: "s".into(),
-            lo: 1.1,
-            hi: 1.3,
-            unit: "1".into(),
-        }]
+        vec![ParamSpec::new("s", 1.1, 1.3, "1")]
     }
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         let k1 = case.law.normal.constants(&case.pair()).k1;
@@ -123,25 +112,14 @@ pub struct PlasticityShift;
 /// Instance.
 pub static PLASTICITY_SHIFT: PlasticityShift = PlasticityShift;
 impl Effect for PlasticityShift {
-    fn name(&self) -> &'static str {
-        "plasticity_shift"
-    }
-    fn summary(&self) -> &'static str {
-        "λp + Δ (bench only: not in the catalogue)"
-    }
-    fn source(&self) -> &'static str {
-        "bench"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
+    super::effects::describe!(
+        "plasticity_shift",
+        "λp + Δ (bench only: not in the catalogue)",
+        "bench",
+        Contact
+    );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec {
-            name: "delta".into(),
-            lo: 0.08,
-            hi: 0.15,
-            unit: "1".into(),
-        }]
+        vec![ParamSpec::new("delta", 0.08, 0.15, "1")]
     }
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         match super::effects::eepa_mut(&mut case.law) {
@@ -242,11 +220,7 @@ pub struct BenchReport {
 
 /// The catalogue of the contact bench: every contact-scope effect of the registry.
 pub fn contact_catalogue() -> Vec<Candidate> {
-    super::effects::registry()
-        .into_iter()
-        .filter(|e| e.scope() == Scope::Contact)
-        .map(Candidate::new)
-        .collect()
+    super::effects::catalogue_of(&[Scope::Contact])
 }
 
 fn set_surface_energy(tests: &mut BTreeMap<String, Case>, which: &[&str], g: f64) {

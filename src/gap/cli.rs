@@ -29,7 +29,8 @@ pub struct DiagnoseArgs {
     /// Model (TOML: simulator and tests).
     #[arg(long)]
     pub model: PathBuf,
-    /// Candidate effects (TOML catalogue); default: every contact-scope effect.
+    /// Candidate effects (TOML catalogue); default: every effect of the model's scopes
+    /// (contact for pair models, contact and bulk for bulk models).
     #[arg(long)]
     pub effects: Option<PathBuf>,
     /// Hold-out: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2 (file units).
@@ -41,6 +42,9 @@ pub struct DiagnoseArgs {
     /// Threshold τ on the RMS of standardised residuals.
     #[arg(long, default_value_t = super::GAP_THRESHOLD)]
     pub threshold: f64,
+    /// Nelder–Mead iterations per fit after the grid (0: the grid only; for costly bulk models).
+    #[arg(long, default_value_t = Options::default().iterations)]
+    pub iterations: usize,
 }
 
 /// Arguments of `gap bench`.
@@ -65,11 +69,12 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             let m = model::load(&a.model)?;
             let candidates = match &a.effects {
                 Some(p) => effects::load_catalogue(p)?,
-                None => bench::contact_catalogue(),
+                None => effects::catalogue_of(&m.simulator.scopes()),
             };
             let holdout = Holdout::parse(&a.holdout)?;
             let opts = Options {
                 threshold: a.threshold,
+                iterations: a.iterations,
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;

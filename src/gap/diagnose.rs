@@ -172,7 +172,7 @@ pub struct Options {
     pub max_effects: usize,
     /// Least relative shrink of the held-out RMS for an effect to be kept.
     pub min_shrink: f64,
-    /// Nelder–Mead iterations per fit.
+    /// Nelder–Mead iterations per fit (0: the grid only).
     pub iterations: usize,
 }
 
@@ -453,6 +453,10 @@ fn fit(
     }
     if let Some(e) = err {
         return Err(e);
+    }
+    if iters == 0 {
+        // Grid only (costly simulators: `--iterations 0`).
+        return Ok(to_p(&best.1));
     }
     let f = |u: &[f64]| -> f64 {
         -ctx.chi2(train, &with(base, c, to_p(u)))

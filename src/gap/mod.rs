@@ -19,7 +19,8 @@
 //! - [`measured`]: the data format (scalar CSV + curve files), validated with
 //!   file/line/column errors;
 //! - [`model`]: the [`model::Simulator`] trait and its native two-particle and
-//!   recorded implementations (the bulk/tillage solver plugs in here);
+//!   recorded implementations;
+//! - [`bulk`]: the bulk / tillage simulator (repose, compression, soil bin);
 //! - [`effects`]: candidate effects as plug-ins, one file each;
 //! - [`residuals`]: standardised residuals, trends, curve segments;
 //! - [`diagnose`]: hold-out splits, fitting, ranking, verdict;
@@ -28,6 +29,7 @@
 //! - [`cli`]: `xcheck gap diagnose | bench`.
 
 pub mod bench;
+pub mod bulk;
 pub mod cli;
 pub mod diagnose;
 pub mod effects;

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Deserialize;
 
-use super::effects::{Active, PairPost};
+use super::effects::{Active, PairPost, Scope};
 use super::measured::{self, Condition, MeasuredSet, Replicate};
 use crate::case::{Case, Driver};
 use crate::curve::Curve;
@@ -56,6 +56,11 @@ pub trait Simulator: Send + Sync {
     }
     /// Number of simulations run so far.
     fn runs(&self) -> u64;
+    /// Scopes of the effects it can switch on (the default catalogue when no
+    /// catalogue file is given).
+    fn scopes(&self) -> Vec<Scope> {
+        vec![Scope::Contact]
+    }
 }
 
 /// The native two-particle simulator: each test is a case.
@@ -92,10 +97,8 @@ impl PairSimulator {
             apply_condition(&mut case, c)?;
         }
         let mut post = PairPost::default();
-        let mut order: Vec<usize> = (0..effects.len()).collect();
-        order.sort_by_key(|&i| effects[i].effect.order());
         let mut applied = vec![false; effects.len()];
-        for i in order {
+        for i in super::effects::in_order(effects) {
             applied[i] = effects[i]
                 .effect
                 .apply_pair(&mut case, &mut post, &effects[i].params);
@@ -257,12 +260,18 @@ struct RawModelHead {
     name: String,
     simulator: String,
     recorded: Option<String>,
+    scale: Option<f64>,
+    seeds: Option<u64>,
+    first_seed: Option<u64>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTest {
-    case: String,
+    case: Option<String>,
+    protocol: Option<String>,
+    config: Option<String>,
+    scale: Option<f64>,
 }
 
 /// Reads a model file:
@@ -270,10 +279,15 @@ struct RawTest {
 /// ```toml
 /// [model]
 /// name = "thakur"
-/// simulator = "pair"          # or "recorded" (with recorded = "simulated.csv")
+/// simulator = "pair"          # or "recorded" (with recorded = "simulated.csv"), or "bulk"
 /// [tests.pp]
 /// case = "cases/pp_thakur.toml"   # relative to this file
 /// ```
+///
+/// A bulk model (`simulator = "bulk"`, [`super::bulk::BulkSimulator`]) has
+/// `scale` (geometry scale in (0, 1]), `seeds` (replicates per query, default 2)
+/// and `first_seed` (default 1) in `[model]`, and per test `protocol = "repose" |
+/// "compression" | "tillage"`, `config = "…toml"` and an optional `scale`.
 pub fn load(path: &Path) -> Result<Model> {
     let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
         file: path.to_path_buf(),
@@ -307,10 +321,18 @@ pub fn load(path: &Path) -> Result<Model> {
             }
             let mut tests = BTreeMap::new();
             for (name, t) in raw.tests {
-                tests.insert(name, crate::case::load(&base.join(&t.case))?);
+                let case = t.case.ok_or_else(|| {
+                    field(
+                        &format!("tests.{name}"),
+                        "no `case`".into(),
+                        "case = \"…toml\" (a two-particle case)",
+                    )
+                })?;
+                tests.insert(name, crate::case::load(&base.join(case))?);
             }
             Box::new(PairSimulator::new(tests))
         }
+        "bulk" => Box::new(bulk_simulator(&raw.model, raw.tests, base, &field)?),
         "recorded" => {
             let r = raw.model.recorded.ok_or_else(|| {
                 field(
@@ -327,7 +349,7 @@ pub fn load(path: &Path) -> Result<Model> {
             return Err(field(
                 "model.simulator",
                 format!("unknown simulator \"{other}\""),
-                "pair | recorded (bulk: once the bulk solver lands)",
+                "pair | recorded | bulk",
             )
             .into());
         }
@@ -337,4 +359,73 @@ pub fn load(path: &Path) -> Result<Model> {
         file: path.to_path_buf(),
         simulator,
     })
+}
+
+fn bulk_simulator(
+    head: &RawModelHead,
+    raw: BTreeMap<String, RawTest>,
+    base: &Path,
+    field: &dyn Fn(&str, String, &str) -> CaseError,
+) -> Result<super::bulk::BulkSimulator> {
+    use super::bulk::{BulkSimulator, BulkTest, Protocol};
+    let scale_ok = |f: &str, s: f64| {
+        if s > 0.0 && s <= 1.0 {
+            Ok(s)
+        } else {
+            Err(field(f, format!("{s} is outside (0, 1]"), "0 < scale <= 1"))
+        }
+    };
+    if raw.is_empty() {
+        return Err(field(
+            "model.simulator",
+            "no [tests.NAME] tables".into(),
+            "at least one test with protocol and config",
+        )
+        .into());
+    }
+    let mut tests = BTreeMap::new();
+    for (name, t) in raw {
+        let f = |k: &str| format!("tests.{name}.{k}");
+        let config = t.config.as_ref().ok_or_else(|| {
+            field(
+                &f("config"),
+                "missing".into(),
+                "a bulk or tillage configuration file",
+            )
+        })?;
+        let path = base.join(config);
+        let protocol = match t.protocol.as_deref() {
+            Some("repose") => Protocol::Repose(crate::protocol::config::load_repose(&path)?),
+            Some("compression") => {
+                Protocol::Compression(crate::protocol::config::load_compression(&path)?)
+            }
+            Some("tillage") => Protocol::Tillage(crate::tillage::config::load(&path)?),
+            other => {
+                return Err(field(
+                    &f("protocol"),
+                    format!("{other:?} is not a bulk protocol"),
+                    "repose | compression | tillage",
+                )
+                .into());
+            }
+        };
+        let scale = match t.scale.or(head.scale) {
+            Some(s) => scale_ok(&f("scale"), s)?,
+            None => {
+                return Err(field(
+                    &f("scale"),
+                    "missing (here or in [model])".into(),
+                    "0 < scale <= 1",
+                )
+                .into());
+            }
+        };
+        tests.insert(name, BulkTest { protocol, scale });
+    }
+    let n = head.seeds.unwrap_or(2);
+    if n == 0 {
+        return Err(field("model.seeds", "0".into(), ">= 1").into());
+    }
+    let first = head.first_seed.unwrap_or(1);
+    Ok(BulkSimulator::new(tests, (first..first + n).collect()))
 }

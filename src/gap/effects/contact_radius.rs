@@ -3,7 +3,7 @@
 //! The `liggghts` variant always uses the geometric radius (docs/variants.md);
 //! this switch is exact as a case transform (the `thakur` variant has both).
 
-use super::{Effect, PairPost, Scope};
+use super::{Effect, PairPost};
 use crate::case::Case;
 use crate::contact::ContactLaw;
 use crate::contact::normal::{ContactRadius, EepaVariant};
@@ -15,21 +15,13 @@ pub struct ContactRadiusGeometric;
 pub static EFFECT: ContactRadiusGeometric = ContactRadiusGeometric;
 
 impl Effect for ContactRadiusGeometric {
-    fn name(&self) -> &'static str {
-        "contact_radius"
-    }
-    fn summary(&self) -> &'static str {
-        "contact radius in f_min = (3/2)πΔγa: Hertz √(R*δp) → geometric intersection circle"
-    }
-    fn source(&self) -> &'static str {
-        "Morrissey 2013 (f_min = 1.5πΔγa); LIGGGHTS 3.8.0 normal_model_edinburgh.h (geometric a); docs/variants.md"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
-    fn order(&self) -> u32 {
-        10
-    }
+    super::describe!(
+        "contact_radius",
+        "contact radius in f_min = (3/2)πΔγa: Hertz √(R*δp) → geometric intersection circle",
+        "Morrissey 2013 (f_min = 1.5πΔγa); LIGGGHTS 3.8.0 normal_model_edinburgh.h (geometric a); docs/variants.md",
+        Contact,
+        order = 10
+    );
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         self.apply_law(&mut case.law, p)
     }

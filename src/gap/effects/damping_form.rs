@@ -3,7 +3,7 @@
 //! (Thakur et al. 2014 eqs. 6–7; LIGGGHTS `edinburgh` γn), same restitution e.
 //! Exact as a case transform (`law.damping.normal`).
 
-use super::{Effect, PairPost, Scope};
+use super::{Effect, PairPost};
 use crate::case::Case;
 use crate::contact::{ContactLaw, DampingLaw};
 
@@ -14,21 +14,13 @@ pub struct DampingForm;
 pub static EFFECT: DampingForm = DampingForm;
 
 impl Effect for DampingForm {
-    fn name(&self) -> &'static str {
-        "damping_form"
-    }
-    fn summary(&self) -> &'static str {
-        "normal damping γ = √(4m*k1/(1+(π/ln e)²)) (linear_k1, constant) instead of the model's form"
-    }
-    fn source(&self) -> &'static str {
-        "Thakur et al. 2014 eqs. 6–7; LIGGGHTS 3.8.0 edinburgh; Tsuji et al. 1992; docs/variants.md"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
-    fn order(&self) -> u32 {
-        40
-    }
+    super::describe!(
+        "damping_form",
+        "normal damping γ = √(4m*k1/(1+(π/ln e)²)) (linear_k1, constant) instead of the model's form",
+        "Thakur et al. 2014 eqs. 6–7; LIGGGHTS 3.8.0 edinburgh; Tsuji et al. 1992; docs/variants.md",
+        Contact,
+        order = 40
+    );
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, p: &[f64]) -> bool {
         self.apply_law(&mut case.law, p)
     }

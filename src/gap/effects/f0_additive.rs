@@ -9,7 +9,7 @@
 //! is the LIGGGHTS handling exactly. `limit_force` is switched off because with
 //! f0 ≠ 0 it never clips (LIGGGHTS clips only when k_adh = 0 and f0 = 0).
 
-use super::{Effect, PairPost, Scope};
+use super::{Effect, PairPost};
 use crate::case::Case;
 use crate::contact::normal::EepaVariant;
 
@@ -20,21 +20,13 @@ pub struct F0Additive;
 pub static EFFECT: F0Additive = F0Additive;
 
 impl Effect for F0Additive {
-    fn name(&self) -> &'static str {
-        "f0_additive"
-    }
-    fn summary(&self) -> &'static str {
-        "f0 added after the branch choice, ignored in k_adh (pull-off f0 − f_min) instead of inside k_adh"
-    }
-    fn source(&self) -> &'static str {
-        "Thakur et al. 2014 eqs. 1–3 vs LIGGGHTS 3.8.0 normal_model_edinburgh.h; docs/variants.md (f0 row)"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
-    fn order(&self) -> u32 {
-        30
-    }
+    super::describe!(
+        "f0_additive",
+        "f0 added after the branch choice, ignored in k_adh (pull-off f0 − f_min) instead of inside k_adh",
+        "Thakur et al. 2014 eqs. 1–3 vs LIGGGHTS 3.8.0 normal_model_edinburgh.h; docs/variants.md (f0 row)",
+        Contact,
+        order = 30
+    );
     fn apply_pair(&self, case: &mut Case, post: &mut PairPost, _p: &[f64]) -> bool {
         match super::eepa_mut(&mut case.law) {
             Some(e) if e.variant == EepaVariant::Thakur && e.f0_n != 0.0 => {

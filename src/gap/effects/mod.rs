@@ -8,8 +8,14 @@
 //! An effect acts through hooks, one per kind of model, each defaulting to "does
 //! not apply": [`Effect::apply_pair`] transforms a two-particle [`Case`] (plus an
 //! optional force post-map, [`PairPost`]); [`Effect::apply_law`] transforms a
-//! [`ContactLaw`], which is what a bulk simulator will call on its law. A hook
-//! returns whether it changed anything, so the diagnosis can say "not applicable".
+//! [`ContactLaw`], which the bulk simulator calls on its particle–particle and
+//! particle–wall laws; [`Effect::apply_bulk`] transforms the particles and the
+//! apparatus of a bulk test ([`BulkSetup`]: size distribution, wall laws,
+//! coarse-graining, the loading speed of the test). A hook returns whether it
+//! changed anything, so the diagnosis can say "not applicable".
+//!
+//! The metadata methods are written with [`describe!`] and parameters with
+//! [`ParamSpec::new`], so an effect file holds only what is particular to it.
 
 use std::path::Path;
 
@@ -30,6 +36,57 @@ pub struct ParamSpec {
     pub hi: f64,
     /// Unit.
     pub unit: String,
+}
+
+impl ParamSpec {
+    /// A parameter `name` in [lo, hi] with its unit.
+    pub fn new(name: &str, lo: f64, hi: f64, unit: &str) -> Self {
+        Self {
+            name: name.into(),
+            lo,
+            hi,
+            unit: unit.into(),
+        }
+    }
+}
+
+/// The metadata methods of an [`Effect`] impl: name, summary, source, scope and
+/// (optionally) order.
+macro_rules! describe {
+    ($name:expr, $summary:expr, $source:expr, $scope:ident $(, order = $order:expr)?) => {
+        fn name(&self) -> &'static str {
+            $name
+        }
+        fn summary(&self) -> &'static str {
+            $summary
+        }
+        fn source(&self) -> &'static str {
+            $source
+        }
+        fn scope(&self) -> $crate::gap::effects::Scope {
+            $crate::gap::effects::Scope::$scope
+        }
+        $(fn order(&self) -> u32 {
+            $order
+        })?
+    };
+}
+pub(crate) use describe;
+
+/// What a bulk effect may change: the soil (species, mass fractions, the
+/// particle–particle and particle–wall laws, the wall material), a
+/// coarse-graining factor applied on top of the protocol's (Thakur et al. 2016
+/// rules, `tillage::coarse`), and, read-only in spirit, the characteristic
+/// loading speed of the test at its condition [m/s] (platen rate, cylinder lift
+/// speed, tool speed; 0 for the settling of a tillage bed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BulkSetup {
+    /// Soil and walls.
+    pub common: crate::protocol::config::BulkCommon,
+    /// Extra coarse-graining factor K ≥ 1.
+    pub coarse_graining: f64,
+    /// Characteristic loading speed of the test [m/s].
+    pub speed_m_s: f64,
 }
 
 /// Where an effect acts.
@@ -76,6 +133,11 @@ pub trait Effect: Send + Sync {
     fn apply_law(&self, _law: &mut ContactLaw, _p: &[f64]) -> bool {
         false
     }
+    /// Applies to the particles or the apparatus of a bulk test (after
+    /// [`Effect::apply_law`] on both laws); `false` = not applicable.
+    fn apply_bulk(&self, _setup: &mut BulkSetup, _p: &[f64]) -> bool {
+        false
+    }
 }
 
 /// A static effect.
@@ -113,7 +175,45 @@ effects!(
     damping_form,
     pull_off_cap,
     rolling_resistance,
+    wall_friction,
+    size_distribution,
+    rate_dependence,
+    coarse_graining,
 );
+
+/// Effects of the issue's catalogue that the native solver cannot represent,
+/// with the reason (listed by `docs/gap.md`; not faked as plug-ins).
+pub const UNSUPPORTED: [(&str, &str); 3] = [
+    (
+        "particle_shape",
+        "two-sphere clumps need rigid multi-sphere bodies; the bulk solver has spheres only",
+    ),
+    (
+        "capillary_bridges",
+        "liquid bridges need a pairwise force beyond contact (rupture distance); the contact law acts only at overlap",
+    ),
+    (
+        "bonds",
+        "breakable bonds need per-pair bond state created at set-up; the contact history has none",
+    ),
+];
+
+/// Indices of `effects` in application order (`Effect::order`, lower first;
+/// ties keep their order).
+pub fn in_order(effects: &[Active]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..effects.len()).collect();
+    order.sort_by_key(|&i| effects[i].effect.order());
+    order
+}
+
+/// Every registered effect of the given scopes, with default bounds.
+pub fn catalogue_of(scopes: &[Scope]) -> Vec<Candidate> {
+    registry()
+        .into_iter()
+        .filter(|e| scopes.contains(&e.scope()))
+        .map(Candidate::new)
+        .collect()
+}
 
 /// The effect of a name.
 pub fn by_name(name: &str) -> Option<EffectRef> {

@@ -13,7 +13,7 @@
 //! load–unload paths do not exercise. The smallest change to `eepa.rs` that would
 //! make this a true switch is proposed in docs/gap.md.
 
-use super::{Effect, PairPost, Scope};
+use super::{Effect, PairPost};
 use crate::case::Case;
 use crate::contact::Body;
 use crate::contact::normal::{Adhesion, ContactRadius, EepaVariant, Stiffness};
@@ -25,21 +25,13 @@ pub struct PullOffCap;
 pub static EFFECT: PullOffCap = PullOffCap;
 
 impl Effect for PullOffCap {
-    fn name(&self) -> &'static str {
-        "pull_off_cap"
-    }
-    fn summary(&self) -> &'static str {
-        "pull-off magnitude capped at ½k2δpⁿ with δ_min = δp/2"
-    }
-    fn source(&self) -> &'static str {
-        "LIGGGHTS 3.8.0 normal_model_edinburgh.h; literature note §1.9 defect 3; docs/variants.md"
-    }
-    fn scope(&self) -> Scope {
-        Scope::Contact
-    }
-    fn order(&self) -> u32 {
-        90
-    }
+    super::describe!(
+        "pull_off_cap",
+        "pull-off magnitude capped at ½k2δpⁿ with δ_min = δp/2",
+        "LIGGGHTS 3.8.0 normal_model_edinburgh.h; literature note §1.9 defect 3; docs/variants.md",
+        Contact,
+        order = 90
+    );
     fn apply_pair(&self, case: &mut Case, _post: &mut PairPost, _p: &[f64]) -> bool {
         let pair = case.pair();
         let k1 = case.law.normal.constants(&pair).k1;

@@ -1,0 +1,379 @@
+//! The bulk / tillage [`Simulator`]: each test of a data set is one of the
+//! native bulk protocols (angle of repose `protocol::repose`, sealed compression
+//! `protocol::compression`, the soil bin `tillage::run`) at a scale, run for the
+//! model's seeds; the active effects act on its soil and apparatus through
+//! [`Effect::apply_law`] (both contact laws) and [`Effect::apply_bulk`].
+//!
+//! Conditions (SI, as the data loader converts them): `speed_m_s` (tillage tool
+//! speed), `depth_m` (tillage working depth, full size), `loading_rate_m_s`
+//! (compression platen rate), `lift_speed_m_s` (lifting-cylinder repose).
+//! Quantities: repose `aor` [deg], `heap_height` [m]; compression
+//! `axial_strain` [pct, 100 (h0 − h1)/h0, seed paper Eq. 1], `solid_fraction`
+//! [1]; tillage `ditch_width` [m], `draught` [N], `disturbed_width` [m].
+//! A protocol at scale s shrinks the apparatus and keeps the stresses
+//! (`protocol` module: target forces ∝ s²), so lengths are returned at full
+//! size (÷ s) and forces × 1/s²; angles and strains are scale-free.
+//!
+//! Every run is cached by (test, condition, applied effects with their
+//! parameters), a tillage bed by its key (`tillage::run::bed_key`, which hashes
+//! the soil after the effects), so a diagnosis re-uses runs. Seeds run in
+//! parallel (rayon); each run is bit-identical for any thread count
+//! (`bulk::forces`), so results do not depend on it.
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+
+use super::effects::{Active, BulkSetup, Scope};
+use super::measured::{Condition, Replicate};
+use super::model::{Query, Simulated, Simulator};
+use crate::error::{Error, Result};
+use crate::protocol::config::{BulkCommon, CompressionConfig, ReposeConfig, ReposeVariant};
+use crate::tillage::config::TillageConfig;
+use crate::tillage::run::Bed;
+
+/// A bulk protocol with its configuration (full size).
+#[derive(Debug, Clone)]
+pub enum Protocol {
+    /// Angle of repose.
+    Repose(ReposeConfig),
+    /// Sealed uniaxial compression.
+    Compression(CompressionConfig),
+    /// Tillage soil bin.
+    Tillage(TillageConfig),
+}
+
+/// One test of the model.
+#[derive(Debug, Clone)]
+pub struct BulkTest {
+    /// Protocol and configuration.
+    pub protocol: Protocol,
+    /// Geometry scale in (0, 1].
+    pub scale: f64,
+}
+
+type Outputs = BTreeMap<&'static str, f64>;
+
+/// The bulk simulator.
+pub struct BulkSimulator {
+    /// Test name → protocol.
+    pub tests: BTreeMap<String, BulkTest>,
+    /// Seeds run per query.
+    pub seeds: Vec<u64>,
+    runs: AtomicU64,
+    cache: Mutex<HashMap<String, Arc<Vec<Outputs>>>>,
+    beds: Mutex<HashMap<String, Arc<Bed>>>,
+}
+
+impl Protocol {
+    fn name(&self) -> &'static str {
+        match self {
+            Protocol::Repose(_) => "repose",
+            Protocol::Compression(_) => "compression",
+            Protocol::Tillage(_) => "tillage",
+        }
+    }
+
+    fn common(&self) -> &BulkCommon {
+        match self {
+            Protocol::Repose(c) => &c.common,
+            Protocol::Compression(c) => &c.common,
+            Protocol::Tillage(c) => &c.common,
+        }
+    }
+
+    fn common_mut(&mut self) -> &mut BulkCommon {
+        match self {
+            Protocol::Repose(c) => &mut c.common,
+            Protocol::Compression(c) => &mut c.common,
+            Protocol::Tillage(c) => &mut c.common,
+        }
+    }
+
+    fn quantities(&self) -> &'static [&'static str] {
+        match self {
+            Protocol::Repose(_) => &["aor", "heap_height"],
+            Protocol::Compression(_) => &["axial_strain", "solid_fraction"],
+            Protocol::Tillage(_) => &["ditch_width", "draught", "disturbed_width"],
+        }
+    }
+
+    /// Applies a condition (SI) to the configuration.
+    fn condition(&mut self, c: &Condition) -> Result<()> {
+        let bad = |m: String| Error::Invalid(format!("condition `{}`: {m}", c.file_name));
+        if !(c.value.is_finite() && c.value > 0.0) {
+            return Err(bad(format!("{} is not positive", c.value)));
+        }
+        match (c.name.as_str(), self) {
+            ("speed_m_s", Protocol::Tillage(_)) => {}
+            ("depth_m", Protocol::Tillage(t)) if c.value < t.soil_depth_m => {
+                t.tool_depth_m = c.value
+            }
+            ("loading_rate_m_s", Protocol::Compression(k)) => k.rate_m_s = c.value,
+            ("lift_speed_m_s", Protocol::Repose(r)) => match &mut r.variant {
+                ReposeVariant::LiftingCylinder { lift_speed_m_s, .. } => *lift_speed_m_s = c.value,
+                ReposeVariant::Funnel { .. } => {
+                    return Err(bad("the funnel repose has no lift speed".into()));
+                }
+            },
+            (_, p) => {
+                return Err(bad(format!(
+                    "the bulk {} test understands {}",
+                    p.name(),
+                    match p {
+                        Protocol::Tillage(_) => "speed_m_s, depth_m (< the soil depth)",
+                        Protocol::Compression(_) => "loading_rate_m_s",
+                        Protocol::Repose(_) => "lift_speed_m_s",
+                    }
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The characteristic loading speed at a condition [m/s] (tillage: the tool
+    /// speed from the condition, else the first configured speed).
+    fn speed_m_s(&self, c: Option<&Condition>) -> f64 {
+        match self {
+            Protocol::Tillage(t) => c
+                .filter(|c| c.name == "speed_m_s")
+                .map(|c| c.value)
+                .unwrap_or_else(|| crate::units::kmh_to_m_s(t.speeds_kmh[0])),
+            Protocol::Compression(k) => k.rate_m_s,
+            Protocol::Repose(r) => match &r.variant {
+                ReposeVariant::LiftingCylinder { lift_speed_m_s, .. } => *lift_speed_m_s,
+                ReposeVariant::Funnel { .. } => 0.0,
+            },
+        }
+    }
+}
+
+/// Applies `effects` (in their `order`) to `setup`, calling `apply_law` on both
+/// laws and `apply_bulk`; returns which effects changed something.
+pub fn apply_effects(setup: &mut BulkSetup, effects: &[Active]) -> Vec<bool> {
+    let mut applied = vec![false; effects.len()];
+    for i in super::effects::in_order(effects) {
+        let (e, p) = (effects[i].effect, &effects[i].params);
+        let a = e.apply_law(&mut setup.common.particle_law, p);
+        let b = e.apply_law(&mut setup.common.wall_law, p);
+        let c = e.apply_bulk(setup, p);
+        applied[i] = a || b || c;
+    }
+    applied
+}
+
+/// A built run: the protocol with condition and effects applied, and for a
+/// tillage test the soil of the bed (settled at speed 0) and of the pass.
+struct Built {
+    test: BulkTest,
+    pass_soil: Option<BulkCommon>,
+    applied: Vec<bool>,
+}
+
+fn with_soil(test: &BulkTest, setup: &BulkSetup) -> Result<BulkTest> {
+    let mut t = test.clone();
+    match &mut t.protocol {
+        Protocol::Tillage(c) => {
+            c.common = setup.common.clone();
+            c.coarse_graining *= setup.coarse_graining;
+        }
+        p => {
+            *p.common_mut() =
+                crate::tillage::coarse::coarse_grain(&setup.common, setup.coarse_graining)?
+        }
+    }
+    Ok(t)
+}
+
+impl BulkSimulator {
+    /// A simulator of the given tests, each run for `seeds`.
+    pub fn new(tests: BTreeMap<String, BulkTest>, seeds: Vec<u64>) -> Self {
+        Self {
+            tests,
+            seeds,
+            runs: AtomicU64::new(0),
+            cache: Mutex::new(HashMap::new()),
+            beds: Mutex::new(HashMap::new()),
+        }
+    }
+
+    fn test(&self, name: &str) -> Result<&BulkTest> {
+        self.tests.get(name).ok_or_else(|| {
+            Error::Invalid(format!(
+                "test `{name}` is not in the model (tests: {})",
+                self.tests.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        })
+    }
+
+    fn build(&self, q: &Query, effects: &[Active]) -> Result<Built> {
+        let mut base = self.test(q.test)?.clone();
+        if !base.protocol.quantities().contains(&q.quantity) {
+            return Err(Error::Invalid(format!(
+                "quantity `{}`: the bulk {} test gives {}",
+                q.quantity,
+                base.protocol.name(),
+                base.protocol.quantities().join(", ")
+            )));
+        }
+        if let Some(c) = q.condition {
+            base.protocol.condition(c)?;
+        }
+        let setup_at = |speed: f64| {
+            let mut s = BulkSetup {
+                common: base.protocol.common().clone(),
+                coarse_graining: 1.0,
+                speed_m_s: speed,
+            };
+            let applied = apply_effects(&mut s, effects);
+            (s, applied)
+        };
+        let speed = base.protocol.speed_m_s(q.condition);
+        let (at_speed, mut applied) = setup_at(speed);
+        if let Protocol::Tillage(_) = base.protocol {
+            // The bed settles quasi-statically (speed 0); the pass runs at the tool speed.
+            let (settling, bed_applied) = setup_at(0.0);
+            for (a, b) in applied.iter_mut().zip(bed_applied) {
+                *a |= b;
+            }
+            let test = with_soil(&base, &settling)?;
+            let pass_soil = (at_speed.common != settling.common).then(|| {
+                let Protocol::Tillage(c) = &test.protocol else {
+                    unreachable!("tillage")
+                };
+                crate::tillage::coarse::coarse_grain(&at_speed.common, c.coarse_graining)
+            });
+            return Ok(Built {
+                test,
+                pass_soil: pass_soil.transpose()?,
+                applied,
+            });
+        }
+        Ok(Built {
+            test: with_soil(&base, &at_speed)?,
+            pass_soil: None,
+            applied,
+        })
+    }
+
+    fn key(q: &Query, effects: &[Active], applied: &[bool]) -> String {
+        let mut k = format!("{}|", q.test);
+        if let Some(c) = q.condition {
+            k += &format!("{}={:x}|", c.name, c.value.to_bits());
+        }
+        for (e, _) in effects.iter().zip(applied).filter(|(_, a)| **a) {
+            k += &format!(
+                "{}{:x?};",
+                e.effect.name(),
+                e.params.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+            );
+        }
+        k
+    }
+
+    fn bed(&self, cfg: &TillageConfig, scale: f64, seed: u64) -> Result<Arc<Bed>> {
+        let key = crate::tillage::run::bed_key(cfg, scale, seed);
+        if let Some(b) = self.beds.lock().expect("bed cache").get(&key) {
+            return Ok(b.clone());
+        }
+        let b = Arc::new(crate::tillage::run::prepare_bed(cfg, scale, seed)?);
+        self.beds.lock().expect("bed cache").insert(key, b.clone());
+        Ok(b)
+    }
+
+    /// One run of a built test at one seed: every quantity of its protocol.
+    fn run_one(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
+        let scale = b.test.scale;
+        let mut out = Outputs::new();
+        match &b.test.protocol {
+            Protocol::Repose(cfg) => {
+                let m = crate::protocol::repose::run(cfg, seed, scale)?;
+                if m.jammed || !m.angle_deg.is_finite() {
+                    return Err(Error::Invalid(format!(
+                        "{} seed {seed}: no angle of repose (jammed: {}, {:.0} % discharged)",
+                        cfg.common.name,
+                        m.jammed,
+                        100.0 * m.discharged_fraction
+                    )));
+                }
+                out.insert("aor", m.angle_deg);
+                out.insert("heap_height", m.heap_height_m / scale);
+            }
+            Protocol::Compression(cfg) => {
+                let m = crate::protocol::compression::run(cfg, seed, scale)?;
+                out.insert("axial_strain", 100.0 * m.axial_strain);
+                out.insert("solid_fraction", m.solid_fraction_h0);
+            }
+            Protocol::Tillage(cfg) => {
+                let mut bed = self.bed(cfg, scale, seed)?;
+                if let Some(soil) = &b.pass_soil {
+                    let mut pass = (*bed).clone();
+                    pass.system.setup.particle_law = soil.particle_law;
+                    pass.system.setup.wall_law = soil.wall_law;
+                    crate::protocol::set_time_step(&mut pass.system, soil)?;
+                    bed = Arc::new(pass);
+                }
+                let speed = b.test.protocol.speed_m_s(q.condition);
+                let r = crate::tillage::run::run_pass(cfg, &bed, 3.6 * speed, None)?;
+                out.insert("ditch_width", r.metrics.ditch_width_mean_m / scale);
+                out.insert("draught", r.metrics.draught_mean_n / (scale * scale));
+                out.insert("disturbed_width", r.metrics.disturbed_width_m / scale);
+            }
+        }
+        self.runs.fetch_add(1, Ordering::Relaxed);
+        Ok(out)
+    }
+}
+
+impl Simulator for BulkSimulator {
+    fn describe(&self) -> String {
+        format!(
+            "native bulk solver, {} seeds, tests: {}",
+            self.seeds.len(),
+            self.tests
+                .iter()
+                .map(|(t, b)| format!("{t} = {} at scale {}", b.protocol.name(), b.scale))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+    fn supports_effects(&self) -> bool {
+        true
+    }
+    fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+        let b = self.build(q, effects)?;
+        let key = Self::key(q, effects, &b.applied);
+        let cached = self.cache.lock().expect("run cache").get(&key).cloned();
+        let runs = match cached {
+            Some(r) => r,
+            None => {
+                let r: Vec<Outputs> = self
+                    .seeds
+                    .par_iter()
+                    .map(|&s| self.run_one(&b, q, s))
+                    .collect::<Result<_>>()?;
+                let r = Arc::new(r);
+                self.cache.lock().expect("run cache").insert(key, r.clone());
+                r
+            }
+        };
+        Ok(Simulated {
+            replicates: runs
+                .iter()
+                .map(|o| Replicate::Scalar(o[q.quantity]))
+                .collect(),
+            applied: b.applied,
+        })
+    }
+    fn applies(&self, q: &Query, effects: &[Active]) -> Result<Vec<bool>> {
+        Ok(self.build(q, effects)?.applied)
+    }
+    fn runs(&self) -> u64 {
+        self.runs.load(Ordering::Relaxed)
+    }
+    fn scopes(&self) -> Vec<Scope> {
+        vec![Scope::Contact, Scope::Bulk]
+    }
+}
