@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::diagnose::{self, Holdout, Options, Verdict};
+use super::diagnose::{self, Diagnosis, Holdout, Options, Verdict};
 use super::effects::{Active, Candidate, Effect, EffectRef, PairPost, ParamSpec, Scope};
 use super::measured::{self, Condition, MeasuredSet, Observation, Replicate};
 use super::model::{PairSimulator, Query, Simulator};
@@ -334,6 +334,27 @@ fn plan(seed: u64, magnitudes: usize) -> Vec<Plan> {
     out
 }
 
+/// A twin observation in the data format's terms (SI unit = file unit).
+pub fn observation(
+    test: &str,
+    condition: Option<Condition>,
+    quantity: &str,
+    unit: &str,
+    replicates: Vec<(u64, Replicate)>,
+) -> Observation {
+    Observation {
+        test: test.to_string(),
+        condition,
+        quantity: quantity.into(),
+        unit: unit.into(),
+        unit_factor: 1.0,
+        file_unit: unit.into(),
+        replicates,
+        uncertainty: None,
+        line: 0,
+    }
+}
+
 /// Builds the twin "measured" data of a plan: every test at every bench
 /// condition, `REPLICATES` noisy replicates of the normal-force curve.
 fn twin(p: &Plan, rng: &mut SplitMix64, runs: &mut u64) -> Result<MeasuredSet> {
@@ -376,17 +397,13 @@ fn twin(p: &Plan, rng: &mut SplitMix64, runs: &mut u64) -> Result<MeasuredSet> {
                     (seed, Replicate::Curve(c))
                 })
                 .collect();
-            observations.push(Observation {
-                test: test.clone(),
-                condition: Some(condition),
-                quantity: "normal_force".into(),
-                unit: "N".into(),
-                unit_factor: 1.0,
-                file_unit: "N".into(),
+            observations.push(observation(
+                test,
+                Some(condition),
+                "normal_force",
+                "N",
                 replicates,
-                uncertainty: None,
-                line: 0,
-            });
+            ));
         }
     }
     *runs += sim.runs();
@@ -421,35 +438,51 @@ pub fn run(
         let sim = PairSimulator::new(p.tests.clone());
         let d = diagnose::diagnose(&set, &sim, &catalogue, &bench_holdout(), opts)?;
         simulations += d.simulations;
+        results.push(BenchResult::of(&p.id, p.truth, p.magnitude, &d));
+    }
+    Ok(summarise(seed, &catalogue, results, simulations, t0))
+}
+
+impl BenchResult {
+    /// The outcome of a case from its diagnosis.
+    pub fn of(id: &str, truth: Truth, magnitude: (String, f64), d: &Diagnosis) -> Self {
         let answer = d.verdict.answer();
-        let confidence = match &d.verdict {
-            Verdict::Explained { confidence, .. } => Some(*confidence),
-            _ => None,
-        };
-        results.push(BenchResult {
-            id: p.id.clone(),
-            correct: answer == p.truth.expected(),
-            truth: p.truth,
-            magnitude: p.magnitude,
+        Self {
+            id: id.to_string(),
+            correct: answer == truth.expected(),
+            truth,
+            magnitude,
+            confidence: match &d.verdict {
+                Verdict::Explained { confidence, .. } => Some(*confidence),
+                _ => None,
+            },
             answer,
-            confidence,
             shrink_pct: d.shrink_pct,
             discrepancy_shrink_pct: d.discrepancy_shrink_pct,
             heldout_rms: d.heldout_rms,
             verdict_line: d.verdict_line.clone(),
             simulations: d.simulations,
-        });
+        }
     }
-    let mut rows: Vec<String> = catalogue
+}
+
+/// The confusion matrix (rows: the catalogue, control, out-of-catalogue;
+/// columns: the catalogue, no gap, unexplained) and the bench scores.
+pub fn summarise(
+    seed: u64,
+    catalogue: &[Candidate],
+    results: Vec<BenchResult>,
+    simulations: u64,
+    t0: Instant,
+) -> BenchReport {
+    let names: Vec<String> = catalogue
         .iter()
         .map(|c| c.effect.name().to_string())
         .collect();
+    let mut rows = names.clone();
     rows.push("control".into());
     rows.push("out-of-catalogue".into());
-    let mut columns: Vec<String> = catalogue
-        .iter()
-        .map(|c| c.effect.name().to_string())
-        .collect();
+    let mut columns = names;
     columns.push("no gap".into());
     columns.push("unexplained".into());
     let mut matrix = vec![vec![0; columns.len()]; rows.len()];
@@ -471,7 +504,7 @@ pub fn run(
         .filter(|r| r.correct)
         .map(|r| r.shrink_pct)
         .collect();
-    Ok(BenchReport {
+    BenchReport {
         seed,
         right_first: right as f64 / effect_cases.len().max(1) as f64,
         controls_ok: results
@@ -494,7 +527,7 @@ pub fn run(
         matrix,
         simulations,
         wall_time_s: t0.elapsed().as_secs_f64(),
-    })
+    }
 }
 
 impl BenchReport {

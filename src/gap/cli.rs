@@ -56,9 +56,13 @@ pub struct BenchArgs {
     /// Seed of the magnitudes and the noise.
     #[arg(long, default_value_t = 20261212)]
     pub seed: u64,
-    /// Magnitudes drawn per catalogue effect.
+    /// Magnitudes drawn per catalogue effect (contact bench).
     #[arg(long, default_value_t = 2)]
     pub magnitudes: usize,
+    /// The CI-scale bulk bench instead (native bulk solver: rolling_resistance,
+    /// wall_friction, one control; a few minutes in release on 2 cores).
+    #[arg(long)]
+    pub bulk: bool,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -87,7 +91,12 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             })
         }
         GapCommand::Bench(a) => {
-            let r = bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?;
+            let r = if a.bulk {
+                let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+                super::bench_bulk::run(root, a.seed, Some(&a.out))?
+            } else {
+                bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?
+            };
             let text = r.text();
             print!("{text}");
             let json = serde_json::to_string_pretty(&r)

@@ -25,10 +25,12 @@
 //! - [`residuals`]: standardised residuals, trends, curve segments;
 //! - [`diagnose`]: hold-out splits, fitting, ranking, verdict;
 //! - [`report`]: `diagnosis.json`, `diagnosis.md`, SVG plots;
-//! - [`bench`]: twin experiments with withheld effects;
+//! - [`bench`]: twin experiments with withheld effects (contact level);
+//! - [`bench_bulk`]: the CI-scale bulk bench on the native solver;
 //! - [`cli`]: `xcheck gap diagnose | bench`.
 
 pub mod bench;
+pub mod bench_bulk;
 pub mod bulk;
 pub mod cli;
 pub mod diagnose;

@@ -84,9 +84,9 @@ mod tests {
     #[test]
     fn paper_classes_widen_about_their_geometric_mean() {
         let (d, f) = ([0.003, 0.005], [0.6454, 0.3546]);
-        // d_g = exp(0.6454 ln 3 + 0.3546 ln 5) mm = 3.599 mm (hand calculation).
+        // d_g = exp(0.6454 ln 3 + 0.3546 ln 5) mm = exp(1.2798) mm = 3.5957 mm (hand calculation).
         let g = (0.6454 * 3f64.ln() + 0.3546 * 5f64.ln()).exp() * 1e-3;
-        assert!((g - 3.599e-3).abs() < 1e-6);
+        assert!((g - 3.5957e-3).abs() < 1e-7);
         let w = widen(&d, &f, 2.0);
         assert!((w[0] - g * (3e-3 / g).powi(2)).abs() < 1e-15);
         assert!((widen(&d, &f, 1.0)[1] - d[1]).abs() < 1e-15);

@@ -2,12 +2,13 @@
 //! particle–particle Δγ. LIGGGHTS 3.8.0 sets the wall radius to 0, so a = 0 and
 //! there is no Δγ adhesion at walls (literature note §1.9, defect 1): w = 0.
 //! Exact as a case transform: Δγ_wall = w·Δγ on particle–wall cases. In a bulk
-//! test the particle–wall law gets Δγ_wall = w·Δγ_particle (`apply_bulk`).
+//! test the particle–wall law gets Δγ_wall = w·Δγ_particle (`apply_bulk`), except
+//! with the liggghts variant, which has no Δγ adhesion at walls at all.
 
 use super::{BulkSetup, Effect, PairPost, ParamSpec};
 use crate::case::Case;
 use crate::contact::Body;
-use crate::contact::normal::Adhesion;
+use crate::contact::normal::{Adhesion, EepaVariant};
 
 /// The effect.
 pub struct WallAdhesion;
@@ -51,8 +52,13 @@ impl Effect for WallAdhesion {
             },
             None => return false,
         };
+        // The liggghts variant has no Δγ adhesion at walls whatever Δγ_wall (wall
+        // radius 0, docs/variants.md): there the effect cannot act.
         match super::eepa_mut(&mut s.common.wall_law) {
-            Some(e) if matches!(e.adhesion, Adhesion::SurfaceEnergy(_)) => {
+            Some(e)
+                if e.variant != EepaVariant::Liggghts
+                    && matches!(e.adhesion, Adhesion::SurfaceEnergy(_)) =>
+            {
                 e.adhesion = Adhesion::SurfaceEnergy(g * p[0].clamp(0.0, 1.0));
                 true
             }

@@ -1,0 +1,265 @@
+//! The bulk / tillage simulator of `gap` (no solver runs here: those are in the
+//! release-only bulk bench, `tests/gap_bulk_bench.rs`): the model file and its
+//! errors, which effects apply to which test at which condition, and what the
+//! bulk effects do to the soil (closed forms).
+
+use std::path::{Path, PathBuf};
+
+use dem_xcheck::contact::normal::{Adhesion, EepaVariant, NormalLaw};
+use dem_xcheck::gap::bulk::apply_effects;
+use dem_xcheck::gap::effects::{self, Active, BulkSetup};
+use dem_xcheck::gap::measured::Condition;
+use dem_xcheck::gap::model::{self, Query};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn active(name: &str, p: &[f64]) -> Active {
+    Active {
+        effect: effects::by_name(name).unwrap(),
+        params: p.to_vec(),
+    }
+}
+
+fn speed_kmh(v: f64) -> Condition {
+    Condition {
+        name: "speed_m_s".into(),
+        value: v / 3.6,
+        file_name: "speed_kmh".into(),
+        factor: 1.0 / 3.6,
+    }
+}
+
+fn soil() -> dem_xcheck::protocol::config::BulkCommon {
+    dem_xcheck::protocol::config::load_compression(&root().join("fixtures/bulk/compression.toml"))
+        .unwrap()
+        .common
+}
+
+#[test]
+fn the_seed_paper_bulk_model_loads_with_its_three_protocols() {
+    let m = model::load(&root().join("fixtures/gap/seed-paper/model_bulk.toml")).unwrap();
+    let d = m.simulator.describe();
+    assert!(d.contains("2 seeds"), "{d}");
+    for t in [
+        "angle_of_repose = repose at scale 0.18",
+        "compression = compression at scale 0.18",
+        "tillage = tillage at scale 0.2",
+    ] {
+        assert!(d.contains(t), "{d}");
+    }
+    assert!(m.simulator.supports_effects());
+    assert_eq!(m.simulator.runs(), 0);
+}
+
+#[test]
+fn effects_apply_only_where_they_change_the_test() {
+    let m = model::load(&root().join("fixtures/gap/seed-paper/model_bulk.toml")).unwrap();
+    let sim = m.simulator.as_ref();
+    let rate32 = Condition {
+        name: "loading_rate_m_s".into(),
+        value: 0.032,
+        file_name: "loading_rate_mm_s".into(),
+        factor: 1e-3,
+    };
+    let v14 = speed_kmh(14.0);
+    let q = |test, condition, quantity| Query {
+        test,
+        condition,
+        quantity,
+    };
+    let fx = [
+        active("rate_dependence", &[0.05]),
+        active("rolling_resistance", &[0.3]),
+        active("wall_friction", &[0.8]),
+    ];
+    // The Johnson–Cook term is zero at or below 50 mm/s (32 mm/s platen, 50 mm/s lift);
+    // the paper soil already has CDT rolling (μr = 0.35), so rolling_resistance never applies.
+    assert_eq!(
+        sim.applies(&q("compression", Some(&rate32), "axial_strain"), &fx)
+            .unwrap(),
+        vec![false, false, true]
+    );
+    assert_eq!(
+        sim.applies(&q("angle_of_repose", None, "aor"), &fx)
+            .unwrap(),
+        vec![false, false, true]
+    );
+    assert_eq!(
+        sim.applies(&q("tillage", Some(&v14), "ditch_width"), &fx)
+            .unwrap(),
+        vec![true, false, true]
+    );
+    // Nothing ran.
+    assert_eq!(sim.runs(), 0);
+}
+
+#[test]
+fn unknown_tests_quantities_and_conditions_are_errors_that_name_them() {
+    let m = model::load(&root().join("fixtures/gap/seed-paper/model_bulk.toml")).unwrap();
+    let sim = m.simulator.as_ref();
+    let e = |test, c: Option<&Condition>, quantity| {
+        sim.applies(
+            &Query {
+                test,
+                condition: c,
+                quantity,
+            },
+            &[],
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    assert!(e("heap", None, "aor").contains("test `heap` is not in the model"));
+    let msg = e("compression", None, "ditch_width");
+    assert!(
+        msg.contains("quantity `ditch_width`") && msg.contains("axial_strain"),
+        "{msg}"
+    );
+    let msg = e("compression", Some(&speed_kmh(12.0)), "axial_strain");
+    assert!(
+        msg.contains("condition `speed_kmh`") && msg.contains("loading_rate_m_s"),
+        "{msg}"
+    );
+}
+
+fn model_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("model.toml");
+    std::fs::write(&path, text.replace("ROOT", root().to_str().unwrap())).unwrap();
+    match model::load(&path) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_bulk_model_files_name_the_field_and_line() {
+    let head = "[model]\nname = \"m\"\nsimulator = \"bulk\"\nscale = 0.2\n";
+    let msg = model_error(&format!(
+        "{head}[tests.t]\nprotocol = \"funnel\"\nconfig = \"ROOT/fixtures/bulk/repose.toml\"\n"
+    ));
+    assert!(
+        msg.contains("tests.t.protocol")
+            && msg.contains(":6")
+            && msg.contains("repose | compression | tillage"),
+        "{msg}"
+    );
+    let msg = model_error(&format!("{head}[tests.t]\nprotocol = \"repose\"\n"));
+    assert!(
+        msg.contains("tests.t.config") && msg.contains("missing"),
+        "{msg}"
+    );
+    let msg = model_error(&format!(
+        "{head}[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/compression.toml\"\nscale = 1.5\n"
+    ));
+    assert!(
+        msg.contains("tests.t.scale") && msg.contains("outside (0, 1]"),
+        "{msg}"
+    );
+    let msg = model_error(&format!(
+        "{}seeds = 0\n[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/compression.toml\"\n",
+        head
+    ));
+    assert!(msg.contains("model.seeds"), "{msg}");
+    let msg = model_error(&format!(
+        "{head}[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/nope.toml\"\n"
+    ));
+    assert!(msg.contains("nope.toml"), "{msg}");
+    let msg = model_error(
+        "[model]\nname = \"m\"\nsimulator = \"pair\"\n[tests.t]\nprotocol = \"repose\"\n",
+    );
+    assert!(
+        msg.contains("tests.t") && msg.contains("no `case`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bulk_effects_change_the_soil_by_their_closed_forms() {
+    let base = soil();
+    let setup = |speed| BulkSetup {
+        common: base.clone(),
+        coarse_graining: 1.0,
+        speed_m_s: speed,
+    };
+    // Wall friction: μ_wall = μw; the particle law is untouched.
+    let mut s = setup(0.0);
+    assert_eq!(
+        apply_effects(&mut s, &[active("wall_friction", &[0.8])]),
+        [true]
+    );
+    assert_eq!(s.common.wall_law.tangential.friction, 0.8);
+    assert_eq!(s.common.particle_law, base.particle_law);
+    // Wall adhesion: the liggghts variant has none at walls (not applicable); with the
+    // thakur variant Δγ_wall = w · Δγ_particle = 0.25 × 7.32 J/m².
+    let mut s = setup(0.0);
+    assert_eq!(
+        apply_effects(&mut s, &[active("wall_adhesion", &[0.25])]),
+        [false]
+    );
+    if let NormalLaw::Eepa(w) = &mut s.common.wall_law.normal {
+        w.variant = EepaVariant::Thakur;
+    }
+    assert_eq!(
+        apply_effects(&mut s, &[active("wall_adhesion", &[0.25])]),
+        [true]
+    );
+    let NormalLaw::Eepa(w) = s.common.wall_law.normal else {
+        panic!("EEPA")
+    };
+    assert_eq!(w.adhesion, Adhesion::SurfaceEnergy(0.25 * 7.32));
+    // Rate dependence at 14 km/h: λp = 0.543 (1 + c ln(3.8889/0.05)), c = 0.05.
+    let mut s = setup(14.0 / 3.6);
+    assert_eq!(
+        apply_effects(&mut s, &[active("rate_dependence", &[0.05])]),
+        [true]
+    );
+    let NormalLaw::Eepa(p) = s.common.particle_law.normal else {
+        panic!("EEPA")
+    };
+    assert!(
+        (p.lambda_p - 0.543 * (1.0 + 0.05 * 4.353_9)).abs() < 1e-4,
+        "{}",
+        p.lambda_p
+    );
+    // Size distribution: width 1 keeps the diameters; fines 0.8 → fractions (0.8, 0.2).
+    let mut s = setup(0.0);
+    apply_effects(&mut s, &[active("size_distribution", &[1.0, 0.8])]);
+    assert!((s.common.species[0].radius_m - 1.5e-3).abs() < 1e-15);
+    assert!((s.common.species[1].radius_m - 2.5e-3).abs() < 1e-15);
+    assert!((s.common.mass_fractions[0] - 0.8).abs() < 1e-15);
+    assert!((s.common.mass_fractions[1] - 0.2).abs() < 1e-12);
+    // Coarse-graining multiplies the factor the protocol applies; K = 1 does not apply.
+    let mut s = setup(0.0);
+    assert_eq!(
+        apply_effects(&mut s, &[active("coarse_graining", &[1.0])]),
+        [false]
+    );
+    apply_effects(&mut s, &[active("coarse_graining", &[1.5])]);
+    assert_eq!(s.coarse_graining, 1.5);
+    // Rolling resistance on a soil without rolling: CDT with μr on both laws.
+    let mut s = setup(0.0);
+    s.common.particle_law.rolling.model = dem_xcheck::contact::RollingModel::None;
+    s.common.wall_law.rolling.model = dem_xcheck::contact::RollingModel::None;
+    assert_eq!(
+        apply_effects(&mut s, &[active("rolling_resistance", &[0.3])]),
+        [true]
+    );
+    assert_eq!(s.common.particle_law.rolling.friction, 0.3);
+    assert_eq!(s.common.wall_law.rolling.friction, 0.3);
+}
+
+#[test]
+fn unsupported_effects_are_listed_not_registered() {
+    for (name, why) in effects::UNSUPPORTED {
+        assert!(effects::by_name(name).is_none(), "{name}");
+        assert!(!why.is_empty());
+    }
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/gap.md")).unwrap();
+    for (name, _) in effects::UNSUPPORTED {
+        assert!(doc.contains(name), "docs/gap.md does not mention {name}");
+    }
+}

@@ -1,0 +1,48 @@
+//! The CI-scale bulk bench (`xcheck gap bench --bulk`): twin experiments on the
+//! native bulk solver with withheld bulk effects (rolling resistance, size
+//! distribution) and a control. The truth is the solver with the hidden effect
+//! at other seeds; the test checks the diagnosis against that known truth.
+//!
+//! Release only: a few minutes of DEM runs in release on 2 cores, far longer in
+//! a debug build. `.ci/run` runs it with
+//! `cargo test --release --test gap_bulk_bench -- --ignored`.
+
+use std::path::Path;
+
+use dem_xcheck::gap::bench::Truth;
+use dem_xcheck::gap::bench_bulk;
+
+#[test]
+#[ignore = "release-only: minutes of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn bulk_bench_finds_the_withheld_bulk_effects() {
+    let d = tempfile::tempdir().unwrap();
+    let r = bench_bulk::run(
+        Path::new(env!("CARGO_MANIFEST_DIR")),
+        20261212,
+        Some(d.path()),
+    )
+    .unwrap();
+    println!("{}", r.text());
+    // Two effects and one control (the CI-scale bench).
+    assert_eq!(r.results.len(), 3);
+    assert_eq!(
+        r.results
+            .iter()
+            .filter(|x| x.truth == Truth::Control)
+            .count(),
+        1
+    );
+    assert_eq!(r.right_first, 1.0, "{}", r.text());
+    assert!(r.controls_ok, "{}", r.text());
+    assert!(r.mean_shrink_pct >= 70.0, "{}", r.text());
+    // The data sets are in the data format, readable without the bench.
+    for x in &r.results {
+        let f = d
+            .path()
+            .join(format!("bulk_{}", x.id.replace('#', "_")))
+            .join("measured.csv");
+        let set = dem_xcheck::gap::measured::load(&f).unwrap();
+        assert_eq!(set.observations.len(), 4);
+        assert!(set.observations.iter().all(|o| o.replicates.len() == 3));
+    }
+}
