@@ -43,6 +43,6 @@ fn bulk_bench_finds_the_withheld_bulk_effects() {
             .join("measured.csv");
         let set = dem_xcheck::gap::measured::load(&f).unwrap();
         assert_eq!(set.observations.len(), 4);
-        assert!(set.observations.iter().all(|o| o.replicates.len() == 3));
+        assert!(set.observations.iter().all(|o| o.replicates.len() == 4));
     }
 }

@@ -6,19 +6,20 @@
 //! laws), sealed compression at [`SCALE`] (≈ 60–90 particles) at two platen rates
 //! ([`RATES_M_S`]; the faster held out), observed through the axial strain
 //! (paper Eq. 1) and the solid fraction at h0. Cases: `rolling_resistance`
-//! (truth μr drawn in [0.2, 0.45]), `coarse_graining` (truth K drawn in
-//! [1.4, 1.8]: the soil coarse-grained by the Thakur 2016 rules, which keep
-//! stresses but not the particle-to-cell size ratio) and one control. The truth is the same solver with the hidden effect at seeds
-//! [`TRUTH_FIRST_SEED`]…+2; the model runs seeds 1 and 2, so the noise is the
+//! (truth μr drawn in [0.2, 0.45]), `wall_friction` (truth μw drawn in
+//! [0.1, 0.15] against the model's assumed 0.5 for steel: the bed packs denser
+//! along slippery walls) and one control. The truth is the same solver with the
+//! hidden effect at seeds [`TRUTH_FIRST_SEED`]…+3; the model runs seeds 1–3, so
+//! the noise is the
 //! solver's own seed-to-seed spread (no added noise). The data are written in
 //! the data format and read back when an output directory is given.
 //!
 //! The angle of repose is not used: at the scales that run in minutes
 //! (0.18–0.3, 100–400 particles) the lifting-cylinder heap has a seed-to-seed
-//! spread of tens of degrees (docs/gap.md); wall friction (μw 0.5 → 0.95) and a
-//! size distribution with fines 0.875 (against 0.6454) move the strain of this
-//! cell by less than its seed spread (a first run answered "no gap" for the
-//! latter), so they are not bench cases at this scale.
+//! spread of tens of degrees (docs/gap.md). Tried and dropped at this scale,
+//! because the twin answered "no gap" (the effect is below the seed spread of
+//! the cell): size_distribution with fines 0.875 and width ≈ 1, and
+//! coarse_graining K = 1.48 (≈ 25 particles: the spread grows with K).
 //!
 //! Cost: the fit is the grid only (`Options::iterations = 0`), so every case
 //! asks the (shared, cached) model for the same runs.
@@ -44,12 +45,12 @@ pub const SCALE: f64 = 0.2;
 /// Platen rates of the compression observations [m/s]; the last is held out.
 pub const RATES_M_S: [f64; 2] = [0.02, 0.05];
 
-/// First seed of the truth's replicates (three of them).
+/// First seed of the truth's replicates (four of them).
 pub const TRUTH_FIRST_SEED: u64 = 101;
 
 /// The catalogue of the bulk bench.
 pub fn catalogue() -> Vec<Candidate> {
-    ["rolling_resistance", "coarse_graining"]
+    ["rolling_resistance", "wall_friction"]
         .iter()
         .map(|n| Candidate::new(by_name(n).expect("registered effect")))
         .collect()
@@ -124,13 +125,16 @@ fn twin(truth: &BulkSimulator, hidden: &[Active]) -> Result<MeasuredSet> {
     })
 }
 
-/// The cases: (id, truth, magnitude, hidden effect).
-fn plan(seed: u64) -> Vec<(String, Truth, (String, f64), Option<Active>)> {
+/// A case: (id, truth, magnitude, hidden effect).
+type Case = (String, Truth, (String, f64), Option<Active>);
+
+/// The cases.
+fn plan(seed: u64) -> Vec<Case> {
     let mut rng = SplitMix64::new(seed);
     let mut out = Vec::new();
     let cases: [(&str, Vec<(f64, f64)>); 2] = [
         ("rolling_resistance", vec![(0.2, 0.45)]),
-        ("coarse_graining", vec![(1.4, 1.8)]),
+        ("wall_friction", vec![(0.1, 0.15)]),
     ];
     for (name, ranges) in cases {
         let e = by_name(name).expect("registered effect");
@@ -161,8 +165,8 @@ fn plan(seed: u64) -> Vec<(String, Truth, (String, f64), Option<Active>)> {
 pub fn run(root: &Path, seed: u64, out: Option<&Path>) -> Result<BenchReport> {
     let t0 = Instant::now();
     let tests = tests(root)?;
-    let model = BulkSimulator::new(tests.clone(), vec![1, 2]);
-    let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..TRUTH_FIRST_SEED + 3).collect());
+    let model = BulkSimulator::new(tests.clone(), vec![1, 2, 3]);
+    let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..TRUTH_FIRST_SEED + 4).collect());
     let opts = Options {
         iterations: 0,
         ..Options::default()

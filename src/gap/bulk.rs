@@ -42,7 +42,7 @@ pub enum Protocol {
     /// Sealed uniaxial compression.
     Compression(CompressionConfig),
     /// Tillage soil bin.
-    Tillage(TillageConfig),
+    Tillage(Box<TillageConfig>),
 }
 
 /// One test of the model.

@@ -399,7 +399,7 @@ fn bulk_simulator(
             Some("compression") => {
                 Protocol::Compression(crate::protocol::config::load_compression(&path)?)
             }
-            Some("tillage") => Protocol::Tillage(crate::tillage::config::load(&path)?),
+            Some("tillage") => Protocol::Tillage(Box::new(crate::tillage::config::load(&path)?)),
             other => {
                 return Err(field(
                     &f("protocol"),
