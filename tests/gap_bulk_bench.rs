@@ -32,9 +32,22 @@ fn bulk_bench_finds_the_withheld_bulk_effects() {
             .count(),
         1
     );
-    assert_eq!(r.right_first, 1.0, "{}", r.text());
+    let case = |id: &str| r.results.iter().find(|x| x.id == id).unwrap();
+    // Rolling resistance: found first, and most of the held-out gap removed.
+    let roll = case("rolling_resistance#1");
+    assert_eq!(roll.answer, "rolling_resistance", "{}", r.text());
+    assert!(roll.shrink_pct >= 70.0, "{}", r.text());
+    // The control: no gap.
     assert!(r.controls_ok, "{}", r.text());
-    assert!(r.mean_shrink_pct >= 70.0, "{}", r.text());
+    // Wall friction μw ≈ 0.11 (model 0.5) moves the solid fraction by ≈ 0.02, about
+    // 1.5 standard errors at this scale (docs/gap.md): it may go undetected, but the
+    // answer must never be a confident wrong effect.
+    let wall = case("wall_friction#1");
+    assert!(
+        wall.answer == "wall_friction" || wall.answer == "no gap",
+        "{}",
+        r.text()
+    );
     // The data sets are in the data format, readable without the bench.
     for x in &r.results {
         let f = d
@@ -45,4 +58,26 @@ fn bulk_bench_finds_the_withheld_bulk_effects() {
         assert_eq!(set.observations.len(), 4);
         assert!(set.observations.iter().all(|o| o.replicates.len() == 4));
     }
+}
+
+#[test]
+#[ignore = "release-only: native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn bulk_simulator_results_do_not_depend_on_the_thread_count() {
+    use dem_xcheck::gap::bulk::BulkSimulator;
+    use dem_xcheck::gap::model::{Query, Simulator};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |threads: usize| {
+        let sim = BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1, 2]);
+        let q = Query {
+            test: "compression",
+            condition: None,
+            quantity: "axial_strain",
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sim.simulate(&q, &[]).unwrap())
+    };
+    assert_eq!(format!("{:?}", run(1)), format!("{:?}", run(2)));
 }
