@@ -81,3 +81,49 @@ fn bulk_simulator_results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(format!("{:?}", run(1)), format!("{:?}", run(2)));
 }
+
+#[test]
+#[ignore = "release-only: ≈ 1 min of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn seed_paper_diagnoses_on_the_bulk_model_with_its_data_file_unchanged() {
+    use dem_xcheck::gap::diagnose::{self, Holdout, Options, Verdict};
+    use dem_xcheck::gap::{effects, measured, model};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/gap/seed-paper");
+    let set = measured::load(&dir.join("measured.csv")).unwrap();
+    let m = model::load(&dir.join("model_bulk.toml")).unwrap();
+    let cat = effects::load_catalogue(&dir.join("effects_bulk.toml")).unwrap();
+    let opts = Options {
+        iterations: 0,
+        ..Options::default()
+    };
+    let d = diagnose::diagnose(
+        &set,
+        m.simulator.as_ref(),
+        &cat,
+        &Holdout::parse("speed_kmh=14").unwrap(),
+        &opts,
+    )
+    .unwrap();
+    println!("{}", d.verdict_line);
+    // Five observations × two seeds, each run once (cached afterwards).
+    assert_eq!(d.simulations, 10);
+    // The data file has no spreads: σ comes from the pooled CV of the replicates, which
+    // at this scale is the model's own seed spread, far above the paper's 0.81 %
+    // (docs/gap.md): the small model cannot resolve the gap.
+    let cv = d.fallback_cv.expect("assumed cv");
+    assert!(cv > 0.1, "{cv}");
+    if d.verdict == Verdict::NoGap {
+        assert!(d.stages.is_empty());
+    }
+    // Ditch widths come back at full size (÷ scale 0.2): at scale 0.2 the bin is 60 mm
+    // wide, so an unscaled width is at most 0.06 m · (fraction of the bin) and the
+    // readings of this bed (9–15 mm raw) are above 20 mm only once divided by 0.2.
+    let widths: Vec<f64> = d
+        .residuals
+        .iter()
+        .filter(|r| r.quantity == "ditch_width")
+        .map(|r| r.simulated)
+        .collect();
+    assert_eq!(widths.len(), 3);
+    // And never wider than the full-size bin (0.3 m).
+    assert!(widths.iter().all(|&w| w > 0.02 && w <= 0.3), "{widths:?}");
+}
