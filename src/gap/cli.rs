@@ -29,7 +29,8 @@ pub struct DiagnoseArgs {
     /// Model (TOML: simulator and tests).
     #[arg(long)]
     pub model: PathBuf,
-    /// Candidate effects (TOML catalogue); default: every contact-scope effect.
+    /// Candidate effects (TOML catalogue); default: every effect of the model's scopes
+    /// (contact for pair models, contact and bulk for bulk models).
     #[arg(long)]
     pub effects: Option<PathBuf>,
     /// Hold-out: none | test=A,B | loo=test | loo=<condition> | <condition>=v1,v2 (file units).
@@ -41,6 +42,9 @@ pub struct DiagnoseArgs {
     /// Threshold τ on the RMS of standardised residuals.
     #[arg(long, default_value_t = super::GAP_THRESHOLD)]
     pub threshold: f64,
+    /// Nelder–Mead iterations per fit after the grid (0: the grid only; for costly bulk models).
+    #[arg(long, default_value_t = Options::default().iterations)]
+    pub iterations: usize,
 }
 
 /// Arguments of `gap bench`.
@@ -52,9 +56,13 @@ pub struct BenchArgs {
     /// Seed of the magnitudes and the noise.
     #[arg(long, default_value_t = 20261212)]
     pub seed: u64,
-    /// Magnitudes drawn per catalogue effect.
+    /// Magnitudes drawn per catalogue effect (contact bench).
     #[arg(long, default_value_t = 2)]
     pub magnitudes: usize,
+    /// The CI-scale bulk bench instead (native bulk solver: rolling_resistance,
+    /// wall_friction, one control; a few minutes in release on 2 cores).
+    #[arg(long)]
+    pub bulk: bool,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -65,11 +73,12 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             let m = model::load(&a.model)?;
             let candidates = match &a.effects {
                 Some(p) => effects::load_catalogue(p)?,
-                None => bench::contact_catalogue(),
+                None => effects::catalogue_of(&m.simulator.scopes()),
             };
             let holdout = Holdout::parse(&a.holdout)?;
             let opts = Options {
                 threshold: a.threshold,
+                iterations: a.iterations,
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
@@ -82,7 +91,12 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             })
         }
         GapCommand::Bench(a) => {
-            let r = bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?;
+            let r = if a.bulk {
+                let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+                super::bench_bulk::run(root, a.seed, Some(&a.out))?
+            } else {
+                bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?
+            };
             let text = r.text();
             print!("{text}");
             let json = serde_json::to_string_pretty(&r)

@@ -1,0 +1,129 @@
+//! The CI-scale bulk bench (`xcheck gap bench --bulk`): twin experiments on the
+//! native bulk solver with withheld bulk effects (rolling resistance, size
+//! distribution) and a control. The truth is the solver with the hidden effect
+//! at other seeds; the test checks the diagnosis against that known truth.
+//!
+//! Release only: a few minutes of DEM runs in release on 2 cores, far longer in
+//! a debug build. `.ci/run` runs it with
+//! `cargo test --release --test gap_bulk_bench -- --ignored`.
+
+use std::path::Path;
+
+use dem_xcheck::gap::bench::Truth;
+use dem_xcheck::gap::bench_bulk;
+
+#[test]
+#[ignore = "release-only: minutes of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn bulk_bench_finds_the_withheld_bulk_effects() {
+    let d = tempfile::tempdir().unwrap();
+    let r = bench_bulk::run(
+        Path::new(env!("CARGO_MANIFEST_DIR")),
+        20261212,
+        Some(d.path()),
+    )
+    .unwrap();
+    println!("{}", r.text());
+    // Two effects and one control (the CI-scale bench).
+    assert_eq!(r.results.len(), 3);
+    assert_eq!(
+        r.results
+            .iter()
+            .filter(|x| x.truth == Truth::Control)
+            .count(),
+        1
+    );
+    let case = |id: &str| r.results.iter().find(|x| x.id == id).unwrap();
+    // Rolling resistance: found first, and most of the held-out gap removed.
+    let roll = case("rolling_resistance#1");
+    assert_eq!(roll.answer, "rolling_resistance", "{}", r.text());
+    assert!(roll.shrink_pct >= 70.0, "{}", r.text());
+    // The control: no gap.
+    assert!(r.controls_ok, "{}", r.text());
+    // Wall friction μw ≈ 0.11 (model 0.5) moves the solid fraction by ≈ 0.02, about
+    // 1.5 standard errors at this scale (docs/gap.md): it may go undetected, but the
+    // answer must never be a confident wrong effect.
+    let wall = case("wall_friction#1");
+    assert!(
+        wall.answer == "wall_friction" || wall.answer == "no gap",
+        "{}",
+        r.text()
+    );
+    // The data sets are in the data format, readable without the bench.
+    for x in &r.results {
+        let f = d
+            .path()
+            .join(format!("bulk_{}", x.id.replace('#', "_")))
+            .join("measured.csv");
+        let set = dem_xcheck::gap::measured::load(&f).unwrap();
+        assert_eq!(set.observations.len(), 4);
+        assert!(set.observations.iter().all(|o| o.replicates.len() == 4));
+    }
+}
+
+#[test]
+#[ignore = "release-only: native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn bulk_simulator_results_do_not_depend_on_the_thread_count() {
+    use dem_xcheck::gap::bulk::BulkSimulator;
+    use dem_xcheck::gap::model::{Query, Simulator};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |threads: usize| {
+        let sim = BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1, 2]);
+        let q = Query {
+            test: "compression",
+            condition: None,
+            quantity: "axial_strain",
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sim.simulate(&q, &[]).unwrap())
+    };
+    assert_eq!(format!("{:?}", run(1)), format!("{:?}", run(2)));
+}
+
+#[test]
+#[ignore = "release-only: ≈ 1 min of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn seed_paper_diagnoses_on_the_bulk_model_with_its_data_file_unchanged() {
+    use dem_xcheck::gap::diagnose::{self, Holdout, Options, Verdict};
+    use dem_xcheck::gap::{effects, measured, model};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/gap/seed-paper");
+    let set = measured::load(&dir.join("measured.csv")).unwrap();
+    let m = model::load(&dir.join("model_bulk.toml")).unwrap();
+    let cat = effects::load_catalogue(&dir.join("effects_bulk.toml")).unwrap();
+    let opts = Options {
+        iterations: 0,
+        ..Options::default()
+    };
+    let d = diagnose::diagnose(
+        &set,
+        m.simulator.as_ref(),
+        &cat,
+        &Holdout::parse("speed_kmh=14").unwrap(),
+        &opts,
+    )
+    .unwrap();
+    println!("{}", d.verdict_line);
+    // Five observations × two seeds, each run once (cached afterwards).
+    assert_eq!(d.simulations, 10);
+    // The data file has no spreads: σ comes from the pooled CV of the replicates, which
+    // at this scale is the model's own seed spread, far above the paper's 0.81 %
+    // (docs/gap.md): the small model cannot resolve the gap.
+    let cv = d.fallback_cv.expect("assumed cv");
+    assert!(cv > 0.1, "{cv}");
+    if d.verdict == Verdict::NoGap {
+        assert!(d.stages.is_empty());
+    }
+    // Ditch widths come back at full size (÷ scale 0.2): at scale 0.2 the bin is 60 mm
+    // wide, so an unscaled width is at most 0.06 m · (fraction of the bin) and the
+    // readings of this bed (9–15 mm raw) are above 20 mm only once divided by 0.2.
+    let widths: Vec<f64> = d
+        .residuals
+        .iter()
+        .filter(|r| r.quantity == "ditch_width")
+        .map(|r| r.simulated)
+        .collect();
+    assert_eq!(widths.len(), 3);
+    // And never wider than the full-size bin (0.3 m).
+    assert!(widths.iter().all(|&w| w > 0.02 && w <= 0.3), "{widths:?}");
+}
