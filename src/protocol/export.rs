@@ -12,7 +12,8 @@ use std::f64::consts::PI;
 use glam::DVec3;
 use serde::Serialize;
 
-use super::config::CompressionConfig;
+use super::config::{CompressionConfig, ReposeConfig};
+use super::repose::Apparatus;
 use crate::error::Error;
 
 /// An inserted packing and the scaled apparatus it was inserted into.
@@ -26,7 +27,7 @@ pub struct Packing {
     pub density: Vec<f64>,
     /// Time step the native protocol uses [s].
     pub time_step_s: f64,
-    /// Cylinder radius [m] (compression).
+    /// Cylinder radius [m] (compression, lifting cylinder; funnel: top radius).
     pub cylinder_radius_m: f64,
     /// Cylinder height [m].
     pub cylinder_height_m: f64,
@@ -60,8 +61,36 @@ pub fn compression_packing(
     }
     let (radius, height) = (0.5 * cfg.inner_diameter_m * scale, cfg.height_m * scale);
     let sys = super::compression::filled_cylinder(cfg, seed, scale)?.sys;
+    Ok(packing_of(&sys, radius, height))
+}
+
+/// The packing of [`super::repose::run`] with this seed and scale, before settling,
+/// and the scaled apparatus it was inserted into. `cylinder_radius_m` /
+/// `cylinder_height_m` are the cylinder's, or the funnel's top radius and top height.
+pub fn repose_packing(
+    cfg: &ReposeConfig,
+    seed: u64,
+    scale: f64,
+) -> Result<(Packing, Apparatus), Error> {
+    let f = super::repose::filled_apparatus(cfg, seed, scale)?;
+    let (radius, height) = match f.apparatus {
+        Apparatus::Cylinder {
+            radius_m, height_m, ..
+        } => (radius_m, height_m),
+        Apparatus::Funnel {
+            r_top_m,
+            height_m,
+            z_out_m,
+            ..
+        } => (r_top_m, z_out_m + height_m),
+    };
+    Ok((packing_of(&f.sys, radius, height), f.apparatus))
+}
+
+/// Positions, radii and densities (mass / sphere volume) of a filled system.
+fn packing_of(sys: &crate::bulk::System, radius: f64, height: f64) -> Packing {
     let p = &sys.particles;
-    Ok(Packing {
+    Packing {
         position: p.position.clone(),
         radius: p.radius.clone(),
         density: (0..p.len())
@@ -70,7 +99,7 @@ pub fn compression_packing(
         time_step_s: sys.setup.time_step_s,
         cylinder_radius_m: radius,
         cylinder_height_m: height,
-    })
+    }
 }
 
 /// LIGGGHTS `read_data` text (atom_style granular), `types` atom types declared (type 1

@@ -40,6 +40,8 @@ pub struct ReposeMetrics {
     pub heap_height_m: f64,
     /// Fraction of the particles that left the funnel (1 for the cylinder).
     pub discharged_fraction: f64,
+    /// Mass that left the funnel [kg] (all of it for the cylinder).
+    pub discharged_mass_kg: f64,
     /// True when less than 95 % left the funnel (a stable arch over the outlet).
     pub jammed: bool,
     /// Simulated time [s].
@@ -48,6 +50,224 @@ pub struct ReposeMetrics {
     pub steps: u64,
     /// Wall-clock time [s].
     pub wall_time_s: f64,
+}
+
+/// The scaled apparatus of a repose run: what the native run builds and what the
+/// engine decks (`engine::bulk`) reproduce. Lengths [m], speed [m/s].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Apparatus {
+    /// A cylinder standing on the plate, lifted at `lift_speed_m_s` after settling.
+    Cylinder {
+        /// Inner radius [m].
+        radius_m: f64,
+        /// Height [m].
+        height_m: f64,
+        /// Lift speed [m/s].
+        lift_speed_m_s: f64,
+        /// Top of the insertion region [m].
+        fill_top_m: f64,
+    },
+    /// A funnel whose outlet (at `z_out_m`) is closed by a plug disc until release.
+    Funnel {
+        /// Outlet radius [m] (at least 2 d_max: the outlet must pass the largest sphere).
+        r_out_m: f64,
+        /// Top radius [m].
+        r_top_m: f64,
+        /// Funnel height [m].
+        height_m: f64,
+        /// Outlet height above the plate [m].
+        z_out_m: f64,
+        /// Radius of the plug disc [m] (r_out + d_max).
+        plug_radius_m: f64,
+        /// Top of the insertion region [m].
+        fill_top_m: f64,
+        /// Radius of the insertion region at its top [m].
+        fill_radius_m: f64,
+        /// The configured STL (triangles in m), replacing the analytic cone.
+        mesh: Option<Vec<[DVec3; 3]>>,
+    },
+}
+
+/// Largest particle diameter of a configuration [m].
+pub fn d_max(c: &super::config::BulkCommon) -> f64 {
+    2.0 * c.species.iter().map(|s| s.radius_m).fold(0.0, f64::max)
+}
+
+impl Apparatus {
+    /// The apparatus of `cfg` at `scale` (STL read here).
+    pub fn of(cfg: &ReposeConfig, scale: f64) -> Result<Self, Error> {
+        if !(scale > 0.0 && scale <= 1.0) {
+            return Err(Error::Invalid(format!("scale {scale} is outside (0, 1]")));
+        }
+        let c = &cfg.common;
+        let d_max = d_max(c);
+        Ok(match &cfg.variant {
+            ReposeVariant::Funnel {
+                height_m,
+                outlet_diameter_m,
+                top_diameter_m,
+                outlet_height_m,
+                fill_fraction,
+                stl: mesh,
+            } => {
+                let h = height_m * scale;
+                // The outlet must pass the largest sphere: at least 4 d_max whatever the scale.
+                let r_out = 0.5 * (outlet_diameter_m * scale).max(4.0 * d_max);
+                let r_top = (0.5 * top_diameter_m * scale).max(r_out + 2.0 * d_max);
+                let z_out = outlet_height_m * scale;
+                Apparatus::Funnel {
+                    r_out_m: r_out,
+                    r_top_m: r_top,
+                    height_m: h,
+                    z_out_m: z_out,
+                    plug_radius_m: r_out + d_max,
+                    fill_top_m: z_out + fill_fraction * h,
+                    fill_radius_m: r_out + (r_top - r_out) * fill_fraction,
+                    mesh: match mesh {
+                        Some((path, unit)) => Some(stl::read(path, *unit)?),
+                        None => None,
+                    },
+                }
+            }
+            ReposeVariant::LiftingCylinder {
+                diameter_m,
+                height_m,
+                fill_height_m,
+                lift_speed_m_s,
+            } => {
+                let h = height_m * scale;
+                Apparatus::Cylinder {
+                    radius_m: 0.5 * diameter_m * scale,
+                    height_m: h,
+                    lift_speed_m_s: *lift_speed_m_s,
+                    // Loose random fill; settled solid fraction ≈ 0.6, so the fill is
+                    // taller by 0.6/φ_insert.
+                    fill_top_m: (fill_height_m * scale * 0.6 / c.solver.insert_fraction).min(h),
+                }
+            }
+        })
+    }
+
+    /// Height of the funnel outlet [m]; `None` for the cylinder (every sphere is on
+    /// the heap).
+    pub fn outlet_height_m(&self) -> Option<f64> {
+        match self {
+            Apparatus::Funnel { z_out_m, .. } => Some(*z_out_m),
+            Apparatus::Cylinder { .. } => None,
+        }
+    }
+
+    /// The insertion region.
+    pub fn fill_region(&self) -> Region {
+        match *self {
+            Apparatus::Cylinder {
+                radius_m,
+                fill_top_m,
+                ..
+            } => Region::Frustum {
+                axis: DVec3::ZERO,
+                z0: 0.0,
+                r0: radius_m,
+                z1: fill_top_m,
+                r1: radius_m,
+            },
+            Apparatus::Funnel {
+                r_out_m,
+                z_out_m,
+                fill_top_m,
+                fill_radius_m,
+                ..
+            } => Region::Frustum {
+                axis: DVec3::ZERO,
+                z0: z_out_m,
+                r0: r_out_m,
+                z1: fill_top_m,
+                r1: fill_radius_m,
+            },
+        }
+    }
+}
+
+/// The plate, the apparatus and its loose random fill: the state both the native run
+/// and the engine decks (`protocol::export::repose_packing`) start from.
+pub(crate) struct Filled {
+    /// The system after insertion (time step set).
+    pub sys: System,
+    /// Index of the wall released after settling (plug or cylinder).
+    pub release_wall: usize,
+    /// The scaled apparatus.
+    pub apparatus: Apparatus,
+}
+
+/// Builds the plate and apparatus walls and inserts the fill (seeded).
+pub(crate) fn filled_apparatus(cfg: &ReposeConfig, seed: u64, scale: f64) -> Result<Filled, Error> {
+    let c = &cfg.common;
+    let apparatus = Apparatus::of(cfg, scale)?;
+    let mut sys = new_system(c);
+    sys.add_wall(Wall::plane("plate", DVec3::ZERO, DVec3::Z, c.wall_material));
+    let release_wall = match &apparatus {
+        Apparatus::Funnel {
+            r_out_m,
+            r_top_m,
+            height_m,
+            z_out_m,
+            plug_radius_m,
+            mesh,
+            ..
+        } => {
+            sys.add_wall(match mesh {
+                Some(t) => Wall::mesh("funnel", t.clone(), c.wall_material),
+                None => Wall::cone(
+                    "funnel",
+                    DVec3::new(0.0, 0.0, *z_out_m),
+                    DVec3::Z,
+                    *r_out_m,
+                    *r_top_m,
+                    *height_m,
+                    c.wall_material,
+                ),
+            });
+            sys.add_wall(Wall::disc(
+                "outlet-plug",
+                DVec3::new(0.0, 0.0, *z_out_m),
+                DVec3::Z,
+                *plug_radius_m,
+                c.wall_material,
+            ))
+        }
+        Apparatus::Cylinder {
+            radius_m, height_m, ..
+        } => sys.add_wall(Wall::cylinder(
+            "cylinder",
+            DVec3::ZERO,
+            DVec3::Z,
+            *radius_m,
+            *height_m,
+            c.wall_material,
+        )),
+    };
+    set_time_step(&mut sys, c)?;
+    let mut rng = Xoshiro256StarStar::seed(seed);
+    fill(&mut sys, c, &apparatus.fill_region(), &mut rng);
+    Ok(Filled {
+        sys,
+        release_wall,
+        apparatus,
+    })
+}
+
+impl ReposeMetrics {
+    /// The heap reading of the run.
+    pub fn reading(&self) -> HeapReading {
+        HeapReading {
+            angles_deg: self.angles_deg.clone(),
+            angle_deg: self.angle_deg,
+            angle_sd_deg: self.angle_sd_deg,
+            height_m: self.heap_height_m,
+            discharged_fraction: self.discharged_fraction,
+            discharged_mass_kg: self.discharged_mass_kg,
+        }
+    }
 }
 
 /// Runs the test.
@@ -68,92 +288,16 @@ pub fn run_with(
 ) -> Result<ReposeMetrics, Error> {
     let clock = std::time::Instant::now();
     let c = &cfg.common;
-    if !(scale > 0.0 && scale <= 1.0) {
-        return Err(Error::Invalid(format!("scale {scale} is outside (0, 1]")));
-    }
-    let d_max = 2.0 * c.species.iter().map(|s| s.radius_m).fold(0.0, f64::max);
-    let mut sys = new_system(c);
-    sys.add_wall(Wall::plane("plate", DVec3::ZERO, DVec3::Z, c.wall_material));
-    let mut rng = Xoshiro256StarStar::seed(seed);
-    let (release_wall, z_out, lift): (usize, f64, Option<DVec3>);
-    match &cfg.variant {
-        ReposeVariant::Funnel {
-            height_m,
-            outlet_diameter_m,
-            top_diameter_m,
-            outlet_height_m,
-            fill_fraction,
-            stl: mesh,
-        } => {
-            let h = height_m * scale;
-            // The outlet must pass the largest sphere: at least 4 d_max whatever the scale.
-            let r_out = 0.5 * (outlet_diameter_m * scale).max(4.0 * d_max);
-            let r_top = (0.5 * top_diameter_m * scale).max(r_out + 2.0 * d_max);
-            z_out = outlet_height_m * scale;
-            let funnel = match mesh {
-                Some((path, unit)) => {
-                    Wall::mesh("funnel", stl::read(path, *unit)?, c.wall_material)
-                }
-                None => Wall::cone(
-                    "funnel",
-                    DVec3::new(0.0, 0.0, z_out),
-                    DVec3::Z,
-                    r_out,
-                    r_top,
-                    h,
-                    c.wall_material,
-                ),
-            };
-            sys.add_wall(funnel);
-            release_wall = sys.add_wall(Wall::disc(
-                "outlet-plug",
-                DVec3::new(0.0, 0.0, z_out),
-                DVec3::Z,
-                r_out + d_max,
-                c.wall_material,
-            ));
-            let zf = z_out + fill_fraction * h;
-            let rf = r_out + (r_top - r_out) * fill_fraction;
-            let region = Region::Frustum {
-                axis: DVec3::ZERO,
-                z0: z_out,
-                r0: r_out,
-                z1: zf,
-                r1: rf,
-            };
-            set_time_step(&mut sys, c)?;
-            fill(&mut sys, c, &region, &mut rng);
-            lift = None;
-        }
-        ReposeVariant::LiftingCylinder {
-            diameter_m,
-            height_m,
-            fill_height_m,
-            lift_speed_m_s,
-        } => {
-            let r = 0.5 * diameter_m * scale;
-            let h = height_m * scale;
-            release_wall = sys.add_wall(Wall::cylinder(
-                "cylinder",
-                DVec3::ZERO,
-                DVec3::Z,
-                r,
-                h,
-                c.wall_material,
-            ));
-            z_out = 0.0;
-            let region = Region::Frustum {
-                axis: DVec3::ZERO,
-                z0: 0.0,
-                r0: r,
-                z1: (fill_height_m * scale * 0.6 / c.solver.insert_fraction).min(h),
-                r1: r,
-            };
-            set_time_step(&mut sys, c)?;
-            fill(&mut sys, c, &region, &mut rng);
-            lift = Some(DVec3::new(0.0, 0.0, *lift_speed_m_s));
-        }
-    }
+    let Filled {
+        sys,
+        release_wall,
+        apparatus,
+    } = filled_apparatus(cfg, seed, scale)?;
+    let lift = match apparatus {
+        Apparatus::Cylinder { lift_speed_m_s, .. } => Some(DVec3::new(0.0, 0.0, lift_speed_m_s)),
+        Apparatus::Funnel { .. } => None,
+    };
+    let z_out = apparatus.outlet_height_m().unwrap_or(0.0);
     let n = sys.particles.len();
     let dt = sys.setup.time_step_s;
     let mut s = Solver::new(sys);
@@ -216,60 +360,125 @@ pub fn run_with(
             }
         }
     }
-    let discharged = s
-        .system
-        .particles
-        .position
-        .iter()
-        .filter(|x| x.z < z_out)
-        .count() as f64
-        / n.max(1) as f64;
-    let (angles, height) = heap_angles(
-        &s.system,
+    let p = &s.system.particles;
+    let h = read_heap(
+        &Bed {
+            position: &p.position,
+            radius: &p.radius,
+            velocity: &p.velocity,
+            mass: &p.mass,
+        },
         cfg.azimuths,
-        0.5 * d_max,
-        if lift.is_some() { f64::INFINITY } else { z_out },
+        &apparatus,
+        d_max(c),
     );
-    let finite: Vec<f64> = angles.iter().cloned().filter(|a| a.is_finite()).collect();
-    let (m, sd) = if finite.is_empty() {
-        (f64::NAN, f64::NAN)
-    } else {
-        mean_sd(&finite)
-    };
     Ok(ReposeMetrics {
         seed,
         scale,
         particles: n,
         time_step_s: dt,
-        angle_deg: m,
-        angle_sd_deg: sd,
-        angles_deg: angles,
-        heap_height_m: height,
-        discharged_fraction: if lift.is_some() { 1.0 } else { discharged },
-        jammed: lift.is_none() && discharged < 0.95,
+        angle_deg: h.angle_deg,
+        angle_sd_deg: h.angle_sd_deg,
+        angles_deg: h.angles_deg,
+        heap_height_m: h.height_m,
+        discharged_fraction: h.discharged_fraction,
+        discharged_mass_kg: h.discharged_mass_kg,
+        jammed: lift.is_none() && h.discharged_fraction < 0.95,
         time_s: s.system.time_s,
         steps: s.system.step,
         wall_time_s: clock.elapsed().as_secs_f64(),
     })
 }
 
+/// The final bed of a repose run, from whichever producer (native state, engine
+/// `final.particles`): centres [m], radii [m], velocities [m/s], masses [kg].
+#[derive(Debug, Clone, Copy)]
+pub struct Bed<'a> {
+    /// Centres [m].
+    pub position: &'a [DVec3],
+    /// Radii [m].
+    pub radius: &'a [f64],
+    /// Velocities [m/s].
+    pub velocity: &'a [DVec3],
+    /// Masses [kg].
+    pub mass: &'a [f64],
+}
+
+/// What the heap reading gives (the same for every producer).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeapReading {
+    /// Angle per azimuth [°] (NaN where the flank had fewer than 2 bins).
+    pub angles_deg: Vec<f64>,
+    /// Mean over the finite azimuths [°] (NaN if none).
+    pub angle_deg: f64,
+    /// Sample standard deviation over the finite azimuths [°].
+    pub angle_sd_deg: f64,
+    /// Heap height above the plate [m].
+    pub height_m: f64,
+    /// Fraction of the particles below the outlet (1 for the cylinder).
+    pub discharged_fraction: f64,
+    /// Mass below the outlet [kg] (all of it for the cylinder).
+    pub discharged_mass_kg: f64,
+}
+
+/// Reads the heap of a final bed: the angles of [`heap_angles_of`] over `azimuths`
+/// wedges with radial bins of d_max/2, only spheres below the funnel outlet counted.
+pub fn read_heap(bed: &Bed, azimuths: usize, apparatus: &Apparatus, d_max: f64) -> HeapReading {
+    let z_max = apparatus.outlet_height_m().unwrap_or(f64::INFINITY);
+    let (angles, height) = heap_angles_of(bed, azimuths, 0.5 * d_max, z_max);
+    let finite: Vec<f64> = angles.iter().cloned().filter(|a| a.is_finite()).collect();
+    let (m, sd) = if finite.is_empty() {
+        (f64::NAN, f64::NAN)
+    } else {
+        mean_sd(&finite)
+    };
+    let below: Vec<usize> = (0..bed.position.len())
+        .filter(|&i| bed.position[i].z < z_max)
+        .collect();
+    HeapReading {
+        angles_deg: angles,
+        angle_deg: m,
+        angle_sd_deg: sd,
+        height_m: height,
+        discharged_fraction: below.len() as f64 / bed.position.len().max(1) as f64,
+        discharged_mass_kg: below.iter().map(|&i| bed.mass[i]).sum(),
+    }
+}
+
+/// Heap angles [°] in `azimuths` wedges around the z axis and the heap height [m] of a
+/// native system (see [`heap_angles_of`]).
+pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64, z_max: f64) -> (Vec<f64>, f64) {
+    let p = &sys.particles;
+    heap_angles_of(
+        &Bed {
+            position: &p.position,
+            radius: &p.radius,
+            velocity: &p.velocity,
+            mass: &p.mass,
+        },
+        azimuths,
+        bin_m,
+        z_max,
+    )
+}
+
 /// Heap angles [°] in `azimuths` wedges around the z axis and the heap height [m].
 /// Only spheres with centres below `z_max` (the funnel outlet) count; the heap height
 /// counts spheres slower than 5 cm/s; radial bins are `bin_m` wide.
-pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64, z_max: f64) -> (Vec<f64>, f64) {
-    let p = &sys.particles;
-    let on_heap = |i: usize| p.position[i].z < z_max;
-    let height = (0..p.len())
-        .filter(|&i| on_heap(i) && p.velocity[i].length() < 0.05)
-        .map(|i| p.position[i].z + p.radius[i])
+pub fn heap_angles_of(bed: &Bed, azimuths: usize, bin_m: f64, z_max: f64) -> (Vec<f64>, f64) {
+    let n = bed.position.len();
+    let on_heap = |i: usize| bed.position[i].z < z_max;
+    let height = (0..n)
+        .filter(|&i| on_heap(i) && bed.velocity[i].length() < 0.05)
+        .map(|i| bed.position[i].z + bed.radius[i])
         .fold(0.0, f64::max);
     let angles = (0..azimuths)
         .map(|k| {
             let phi0 = 2.0 * PI * k as f64 / azimuths as f64;
             let half = PI / azimuths as f64;
             let mut bins: Vec<f64> = Vec::new();
-            for i in (0..p.len()).filter(|&i| on_heap(i)) {
-                let x = p.position[i];
+            for i in (0..n).filter(|&i| on_heap(i)) {
+                let x = bed.position[i];
                 let phi = x.y.atan2(x.x);
                 let dphi = (phi - phi0 + 3.0 * PI).rem_euclid(2.0 * PI) - PI;
                 if dphi.abs() > half {
@@ -283,7 +492,7 @@ pub fn heap_angles(sys: &System, azimuths: usize, bin_m: f64, z_max: f64) -> (Ve
                 if bins.len() <= b {
                     bins.resize(b + 1, 0.0);
                 }
-                bins[b] = bins[b].max(x.z + p.radius[i]);
+                bins[b] = bins[b].max(x.z + bed.radius[i]);
             }
             // Flank: from the highest bin outwards, bins whose surface lies between 10 %
             // and 90 % of the heap height (empty bins skipped).

@@ -13,8 +13,9 @@ use crate::contact::normal::{Adhesion, EepaVariant, Stiffness};
 use crate::contact::{ContactLaw, DampingLaw, NormalLaw, RollingModel, TangentialModel};
 use crate::engine::{Deck, EngineKind, num};
 use crate::error::{Error, Result};
-use crate::protocol::config::CompressionConfig;
+use crate::protocol::config::{BulkCommon, CompressionConfig, ReposeConfig};
 use crate::protocol::export::{Packing, liggghts_data};
+use crate::protocol::repose::Apparatus;
 
 /// Steps per curve sample / force check of the platen.
 pub const CHUNK_STEPS: u64 = 100;
@@ -226,7 +227,7 @@ pub const EDINBURGH_RAYLEIGH_FRACTION: f64 = 0.01;
 
 /// Time step of the deck: the native step, cut to `EDINBURGH_RAYLEIGH_FRACTION`·T_R
 /// for a damped `edinburgh` law (the n = 1.5 damping quirk, L §1.6).
-pub fn time_step(cfg: &CompressionConfig, native_s: f64, law: &LawLines) -> f64 {
+pub fn time_step(c: &BulkCommon, native_s: f64, law: &LawLines) -> f64 {
     let damped = law
         .properties
         .iter()
@@ -234,8 +235,7 @@ pub fn time_step(cfg: &CompressionConfig, native_s: f64, law: &LawLines) -> f64 
     if !law.model.contains("edinburgh") || !damped {
         return native_s;
     }
-    let t_r = cfg
-        .common
+    let t_r = c
         .species
         .iter()
         .map(|s| {
@@ -250,36 +250,30 @@ pub fn time_step(cfg: &CompressionConfig, native_s: f64, law: &LawLines) -> f64 
     native_s.min(EDINBURGH_RAYLEIGH_FRACTION * t_r)
 }
 
-/// The compression deck: `in.bulk`, `data.bulk`, `lid.stl`.
-pub fn compression_deck(
-    cfg: &CompressionConfig,
-    p: &Packing,
-    seed: u64,
-    scale: f64,
-    sha: &str,
-) -> Result<Deck> {
-    let c = &cfg.common;
-    let g = CompressionGeometry::of(cfg, scale);
-    let soil = c.species[0].material;
-    let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;
-    let dt = time_step(cfg, p.time_step_s, &law);
-    let r = g.radius_m;
-    let lo = DVec3::new(-r - 3e-3, -r - 3e-3, -2e-3);
-    let hi = DVec3::new(r + 3e-3, r + 3e-3, g.height_m + 0.02);
-    let data = liggghts_data(
-        p,
-        &format!("{} seed {seed} scale {scale}", c.name),
-        2,
-        lo,
-        hi,
-    );
-    let steps = |t: f64| ((t / dt).round() as u64).max(1);
-    let check = steps(1e-3);
-    let min_steps = steps(0.05);
-    let max_checks = (steps(c.solver.max_settle_time_s) / check).max(1);
-    let gap = c.solver.skin_m.max(1e-3);
-    let max_chunks = (2.0 * g.height_m / cfg.rate_m_s / dt / CHUNK_STEPS as f64) as u64 + 10;
-    let e_soil = soil.youngs_modulus_pa;
+/// The `# DIFFERENCE:` header lines of a law mapping.
+fn differences_block(law: &LawLines) -> String {
+    if law.differences.is_empty() {
+        "# Differences from the native law: none beyond docs/engines.md, Bulk.\n".into()
+    } else {
+        law.differences
+            .iter()
+            .map(|d| format!("# DIFFERENCE: {d}\n"))
+            .collect()
+    }
+}
+
+/// A `fix wall/gran` line with the law of the deck.
+fn wall_line(law: &LawLines, id: &str, geo: &str) -> String {
+    format!(
+        "fix {id} all wall/gran {} {geo} {}\n",
+        law.model, law.switches
+    )
+}
+
+/// Atom style, box from `data.bulk` (one rank, no sorting: B4), the granular law,
+/// time step and gravity: the part every bulk deck shares.
+fn setup_block(c: &BulkCommon, law: &LawLines, dt: f64) -> String {
+    let e_soil = c.species[0].material.youngs_modulus_pa;
     let e_max = e_soil.max(c.wall_material.youngs_modulus_pa);
     let mut flags = String::new();
     if e_soil < 5e6 {
@@ -294,30 +288,8 @@ pub fn compression_deck(
         .enumerate()
         .map(|(k, l)| format!("fix m{} all {l}\n", k + 1))
         .collect();
-    let diffs: String = if law.differences.is_empty() {
-        "# Differences from the native law: none beyond docs/engines.md, Bulk.\n".into()
-    } else {
-        law.differences
-            .iter()
-            .map(|d| format!("# DIFFERENCE: {d}\n"))
-            .collect()
-    };
-    let wall = |id: &str, geo: &str| {
-        format!(
-            "fix {id} all wall/gran {} {geo} {}\n",
-            law.model, law.switches
-        )
-    };
-    let text = format!(
-        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
-# config sha256 {sha}
-# time_step_s {dt}
-# Same particles as the native run (data.bulk, from the native insertion), same law,
-# same protocol: settle until the RMS speed < {vstop} m/s (checked every 1 ms after 0.05 s,
-# at most {tmax} s), platen {gap} m above the top sphere, down at {rate} m/s until the
-# force reaches {target} N, then up at the same rate until the force returns to 0.
-# Output: XCHECK lines in log.bulk (src/engine/bulk/parse.rs).
-{diffs}atom_style   granular
+    format!(
+        "atom_style   granular
 atom_modify  map array sort 0 0.0
 boundary     f f f
 newton       off
@@ -331,7 +303,19 @@ neigh_modify delay 0
 pair_coeff * *
 timestep {dt}
 fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
-{floor}{cyl}fix integr all nve/sphere
+",
+        skin = num(c.solver.skin_m),
+        model = law.model,
+        switches = law.switches,
+        dt = num(dt),
+    )
+}
+
+/// Integrator and the observables every bulk deck prints (RMS speed, coordination,
+/// highest sphere top, centre-of-mass height), sampled every `check` steps.
+fn observe_block(check: u64) -> String {
+    format!(
+        "fix integr all nve/sphere
 variable v2 atom vx*vx+vy*vy+vz*vz
 compute v2sum all reduce sum v_v2
 variable rmsv equal sqrt(c_v2sum/count(all))
@@ -349,7 +333,18 @@ variable tnow equal step*dt
 thermo_style custom step atoms ke v_rmsv v_coord c_ztop v_zcm
 thermo {check}
 thermo_modify lost ignore norm no
-run {min_steps}
+"
+    )
+}
+
+/// The settling phase of the native protocol (`protocol::settle`): at least 0.05 s,
+/// then until the RMS speed < `settle_velocity_m_s` (checked every 1 ms) or
+/// `max_settle_time_s`; ends with the `XCHECK SETTLED` line.
+fn settle_block(c: &BulkCommon, dt: f64) -> String {
+    let steps = |t: f64| ((t / dt).round() as u64).max(1);
+    let check = steps(1e-3);
+    format!(
+        "run {min_steps}
 variable k loop {max_checks}
 label settle
 if \"${{rmsv}} < {vstop}\" then \"jump SELF settled\"
@@ -358,7 +353,53 @@ next k
 jump SELF settle
 label settled
 print \"XCHECK SETTLED ${{tnow}} ${{natoms}} ${{rmsv}} ${{coord}} ${{ztopv}} ${{zcm}}\"
-variable z0 equal ${{ztopv}}+{gap}
+",
+        min_steps = steps(0.05),
+        max_checks = (steps(c.solver.max_settle_time_s) / check).max(1),
+        vstop = num(c.solver.settle_velocity_m_s),
+    )
+}
+
+/// Steps per check (1 ms) at step `dt`.
+fn check_steps(dt: f64) -> u64 {
+    ((1e-3 / dt).round() as u64).max(1)
+}
+
+/// The compression deck: `in.bulk`, `data.bulk`, `lid.stl`.
+pub fn compression_deck(
+    cfg: &CompressionConfig,
+    p: &Packing,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let g = CompressionGeometry::of(cfg, scale);
+    let soil = c.species[0].material;
+    let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;
+    let dt = time_step(c, p.time_step_s, &law);
+    let r = g.radius_m;
+    let lo = DVec3::new(-r - 3e-3, -r - 3e-3, -2e-3);
+    let hi = DVec3::new(r + 3e-3, r + 3e-3, g.height_m + 0.02);
+    let data = liggghts_data(
+        p,
+        &format!("{} seed {seed} scale {scale}", c.name),
+        2,
+        lo,
+        hi,
+    );
+    let gap = c.solver.skin_m.max(1e-3);
+    let max_chunks = (2.0 * g.height_m / cfg.rate_m_s / dt / CHUNK_STEPS as f64) as u64 + 10;
+    let text = format!(
+        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Same particles as the native run (data.bulk, from the native insertion), same law,
+# same protocol: settle until the RMS speed < {vstop} m/s (checked every 1 ms after 0.05 s,
+# at most {tmax} s), platen {gap} m above the top sphere, down at {rate} m/s until the
+# force reaches {target} N, then up at the same rate until the force returns to 0.
+# Output: XCHECK lines in log.bulk (src/engine/bulk/parse.rs).
+{diffs}{setup}{floor}{cyl}{observe}{settle}variable z0 equal ${{ztopv}}+{gap}
 fix lid all mesh/surface/stress file lid.stl type 2 move 0.0 0.0 ${{z0}}
 {wlid}fix mvlid all move/mesh mesh lid linear 0.0 0.0 -{rate}
 variable s0 equal ${{snow}}
@@ -409,15 +450,17 @@ label finish
         gap = num(gap),
         rate = num(cfg.rate_m_s),
         target = num(g.target_n),
-        skin = num(c.solver.skin_m),
-        model = law.model,
-        switches = law.switches,
-        floor = wall("wfloor", "primitive type 2 zplane 0.0"),
-        cyl = wall(
+        diffs = differences_block(&law),
+        setup = setup_block(c, &law, dt),
+        observe = observe_block(check_steps(dt)),
+        settle = settle_block(c, dt),
+        floor = wall_line(&law, "wfloor", "primitive type 2 zplane 0.0"),
+        cyl = wall_line(
+            &law,
             "wcyl",
             &format!("primitive type 2 zcylinder {} 0.0 0.0", num(r))
         ),
-        wlid = wall("wlid", "mesh n_meshes 1 meshes lid"),
+        wlid = wall_line(&law, "wlid", "mesh n_meshes 1 meshes lid"),
         dt = num(dt),
         chunk = CHUNK_STEPS,
     );
@@ -431,14 +474,138 @@ label finish
             ("lid.stl".into(), lid_stl(r + 1e-3)),
         ],
         output: "log.bulk".into(),
-        args: vec![
-            "-in".into(),
-            "in.bulk".into(),
-            "-log".into(),
-            "log.bulk".into(),
-            "-screen".into(),
-            "/dev/null".into(),
+        args: deck_args("in.bulk"),
+        expected_points: 0,
+        timeout_s: 3600,
+    })
+}
+
+/// `-in <input> -log log.bulk -screen /dev/null`.
+fn deck_args(input: &str) -> Vec<String> {
+    ["-in", input, "-log", "log.bulk", "-screen", "/dev/null"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+/// Facets of the lifting-cylinder mesh (the same count as the YADE facet cylinder).
+pub const CYLINDER_SEGMENTS: usize = 48;
+
+/// The angle-of-repose deck, lifting-cylinder variant: `in.bulk`, `data.bulk`,
+/// `cylinder.stl`. The cylinder is an STL mesh of `CYLINDER_SEGMENTS` facets tangent to
+/// the true radius (vertices at R/cos(π/N), as YADE's facet cylinder), moved with
+/// `move/mesh linear`; the plate is the primitive `zplane 0`. Protocol of
+/// `protocol::repose`: settle, lift at the configured speed, then every 1 ms after
+/// 0.1 s stop when the RMS speed < `settle_velocity_m_s` and the cylinder's lower rim
+/// is above the highest sphere, or at `max_time_s`; the final bed goes to
+/// `final.particles` (format in [`super::parse::final_bed`]).
+pub fn repose_deck(
+    cfg: &ReposeConfig,
+    p: &Packing,
+    apparatus: &Apparatus,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let Apparatus::Cylinder {
+        radius_m: r,
+        height_m: h,
+        lift_speed_m_s: v,
+        ..
+    } = *apparatus
+    else {
+        return Err(Error::Invalid(format!(
+            "{}: the LIGGGHTS repose deck of the funnel variant is not implemented (lifting cylinder only; docs/engines.md §9, B11)",
+            c.name
+        )));
+    };
+    let soil = c.species[0].material;
+    let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;
+    let dt = time_step(c, p.time_step_s, &law);
+    let check = check_steps(dt);
+    // Room for the heap to spread (any slope down to ≈ 18° within the box) and for the
+    // cylinder's whole lift.
+    let spread = r + 3.0 * h + 0.02;
+    let lo = DVec3::new(-spread, -spread, -2e-3);
+    let hi = DVec3::new(spread, spread, h + v * cfg.max_time_s + 0.02);
+    let data = liggghts_data(
+        p,
+        &format!("{} seed {seed} scale {scale}", c.name),
+        2,
+        lo,
+        hi,
+    );
+    // The release phase in checks: the first 0.1 s unconditionally, then checked.
+    let quiet_checks = ((0.1 / dt / check as f64).ceil() as u64).max(1);
+    let max_checks = ((cfg.max_time_s / dt / check as f64) as u64).saturating_sub(quiet_checks);
+    let r_mesh = r / (std::f64::consts::PI / CYLINDER_SEGMENTS as f64).cos();
+    let mesh = crate::protocol::repose::funnel_mesh(r_mesh, r_mesh, h, 0.0, CYLINDER_SEGMENTS);
+    let text = format!(
+        "# dem-xcheck {ver}: angle of repose, lifting cylinder `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Same particles as the native run (data.bulk, from the native insertion), same law,
+# same protocol: settle until the RMS speed < {vstop} m/s (checked every 1 ms after 0.05 s,
+# at most {tmax} s); cylinder (R = {r} m, H = {h} m) lifted at {v} m/s; after 0.1 s, stop
+# when the RMS speed < {vstop} m/s and the cylinder rim is above the highest sphere
+# (checked every 1 ms, at most {tmaxr} s). Output: XCHECK lines in log.bulk, the final
+# bed in final.particles (src/engine/bulk/parse.rs).
+{diffs}{setup}{floor}fix cyl all mesh/surface file cylinder.stl type 2
+{wcyl}{observe}{settle}variable s0 equal ${{snow}}
+fix mvcyl all move/mesh mesh cyl linear 0.0 0.0 {v}
+variable tr equal (step-${{s0}})*dt
+variable zrim equal {v}*(step-${{s0}})*dt
+thermo_style custom step atoms ke v_rmsv c_ztop v_zrim
+print \"XCHECK RELEASED ${{tnow}}\"
+run {quiet_steps} post no
+variable j loop {max_checks}
+label lift
+if \"${{rmsv}} < {vstop} && ${{zrim}} > ${{ztopv}}\" then \"jump SELF rested\"
+run {check} pre no post no
+next j
+jump SELF lift
+print \"XCHECK DONE timeout ${{tr}}\"
+jump SELF measure
+label rested
+print \"XCHECK DONE rested ${{tr}}\"
+label measure
+dump fin all custom 1 final.particles x y z radius vx vy vz mass
+dump_modify fin format \"%.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e\"
+run 0
+undump fin
+",
+        ver = crate::engine::HARNESS_VERSION,
+        name = c.name,
+        vstop = num(c.solver.settle_velocity_m_s),
+        tmax = c.solver.max_settle_time_s,
+        tmaxr = cfg.max_time_s,
+        r = num(r),
+        h = num(h),
+        v = num(v),
+        diffs = differences_block(&law),
+        setup = setup_block(c, &law, dt),
+        observe = observe_block(check),
+        settle = settle_block(c, dt),
+        floor = wall_line(&law, "wfloor", "primitive type 2 zplane 0.0"),
+        wcyl = wall_line(&law, "wcyl", "mesh n_meshes 1 meshes cyl"),
+        quiet_steps = quiet_checks * check,
+        dt = num(dt),
+    );
+    Ok(Deck {
+        engine: EngineKind::Liggghts,
+        case: c.name.clone(),
+        case_sha256: sha.to_string(),
+        files: vec![
+            ("in.bulk".into(), text),
+            ("data.bulk".into(), data),
+            (
+                "cylinder.stl".into(),
+                crate::bulk::stl::to_ascii("cylinder", &mesh),
+            ),
         ],
+        output: "log.bulk".into(),
+        args: deck_args("in.bulk"),
         expected_points: 0,
         timeout_s: 3600,
     })
@@ -474,14 +641,7 @@ pub fn settle_deck(name: &str, c: &crate::protocol::settle::SettleCase, sha: &st
             ),
         ],
         output: "log.bulk".into(),
-        args: vec![
-            "-in".into(),
-            "in.settle".into(),
-            "-log".into(),
-            "log.bulk".into(),
-            "-screen".into(),
-            "/dev/null".into(),
-        ],
+        args: deck_args("in.settle"),
         expected_points: 0,
         timeout_s: 3600,
     }

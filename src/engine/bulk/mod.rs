@@ -7,9 +7,10 @@
 //! same observables, written as `XCHECK` lines (format in [`parse`] and
 //! `docs/engines.md`, "Bulk").
 //!
-//! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin)
-//! and the settle case (LIGGGHTS `hertz`, YADE Hertz–Mindlin). Not implemented (an
-//! error that says so): the repose decks.
+//! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin),
+//! the settle case (LIGGGHTS `hertz`, YADE Hertz–Mindlin) and the angle of repose,
+//! lifting-cylinder variant (both engines; the final bed is read by the native heap
+//! reading). Not implemented (an error that says so): the funnel repose decks.
 
 pub mod liggghts;
 pub mod parse;
@@ -211,8 +212,12 @@ pub fn law_label(p: Producer, info: &ConfigInfo) -> String {
 
 fn unsupported(test: &str, what: &str) -> Error {
     Error::Invalid(format!(
-        "bulk {test}: {what} is not implemented (issue 5: compression and settle only; see docs/engines.md §9)"
+        "bulk {test}: {what} is not implemented (issue 5: compression, settle and repose only; see docs/engines.md §9)"
     ))
+}
+
+fn config_sha(path: &Path) -> String {
+    crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default())
 }
 
 /// Writes the deck of a bulk configuration for an engine (not run).
@@ -227,7 +232,7 @@ pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result
                     path.display()
                 )));
             }
-            let sha = crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default());
+            let sha = config_sha(path);
             Ok(match kind {
                 EngineKind::Liggghts => liggghts::settle_deck(&name, &c, &sha),
                 EngineKind::Yade => yade::settle_deck(&name, &c, &sha),
@@ -236,12 +241,23 @@ pub fn deck_bulk(kind: EngineKind, path: &Path, seed: u64, scale: f64) -> Result
         "compression" => {
             let cfg = config::load_compression(path)?;
             let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
-            let sha = crate::case::sha256_hex(&std::fs::read(path).unwrap_or_default());
+            let sha = config_sha(path);
             match kind {
                 EngineKind::Liggghts => {
                     liggghts::compression_deck(&cfg, &packing, seed, scale, &sha)
                 }
                 EngineKind::Yade => yade::compression_deck(&cfg, &packing, seed, scale, &sha),
+            }
+        }
+        "repose" => {
+            let cfg = config::load_repose(path)?;
+            let (packing, app) = crate::protocol::export::repose_packing(&cfg, seed, scale)?;
+            let sha = config_sha(path);
+            match kind {
+                EngineKind::Liggghts => {
+                    liggghts::repose_deck(&cfg, &packing, &app, seed, scale, &sha)
+                }
+                EngineKind::Yade => yade::repose_deck(&cfg, &packing, &app, seed, scale, &sha),
             }
         }
         t => Err(unsupported(t, &format!("the {kind} deck"))),
@@ -365,7 +381,8 @@ impl CompressionGeometry {
     }
 }
 
-/// Writes the deck into `out`, runs the engine and parses the metrics.
+/// Writes the deck into `out`, runs the engine and parses the metrics
+/// (`out/metrics.json`, written atomically).
 pub fn run_bulk(
     kind: EngineKind,
     path: &Path,
@@ -377,47 +394,94 @@ pub fn run_bulk(
     deck.write(out)?;
     let exe = crate::engine::process::find_engine(kind)?;
     let text = run_engine(&exe, &deck, out)?;
-    if test_of(path)? == "settle" {
-        let (name, c) = load_settle(path, seed)?;
-        let m = parse::settle_metrics(&text).map_err(|e| fail(&deck, out, &e))?;
-        let metrics = BulkMetrics {
-            producer: kind.name().into(),
-            test: "settle".into(),
-            config: name,
-            seed,
-            scale,
-            particles: c.n_side.pow(3),
-            time_step_s: c.time_step_s,
-            metrics: m,
-            curve: vec![],
-        };
-        let json =
-            serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
-        crate::io::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
-        return Ok(metrics);
-    }
-    let cfg = config::load_compression(path)?;
-    let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
-    let m = parse::compression_metrics(
-        &text,
-        &CompressionGeometry::of(&cfg, scale),
-        packing.volume_m3(),
-    )
-    .map_err(|e| fail(&deck, out, &e))?;
-    let metrics = BulkMetrics {
-        producer: kind.name().into(),
-        test: "compression".into(),
-        config: cfg.common.name.clone(),
-        seed,
-        scale,
-        particles: packing.len(),
-        time_step_s: deck_time_step(&deck).unwrap_or(packing.time_step_s),
-        metrics: m.metrics,
-        curve: m.curve,
+    let metrics = match test_of(path)?.as_str() {
+        "settle" => {
+            let (name, c) = load_settle(path, seed)?;
+            BulkMetrics {
+                producer: kind.name().into(),
+                test: "settle".into(),
+                config: name,
+                seed,
+                scale,
+                particles: c.n_side.pow(3),
+                time_step_s: c.time_step_s,
+                metrics: parse::settle_metrics(&text).map_err(|e| fail(&deck, out, &e))?,
+                curve: vec![],
+            }
+        }
+        "repose" => repose_engine_metrics(kind, path, seed, scale, &deck, &text, out)?,
+        _ => {
+            let cfg = config::load_compression(path)?;
+            let packing = crate::protocol::export::compression_packing(&cfg, seed, scale)?;
+            let m = parse::compression_metrics(
+                &text,
+                &CompressionGeometry::of(&cfg, scale),
+                packing.volume_m3(),
+            )
+            .map_err(|e| fail(&deck, out, &e))?;
+            BulkMetrics {
+                producer: kind.name().into(),
+                test: "compression".into(),
+                config: cfg.common.name.clone(),
+                seed,
+                scale,
+                particles: packing.len(),
+                time_step_s: deck_time_step(&deck).unwrap_or(packing.time_step_s),
+                metrics: m.metrics,
+                curve: m.curve,
+            }
+        }
     };
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Invalid(e.to_string()))?;
     crate::io::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
     Ok(metrics)
+}
+
+/// The repose metrics of an engine run: `XCHECK SETTLED` and `DONE` from the log,
+/// the final bed from `final.particles`, read by the native heap reading.
+fn repose_engine_metrics(
+    kind: EngineKind,
+    path: &Path,
+    seed: u64,
+    scale: f64,
+    deck: &Deck,
+    text: &str,
+    out: &Path,
+) -> Result<BulkMetrics> {
+    let cfg = config::load_repose(path)?;
+    let (packing, app) = crate::protocol::export::repose_packing(&cfg, seed, scale)?;
+    let o = parse::parse(text).map_err(|e| fail(deck, out, &e))?;
+    if o.settled.is_none() || o.done.is_none() {
+        return Err(fail(
+            deck,
+            out,
+            "no `XCHECK SETTLED` or `XCHECK DONE` line: the run stopped early",
+        ));
+    }
+    let file = out.join("final.particles");
+    let bed_text = std::fs::read_to_string(&file)
+        .map_err(|e| fail(deck, out, &format!("{}: {e}", file.display())))?;
+    let bed = parse::final_bed(&bed_text)
+        .map_err(|e| fail(deck, out, &format!("{}: {e}", file.display())))?;
+    let h = crate::protocol::repose::read_heap(
+        &bed.bed(),
+        cfg.azimuths,
+        &app,
+        crate::protocol::repose::d_max(&cfg.common),
+    );
+    let metrics = parse::repose_metrics(&h, app.outlet_height_m().is_some())
+        .map_err(|e| fail(deck, out, &e))?;
+    Ok(BulkMetrics {
+        producer: kind.name().into(),
+        test: "repose".into(),
+        config: cfg.common.name.clone(),
+        seed,
+        scale,
+        particles: packing.len(),
+        time_step_s: deck_time_step(deck).unwrap_or(packing.time_step_s),
+        metrics,
+        curve: vec![],
+    })
 }
 
 /// The `# time_step_s <dt>` header line of a bulk deck.
@@ -446,6 +510,24 @@ pub fn run_native(path: &Path, seed: u64, scale: f64) -> Result<BulkMetrics> {
             scale,
             particles: r.particles,
             time_step_s: c.time_step_s,
+            metrics,
+            curve: vec![],
+        });
+    }
+    if test == "repose" {
+        let cfg = config::load_repose(path)?;
+        let r = crate::protocol::repose::run(&cfg, seed, scale)?;
+        let funnel = matches!(cfg.variant, config::ReposeVariant::Funnel { .. });
+        let metrics = parse::repose_metrics(&r.reading(), funnel)
+            .map_err(|e| Error::Invalid(format!("{}: seed {seed}: {e}", path.display())))?;
+        return Ok(BulkMetrics {
+            producer: "rust".into(),
+            test,
+            config: cfg.common.name.clone(),
+            seed,
+            scale,
+            particles: r.particles,
+            time_step_s: r.time_step_s,
             metrics,
             curve: vec![],
         });
@@ -677,15 +759,12 @@ mod tests {
     }
 
     #[test]
-    fn repose_deck_is_a_clear_error() {
-        let e = deck_bulk(
-            EngineKind::Liggghts,
-            &root().join("fixtures/bulk/repose.toml"),
-            1,
-            0.3,
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("repose") && e.contains("not implemented"), "{e}");
+    fn funnel_repose_deck_is_a_clear_error() {
+        for kind in [EngineKind::Liggghts, EngineKind::Yade] {
+            let e = deck_bulk(kind, &root().join("fixtures/bulk/repose.toml"), 1, 0.3)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("funnel") && e.contains("not implemented"), "{e}");
+        }
     }
 }

@@ -8,6 +8,14 @@
 //! XCHECK DONE <left|stroke>
 //! ```
 //!
+//! The repose decks write `XCHECK SETTLED` (as above), `XCHECK RELEASED <time_s>`,
+//! `XCHECK DONE <rested|timeout> <time_since_release_s>`, and the final bed in
+//! `final.particles`: a LAMMPS `dump custom` snapshot (LIGGGHTS writes it with `dump`,
+//! YADE writes the same section); only the section that starts with the line
+//! `ITEM: ATOMS x y z radius vx vy vz mass` is read (columns found by name, in any
+//! order; m, m, m/s, kg), one sphere a line, until the next `ITEM:` line or the end.
+//! The heap is read from it by `protocol::repose::read_heap`, the native reading.
+//!
 //! The metrics follow the native protocol (`protocol::compression`): h0 is the platen
 //! height where the force first reaches the seating force, h1 where it first returns to
 //! zero while unloading (both linearly interpolated between the two samples around the
@@ -157,6 +165,100 @@ pub fn settle_metrics(text: &str) -> Result<BTreeMap<String, f64>, String> {
     Err("no `XCHECK SETTLE` line: the run stopped early".into())
 }
 
+/// The final bed of a repose run (`final.particles`), in SI units.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FinalBed {
+    /// Centres [m].
+    pub position: Vec<glam::DVec3>,
+    /// Radii [m].
+    pub radius: Vec<f64>,
+    /// Velocities [m/s].
+    pub velocity: Vec<glam::DVec3>,
+    /// Masses [kg].
+    pub mass: Vec<f64>,
+}
+
+impl FinalBed {
+    /// The bed as the native heap reading takes it.
+    pub fn bed(&self) -> crate::protocol::repose::Bed<'_> {
+        crate::protocol::repose::Bed {
+            position: &self.position,
+            radius: &self.radius,
+            velocity: &self.velocity,
+            mass: &self.mass,
+        }
+    }
+}
+
+/// Columns `final.particles` must have.
+pub const FINAL_COLUMNS: [&str; 8] = ["x", "y", "z", "radius", "vx", "vy", "vz", "mass"];
+
+/// Parses `final.particles` (never panics; errors name the line).
+pub fn final_bed(text: &str) -> Result<FinalBed, String> {
+    let mut lines = text.lines().enumerate();
+    let header = lines
+        .by_ref()
+        .find(|(_, l)| l.starts_with("ITEM: ATOMS"))
+        .ok_or("no `ITEM: ATOMS` line: the run stopped before the final bed was written")?;
+    let names: Vec<&str> = header.1.split_whitespace().skip(2).collect();
+    let col = |c: &str| {
+        names.iter().position(|n| *n == c).ok_or_else(|| {
+            format!(
+                "line {}: column `{c}` missing (need {})",
+                header.0 + 1,
+                FINAL_COLUMNS.join(" ")
+            )
+        })
+    };
+    let idx: Vec<usize> = FINAL_COLUMNS
+        .iter()
+        .map(|c| col(c))
+        .collect::<Result<_, _>>()?;
+    let mut b = FinalBed::default();
+    for (k, l) in lines {
+        if l.starts_with("ITEM:") {
+            break;
+        }
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if w.is_empty() {
+            continue;
+        }
+        let v = nums(&w, names.len(), k + 1)?;
+        let at = |c: usize| v[idx[c]];
+        b.position.push(glam::DVec3::new(at(0), at(1), at(2)));
+        b.radius.push(at(3));
+        b.velocity.push(glam::DVec3::new(at(4), at(5), at(6)));
+        b.mass.push(at(7));
+    }
+    if b.radius.is_empty() {
+        return Err("`final.particles` has no spheres".into());
+    }
+    Ok(b)
+}
+
+/// Metrics of a repose run from its heap reading: `angle_of_repose_deg` (mean over the
+/// azimuths), `angle_azimuth_sd_deg` (their spread), `heap_height_m`, and for the funnel
+/// `discharged_mass_kg`. An error when no azimuth had a flank to fit.
+pub fn repose_metrics(
+    h: &crate::protocol::repose::HeapReading,
+    funnel: bool,
+) -> Result<BTreeMap<String, f64>, String> {
+    if !h.angle_deg.is_finite() {
+        return Err(format!(
+            "no azimuth has a heap flank of 2 or more radial bins (heap height {:.4} m): the heap is too small to read",
+            h.height_m
+        ));
+    }
+    let mut m = BTreeMap::new();
+    m.insert("angle_of_repose_deg".into(), h.angle_deg);
+    m.insert("angle_azimuth_sd_deg".into(), h.angle_sd_deg);
+    m.insert("heap_height_m".into(), h.height_m);
+    if funnel {
+        m.insert("discharged_mass_kg".into(), h.discharged_mass_kg);
+    }
+    Ok(m)
+}
+
 /// Metrics of a compression output.
 pub fn compression_metrics(
     text: &str,
@@ -268,6 +370,28 @@ XCHECK DONE left
         assert!((p.metrics["solid_fraction"] - 1e-6 / (1e-4 * h0)).abs() < 1e-12);
         assert_eq!(p.metrics["coordination"], 4.5);
         assert_eq!(p.curve.len(), 2);
+    }
+
+    #[test]
+    fn final_bed_reads_columns_by_name() {
+        let text = "ITEM: TIMESTEP\n10\nITEM: NUMBER OF ATOMS\n2\nITEM: ATOMS y x z radius vx vy vz mass\n\
+                    2e-3 1e-3 3e-3 1.5e-3 0 0 -1e-2 1.8e-5\n0 0 1e-3 2.5e-3 0 0 0 8.2e-5\n";
+        let b = final_bed(text).unwrap();
+        assert_eq!(b.position[0], glam::DVec3::new(1e-3, 2e-3, 3e-3));
+        assert_eq!(b.radius, vec![1.5e-3, 2.5e-3]);
+        assert_eq!(b.velocity[0].z, -1e-2);
+        assert_eq!(b.mass[1], 8.2e-5);
+        let no_mass = text.replace(" mass", "");
+        assert!(final_bed(&no_mass).unwrap_err().contains("column `mass`"));
+        assert!(
+            final_bed("XCHECK DONE rested 0.4\n")
+                .unwrap_err()
+                .contains("ITEM: ATOMS")
+        );
+        let nan = text.replace("8.2e-5", "nan");
+        assert!(final_bed(&nan).unwrap_err().contains("line 7"));
+        let short = text.replace(" 8.2e-5", "");
+        assert!(final_bed(&short).unwrap_err().contains("line 7"));
     }
 
     #[test]

@@ -11,8 +11,9 @@ use crate::contact::normal::Stiffness;
 use crate::contact::{ContactLaw, DampingLaw, NormalLaw, RollingModel, TangentialModel};
 use crate::engine::{Deck, EngineKind, num};
 use crate::error::{Error, Result};
-use crate::protocol::config::CompressionConfig;
+use crate::protocol::config::{BulkCommon, CompressionConfig, ReposeConfig};
 use crate::protocol::export::{Packing, yade_text};
+use crate::protocol::repose::Apparatus;
 
 /// Facets around the cylinder.
 pub const CYLINDER_SEGMENTS: usize = 48;
@@ -50,16 +51,9 @@ fn check_mindlin(l: &ContactLaw, who: &str) -> Result<f64> {
     }
 }
 
-/// The compression script: `bulk.py` and `packing.txt`.
-pub fn compression_deck(
-    cfg: &CompressionConfig,
-    p: &Packing,
-    seed: u64,
-    scale: f64,
-    sha: &str,
-) -> Result<Deck> {
-    let c = &cfg.common;
-    let g = CompressionGeometry::of(cfg, scale);
+/// Damping βn and friction coefficients (particle, wall) of a configuration in YADE,
+/// with the mapping's restrictions checked.
+fn mindlin_params(c: &BulkCommon) -> Result<(f64, f64, f64)> {
     let beta_pp = check_mindlin(&c.particle_law, "law.particle")?;
     let beta_pw = check_mindlin(&c.wall_law, "law.wall")?;
     if (beta_pp - beta_pw).abs() > 1e-12 {
@@ -77,20 +71,22 @@ pub fn compression_deck(
             "YADE bulk deck: YADE takes the smaller friction angle of the two materials, so the wall friction {mu_pw} cannot exceed the particle friction {mu_pp}"
         )));
     }
+    Ok((beta_pp, mu_pp, mu_pw))
+}
+
+/// Materials, plate, `cylinder` facet cylinder (faces tangent to the true radius:
+/// vertices at R/cos(π/N)), the packing, the engines and the helpers `emit`, `rms`,
+/// `coordination`, `top`: the part every bulk script shares. Ends after the settling
+/// phase of the native protocol with the `XCHECK SETTLED` line.
+fn setup_and_settle(c: &BulkCommon, dt: f64, r_cyl: f64, h_cyl: f64) -> Result<String> {
+    let (beta, mu_pp, mu_pw) = mindlin_params(c)?;
     let soil = c.species[0].material;
     let w = c.wall_material;
-    let dt = p.time_step_s;
-    let n = CYLINDER_SEGMENTS as f64;
-    let text = format!(
-        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
-# config sha256 {sha}
-# time_step_s {dt}
-# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
-import math
+    Ok(format!(
+        "import math
 from yade import ymport, geom
 R_CYL, H_CYL = {r}, {h}
-DT, V_STOP, T_MAX, GAP, RATE = {dt}, {vstop}, {tmax}, {gap}, {rate}
-TARGET, CHUNK = {target}, {chunk}
+DT, V_STOP, T_MAX = {dt}, {vstop}, {tmax}
 out = open('bulk.out', 'w')
 def emit(s):
     out.write('XCHECK ' + s + '\\n'); out.flush()
@@ -118,16 +114,71 @@ def rms():
 def coordination():
     n = sum(1 for i in O.interactions if i.isReal and i.id1 in sphs and i.id2 in sphs)
     return 2.0 * n / len(sph)
+def top():
+    return max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for i in sph)
 check = max(1, int(round(1e-3 / DT)))
 O.run(max(1, int(round(0.05 / DT))), True)
 t_end = T_MAX
 while O.time < t_end and rms() >= V_STOP:
     O.run(check, True)
-top = max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for i in sph)
 mass = sum(O.bodies[i].state.mass for i in sph)
 zcm = sum(O.bodies[i].state.mass * O.bodies[i].state.pos[2] for i in sph) / mass
-emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top, zcm))
-platen = O.bodies.append(utils.wall(top + GAP, axis=2, sense=-1, material=steel))
+emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top(), zcm))
+",
+        r = num(r_cyl),
+        h = num(h_cyl),
+        dt = num(dt),
+        vstop = num(c.solver.settle_velocity_m_s),
+        tmax = num(c.solver.max_settle_time_s),
+        es = num(soil.youngs_modulus_pa),
+        nus = num(soil.poisson_ratio),
+        rhos = num(soil.density_kg_m3),
+        ew = num(w.youngs_modulus_pa),
+        nuw = num(w.poisson_ratio),
+        rhow = num(w.density_kg_m3),
+        mu_pp = num(mu_pp),
+        mu_pw = num(mu_pw),
+        n = CYLINDER_SEGMENTS as f64,
+        segs = CYLINDER_SEGMENTS,
+        skin = num(c.solver.skin_m),
+        beta = num(beta),
+    ))
+}
+
+/// The deck files and run line of a bulk script.
+fn script_deck(name: &str, sha: &str, text: String, packing: String) -> Deck {
+    Deck {
+        engine: EngineKind::Yade,
+        case: name.to_string(),
+        case_sha256: sha.to_string(),
+        files: vec![("bulk.py".into(), text), ("packing.txt".into(), packing)],
+        output: "bulk.out".into(),
+        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
+        expected_points: 0,
+        timeout_s: 3600,
+    }
+}
+
+/// The compression script: `bulk.py` and `packing.txt`.
+pub fn compression_deck(
+    cfg: &CompressionConfig,
+    p: &Packing,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let g = CompressionGeometry::of(cfg, scale);
+    let dt = p.time_step_s;
+    let text = format!(
+        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
+{setup}GAP, RATE = {gap}, {rate}
+TARGET, CHUNK = {target}, {chunk}
+z_top = top()
+platen = O.bodies.append(utils.wall(z_top + GAP, axis=2, sense=-1, material=steel))
 O.bodies[platen].state.vel = (0, 0, -RATE)
 t0 = O.time
 max_chunks = int(2 * H_CYL / RATE / DT / CHUNK) + 10
@@ -146,7 +197,7 @@ for k in range(max_chunks):
             if sample(2) <= 0.0:
                 done = 'left'
                 break
-            if O.bodies[platen].state.pos[2] > top + GAP:
+            if O.bodies[platen].state.pos[2] > z_top + GAP:
                 break
         break
 emit('DONE ' + done)
@@ -154,43 +205,93 @@ out.close()
 ",
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
-        r = num(g.radius_m),
-        h = num(g.height_m),
         dt = num(dt),
-        vstop = num(c.solver.settle_velocity_m_s),
-        tmax = num(c.solver.max_settle_time_s),
+        setup = setup_and_settle(c, dt, g.radius_m, g.height_m)?,
         gap = num(c.solver.skin_m.max(1e-3)),
         rate = num(cfg.rate_m_s),
         target = num(g.target_n),
         chunk = CHUNK_STEPS,
-        es = num(soil.youngs_modulus_pa),
-        nus = num(soil.poisson_ratio),
-        rhos = num(soil.density_kg_m3),
-        ew = num(w.youngs_modulus_pa),
-        nuw = num(w.poisson_ratio),
-        rhow = num(w.density_kg_m3),
-        mu_pp = num(mu_pp),
-        mu_pw = num(mu_pw),
-        segs = CYLINDER_SEGMENTS,
-        skin = num(c.solver.skin_m),
-        beta = num(beta_pp),
     );
-    Ok(Deck {
-        engine: EngineKind::Yade,
-        case: c.name.clone(),
-        case_sha256: sha.to_string(),
-        files: vec![
-            ("bulk.py".into(), text),
-            (
-                "packing.txt".into(),
-                yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
-            ),
-        ],
-        output: "bulk.out".into(),
-        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
-        expected_points: 0,
-        timeout_s: 3600,
-    })
+    Ok(script_deck(
+        &c.name,
+        sha,
+        text,
+        yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+    ))
+}
+
+/// The angle-of-repose script, lifting-cylinder variant: `bulk.py` and `packing.txt`.
+/// The facet cylinder of the compression script is given the lift speed as a
+/// kinematic velocity (fixed bodies keep their velocity and are moved by
+/// `NewtonIntegrator`); the protocol is `protocol::repose`'s (see
+/// [`super::liggghts::repose_deck`]); the final bed goes to `final.particles` in the
+/// format of [`super::parse::final_bed`].
+pub fn repose_deck(
+    cfg: &ReposeConfig,
+    p: &Packing,
+    apparatus: &Apparatus,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let Apparatus::Cylinder {
+        radius_m,
+        height_m,
+        lift_speed_m_s,
+        ..
+    } = *apparatus
+    else {
+        return Err(Error::Invalid(format!(
+            "{}: the YADE repose script of the funnel variant is not implemented (lifting cylinder only; docs/engines.md §9, B11)",
+            c.name
+        )));
+    };
+    let dt = p.time_step_s;
+    let text = format!(
+        "# dem-xcheck {ver}: angle of repose, lifting cylinder `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, final bed in final.particles)
+{setup}V_LIFT, T_RELEASE = {v}, {tmaxr}
+for i in cyl:
+    O.bodies[i].state.vel = (0, 0, V_LIFT)
+t0 = O.time
+emit('RELEASED %.9e' % t0)
+steps = 0
+max_steps = int(T_RELEASE / DT)
+done = 'timeout'
+while steps + check < max_steps:
+    O.run(check, True)
+    steps += check
+    t = O.time - t0
+    if t > 0.1 and rms() < V_STOP and V_LIFT * t > top():
+        done = 'rested'
+        break
+emit('DONE %s %.9e' % (done, O.time - t0))
+with open('final.particles.tmp', 'w') as f:
+    f.write('ITEM: NUMBER OF ATOMS\\n%d\\nITEM: ATOMS x y z radius vx vy vz mass\\n' % len(sph))
+    for i in sph:
+        b = O.bodies[i]
+        x, v = b.state.pos, b.state.vel
+        f.write('%.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e\\n' % (x[0], x[1], x[2], b.shape.radius, v[0], v[1], v[2], b.state.mass))
+import os
+os.replace('final.particles.tmp', 'final.particles')
+out.close()
+",
+        ver = crate::engine::HARNESS_VERSION,
+        name = c.name,
+        dt = num(dt),
+        setup = setup_and_settle(c, dt, radius_m, height_m)?,
+        v = num(lift_speed_m_s),
+        tmaxr = num(cfg.max_time_s),
+    );
+    Ok(script_deck(
+        &c.name,
+        sha,
+        text,
+        yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+    ))
 }
 
 /// The settle script: the perf-settle case (`protocol::settle`) on YADE Hertz–Mindlin:
