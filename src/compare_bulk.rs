@@ -135,6 +135,13 @@ pub struct Tolerance {
 pub fn tolerance(metric: &str) -> Tolerance {
     match metric {
         "angle_of_repose_deg" => Tolerance { abs: 2.0, rel: 0.0 },
+        // The spread of the angle over the azimuths: the same 2° reading resolution.
+        "angle_azimuth_sd_deg" => Tolerance { abs: 2.0, rel: 0.0 },
+        // The heap height is the top of one sphere: one large sphere (d = 5 mm) of resolution.
+        "heap_height_m" => Tolerance {
+            abs: 0.005,
+            rel: 0.0,
+        },
         "axial_strain" => Tolerance {
             abs: 0.03,
             rel: 0.0,

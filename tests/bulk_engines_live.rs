@@ -22,6 +22,9 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
         ("compression_eepa", EngineKind::Liggghts),
         ("settle", EngineKind::Liggghts),
         ("settle", EngineKind::Yade),
+        ("repose_cylinder_eepa", EngineKind::Liggghts),
+        ("repose_cylinder_hertz", EngineKind::Liggghts),
+        ("repose_cylinder_hertz", EngineKind::Yade),
     ] {
         let cfg = root.join(format!("fixtures/bulk/ci/{stem}.toml"));
         let rec = load_recorded(&root.join("reference"), kind, stem).unwrap();

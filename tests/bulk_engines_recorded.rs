@@ -19,14 +19,31 @@ fn root() -> PathBuf {
 const TARGET_STRESS_PA: f64 = 59_683.1;
 
 /// (configuration stem, engines recorded for it)
-const RECORDED: [(&str, &[EngineKind]); 3] = [
+const RECORDED: [(&str, &[EngineKind]); 5] = [
     (
         "compression_hertz",
         &[EngineKind::Liggghts, EngineKind::Yade],
     ),
     ("compression_eepa", &[EngineKind::Liggghts]),
     ("settle", &[EngineKind::Liggghts, EngineKind::Yade]),
+    ("repose_cylinder_eepa", &[EngineKind::Liggghts]),
+    (
+        "repose_cylinder_hertz",
+        &[EngineKind::Liggghts, EngineKind::Yade],
+    ),
 ];
+
+/// Metrics compared per test: compression 4, settle 2, repose 3 (angle, its spread over
+/// the azimuths, heap height; the lifting cylinder discharges everything).
+fn metric_count(stem: &str) -> usize {
+    if stem.starts_with("compression") {
+        4
+    } else if stem.starts_with("repose") {
+        3
+    } else {
+        2
+    }
+}
 
 fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) -> Vec<String> {
     let cfg = root().join(format!("fixtures/bulk/ci/{stem}.toml"));
@@ -68,7 +85,7 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
     ]);
     assert_eq!(
         rows.len(),
-        if compression { 4 } else { 2 },
+        metric_count(stem),
         "{stem} {kind}: metrics {rows:?}"
     );
     for r in &rows {
@@ -81,7 +98,7 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
 }
 
 #[test]
-fn native_compression_matches_recorded_engines_statistically() {
+fn native_bulk_metrics_match_recorded_engines_statistically() {
     let mut failures = Vec::new();
     for (stem, kinds) in RECORDED {
         let mut native = None;
@@ -102,10 +119,10 @@ fn recorded_engines_have_finite_spread() {
     for (stem, kinds) in RECORDED {
         for &k in kinds {
             let rec = load_recorded(Path::new(&root().join("reference")), k, stem).unwrap();
-            let key = if stem == "settle" {
-                "z_cm_m"
-            } else {
-                "axial_strain"
+            let key = match stem {
+                "settle" => "z_cm_m",
+                s if s.starts_with("repose") => "angle_of_repose_deg",
+                _ => "axial_strain",
             };
             let v: Vec<f64> = rec.runs.iter().map(|r| r.metrics[key]).collect();
             let s = summarize(&v);
@@ -122,6 +139,18 @@ fn recorded_engines_have_finite_spread() {
                     "{stem} {k}: z_cm {}",
                     s.mean
                 );
+            } else if stem.starts_with("repose") {
+                for r in &rec.runs {
+                    let (lo, hi) = heap_height_bounds(r.particles, r.scale);
+                    let h = r.metrics["heap_height_m"];
+                    assert!(
+                        (lo..hi).contains(&h),
+                        "{stem} {k} seed {}: heap height {h} m outside [{lo}, {hi}]",
+                        r.seed
+                    );
+                    let a = r.metrics["angle_of_repose_deg"];
+                    assert!(a.abs() < 90.0, "{stem} {k} seed {}: angle {a}", r.seed);
+                }
             } else {
                 assert!(
                     rec.runs.iter().all(|r| r.curve.len() >= 2),
@@ -130,4 +159,17 @@ fn recorded_engines_have_finite_spread() {
             }
         }
     }
+}
+
+/// Bounds of the heap height [m] of a lifting-cylinder run with `n` spheres at `scale`:
+/// at least one small sphere (3 mm) high, and at most the settled column in the
+/// cylinder (R = 50 mm·scale) at a solid fraction of 0.35 (looser than any settled bed
+/// recorded, 0.39–0.49) plus one large sphere (5 mm). Mean sphere volume of the paper's
+/// size distribution (3 mm 64.54 %, 5 mm 35.46 % by mass): number fractions ∝ w/v give
+/// 0.8939 and 0.1061, v̄ = 0.8939·(π/6)(3 mm)³ + 0.1061·(π/6)(5 mm)³ = 1.9581e-8 m³.
+fn heap_height_bounds(n: usize, scale: f64) -> (f64, f64) {
+    let v_mean = 1.9581e-8;
+    let r = 0.05 * scale;
+    let column = n as f64 * v_mean / (0.35 * std::f64::consts::PI * r * r);
+    (0.003, column + 0.005)
 }

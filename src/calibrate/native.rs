@@ -117,8 +117,9 @@ mod tests {
 /// An external engine as a calibration simulator (`xcheck calibrate --engine
 /// liggghts`): each design point's overridden configuration is written to the
 /// campaign directory, turned into a deck by `engine::bulk` and run; responses are
-/// read back from the engine output. Tests without an engine deck (today: repose)
-/// fail with the engine's error, recorded per point like any failed run.
+/// read back from the engine output (`repose`: the final bed read by the native heap
+/// reading, `engine::bulk::run_bulk`). Tests without an engine deck (today: the funnel
+/// repose) fail with the engine's error, recorded per point like any failed run.
 #[derive(Debug, Clone)]
 pub struct EngineSimulator {
     /// Engine.
@@ -158,6 +159,10 @@ impl Simulator for EngineSimulator {
         }
         if let Some(e) = m.metrics.get("axial_strain") {
             r.insert("axial_strain_pct".into(), 100.0 * e);
+        }
+        // The native simulator's name of the spread over the azimuths.
+        if let Some(sd) = m.metrics.get("angle_azimuth_sd_deg") {
+            r.insert("angle_sd_deg".into(), *sd);
         }
         Ok(r)
     }

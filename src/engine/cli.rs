@@ -34,7 +34,7 @@ pub struct DeckArgs {
     /// Engine.
     #[arg(long, value_enum)]
     pub engine: EngineArg,
-    /// Case file, or a bulk configuration (`[compression]` table, fixtures/bulk/).
+    /// Case file, or a bulk configuration (`[compression]`, `[repose]` or `[settle]` table, fixtures/bulk/).
     pub case: PathBuf,
     /// Output directory (the deck goes to DIR/<case>.<engine>/).
     #[arg(long)]
@@ -53,7 +53,7 @@ pub struct RunArgs {
     /// Engine.
     #[arg(long, value_enum)]
     pub engine: EngineArg,
-    /// Case file, or a bulk configuration (`[compression]` table, fixtures/bulk/).
+    /// Case file, or a bulk configuration (`[compression]`, `[repose]` or `[settle]` table, fixtures/bulk/).
     pub case: PathBuf,
     /// Output directory: DIR/<case>.<engine>/ (deck, logs) and DIR/<case>.<engine>.csv
     /// (bulk: DIR/<config>.<engine>/metrics.json).
