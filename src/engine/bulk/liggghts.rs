@@ -488,17 +488,54 @@ fn deck_args(input: &str) -> Vec<String> {
         .collect()
 }
 
-/// Facets of the lifting-cylinder mesh (the same count as the YADE facet cylinder).
+/// Facets of the lifting-cylinder and generated funnel meshes (the same count as the
+/// YADE facet cylinder).
 pub const CYLINDER_SEGMENTS: usize = 48;
 
-/// The angle-of-repose deck, lifting-cylinder variant: `in.bulk`, `data.bulk`,
-/// `cylinder.stl`. The cylinder is an STL mesh of `CYLINDER_SEGMENTS` facets tangent to
-/// the true radius (vertices at R/cos(π/N), as YADE's facet cylinder), moved with
-/// `move/mesh linear`; the plate is the primitive `zplane 0`. Protocol of
-/// `protocol::repose`: settle, lift at the configured speed, then every 1 ms after
-/// 0.1 s stop when the RMS speed < `settle_velocity_m_s` and the cylinder's lower rim
-/// is above the highest sphere, or at `max_time_s`; the final bed goes to
-/// `final.particles` (format in [`super::parse::final_bed`]).
+/// The radius of an N-gon's vertices whose faces are tangent to a circle of radius `r`:
+/// r/cos(π/N).
+pub fn tangent_vertex_radius(r: f64) -> f64 {
+    r / (std::f64::consts::PI / CYLINDER_SEGMENTS as f64).cos()
+}
+
+/// The apparatus mesh of a repose run (triangles in m): the cylinder or the generated
+/// funnel as `CYLINDER_SEGMENTS` facets tangent to the true radii, or the configured STL.
+pub fn apparatus_mesh(apparatus: &Apparatus) -> Vec<[DVec3; 3]> {
+    use crate::protocol::repose::funnel_mesh;
+    match apparatus {
+        Apparatus::Cylinder {
+            radius_m, height_m, ..
+        } => {
+            let r = tangent_vertex_radius(*radius_m);
+            funnel_mesh(r, r, *height_m, 0.0, CYLINDER_SEGMENTS)
+        }
+        Apparatus::Funnel { mesh: Some(t), .. } => t.clone(),
+        Apparatus::Funnel {
+            r_out_m,
+            r_top_m,
+            height_m,
+            z_out_m,
+            mesh: None,
+            ..
+        } => funnel_mesh(
+            tangent_vertex_radius(*r_out_m),
+            tangent_vertex_radius(*r_top_m),
+            *height_m,
+            *z_out_m,
+            CYLINDER_SEGMENTS,
+        ),
+    }
+}
+
+/// The angle-of-repose deck: `in.bulk`, `data.bulk`, `apparatus.stl` (+ `plug.stl` for
+/// the funnel). Plate = primitive `zplane 0`; the cylinder or funnel = `fix
+/// mesh/surface` of [`apparatus_mesh`]. Protocol of `protocol::repose`: settle; release
+/// (cylinder: `move/mesh linear` at the lift speed; funnel: the outlet plug mesh
+/// removed); then every 1 ms stop when more than 0.1 s have passed, the RMS speed <
+/// `settle_velocity_m_s` and (cylinder) its lower rim is above the highest sphere or
+/// (funnel) the count of spheres above the outlet has not changed for 0.2 s; at most
+/// `max_time_s`. The final bed goes to `final.particles` (format in
+/// [`super::parse::final_bed`]).
 pub fn repose_deck(
     cfg: &ReposeConfig,
     p: &Packing,
@@ -508,27 +545,63 @@ pub fn repose_deck(
     sha: &str,
 ) -> Result<Deck> {
     let c = &cfg.common;
-    let Apparatus::Cylinder {
-        radius_m: r,
-        height_m: h,
-        lift_speed_m_s: v,
-        ..
-    } = *apparatus
-    else {
-        return Err(Error::Invalid(format!(
-            "{}: the LIGGGHTS repose deck of the funnel variant is not implemented (lifting cylinder only; docs/engines.md §9, B11)",
-            c.name
-        )));
-    };
     let soil = c.species[0].material;
     let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;
     let dt = time_step(c, p.time_step_s, &law);
     let check = check_steps(dt);
-    // Room for the heap to spread (any slope down to ≈ 18° within the box) and for the
-    // cylinder's whole lift.
-    let spread = r + 3.0 * h + 0.02;
+    let max_checks = ((cfg.max_time_s / dt / check as f64) as u64).max(1);
+    let vstop = num(c.solver.settle_velocity_m_s);
+    let wall = wall_line(&law, "wapp", "mesh n_meshes 1 meshes app");
+    // Room for the heap to spread (any slope down to ≈ 18° within the box).
+    let (reach, top, what, walls, release, stop, plug) = match *apparatus {
+        Apparatus::Cylinder {
+            radius_m: r,
+            height_m: h,
+            lift_speed_m_s: v,
+            ..
+        } => (
+            r + 3.0 * h,
+            h + v * cfg.max_time_s,
+            format!("lifting cylinder (R = {} m, H = {} m) lifted at {} m/s", num(r), num(h), num(v)),
+            wall.clone(),
+            format!(
+                "fix mvapp all move/mesh mesh app linear 0.0 0.0 {v}\nvariable zrim equal {v}*(step-${{s0}})*dt\nthermo_style custom step atoms ke v_rmsv c_ztop v_zrim\n",
+                v = num(v)
+            ),
+            "${zrim} > ${ztopv}".to_string(),
+            None,
+        ),
+        Apparatus::Funnel {
+            r_top_m,
+            height_m,
+            z_out_m,
+            plug_radius_m,
+            ..
+        } => (
+            r_top_m + 3.0 * z_out_m,
+            z_out_m + height_m,
+            format!("funnel (outlet {} m above the plate) opened by removing the plug", num(z_out_m)),
+            format!(
+                "{wall}fix plug all mesh/surface file plug.stl type 2 move 0.0 0.0 {z}\n{wplug}",
+                z = num(z_out_m),
+                wplug = wall_line(&law, "wplug", "mesh n_meshes 1 meshes plug")
+            ),
+            format!(
+                "unfix wplug\nunfix plug\nregion above block INF INF INF INF {z} INF units box\nvariable nin equal count(all,above)\nvariable nlast equal -1\nvariable tlast equal 0.0\nvariable still equal v_tr-v_tlast\nthermo_style custom step atoms ke v_rmsv c_ztop v_nin\n",
+                z = num(z_out_m)
+            ),
+            "${still} > 0.2".to_string(),
+            Some(lid_stl(plug_radius_m)),
+        ),
+    };
+    let track = if plug.is_some() {
+        "if \"${nin} != ${nlast}\" then \"variable nlast equal ${nin}\" \"variable tlast equal ${tr}\"\n"
+    } else {
+        ""
+    };
+    let spread = reach + 0.02;
     let lo = DVec3::new(-spread, -spread, -2e-3);
-    let hi = DVec3::new(spread, spread, h + v * cfg.max_time_s + 0.02);
+    let hi = DVec3::new(spread, spread, top + 0.02);
     let data = liggghts_data(
         p,
         &format!("{} seed {seed} scale {scale}", c.name),
@@ -536,35 +609,25 @@ pub fn repose_deck(
         lo,
         hi,
     );
-    // The release phase in checks: the first 0.1 s unconditionally, then checked.
-    let quiet_checks = ((0.1 / dt / check as f64).ceil() as u64).max(1);
-    let max_checks = ((cfg.max_time_s / dt / check as f64) as u64).saturating_sub(quiet_checks);
-    let r_mesh = r / (std::f64::consts::PI / CYLINDER_SEGMENTS as f64).cos();
-    let mesh = crate::protocol::repose::funnel_mesh(r_mesh, r_mesh, h, 0.0, CYLINDER_SEGMENTS);
     let text = format!(
-        "# dem-xcheck {ver}: angle of repose, lifting cylinder `{name}` (seed {seed}, scale {scale})
+        "# dem-xcheck {ver}: angle of repose `{name}` (seed {seed}, scale {scale})
 # config sha256 {sha}
 # time_step_s {dt}
 # Same particles as the native run (data.bulk, from the native insertion), same law,
 # same protocol: settle until the RMS speed < {vstop} m/s (checked every 1 ms after 0.05 s,
-# at most {tmax} s); cylinder (R = {r} m, H = {h} m) lifted at {v} m/s; after 0.1 s, stop
-# when the RMS speed < {vstop} m/s and the cylinder rim is above the highest sphere
-# (checked every 1 ms, at most {tmaxr} s). Output: XCHECK lines in log.bulk, the final
-# bed in final.particles (src/engine/bulk/parse.rs).
-{diffs}{setup}{floor}fix cyl all mesh/surface file cylinder.stl type 2
-{wcyl}{observe}{settle}variable s0 equal ${{snow}}
-fix mvcyl all move/mesh mesh cyl linear 0.0 0.0 {v}
+# at most {tmax} s); {what}; every 1 ms after 0.1 s, stop when the RMS speed < {vstop} m/s
+# and the release is complete (at most {tmaxr} s). Output: XCHECK lines in log.bulk, the
+# final bed in final.particles (src/engine/bulk/parse.rs).
+{diffs}{setup}{floor}fix app all mesh/surface file apparatus.stl type 2
+{walls}{observe}{settle}variable s0 equal ${{snow}}
 variable tr equal (step-${{s0}})*dt
-variable zrim equal {v}*(step-${{s0}})*dt
-thermo_style custom step atoms ke v_rmsv c_ztop v_zrim
-print \"XCHECK RELEASED ${{tnow}}\"
-run {quiet_steps} post no
+{release}print \"XCHECK RELEASED ${{tnow}}\"
 variable j loop {max_checks}
-label lift
-if \"${{rmsv}} < {vstop} && ${{zrim}} > ${{ztopv}}\" then \"jump SELF rested\"
+label release
 run {check} pre no post no
+{track}if \"${{tr}} > 0.1 && ${{rmsv}} < {vstop} && {stop}\" then \"jump SELF rested\"
 next j
-jump SELF lift
+jump SELF release
 print \"XCHECK DONE timeout ${{tr}}\"
 jump SELF measure
 label rested
@@ -577,33 +640,31 @@ undump fin
 ",
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
-        vstop = num(c.solver.settle_velocity_m_s),
         tmax = c.solver.max_settle_time_s,
         tmaxr = cfg.max_time_s,
-        r = num(r),
-        h = num(h),
-        v = num(v),
         diffs = differences_block(&law),
         setup = setup_block(c, &law, dt),
         observe = observe_block(check),
         settle = settle_block(c, dt),
         floor = wall_line(&law, "wfloor", "primitive type 2 zplane 0.0"),
-        wcyl = wall_line(&law, "wcyl", "mesh n_meshes 1 meshes cyl"),
-        quiet_steps = quiet_checks * check,
         dt = num(dt),
     );
+    let mut files = vec![
+        ("in.bulk".into(), text),
+        ("data.bulk".into(), data),
+        (
+            "apparatus.stl".into(),
+            crate::bulk::stl::to_ascii("apparatus", &apparatus_mesh(apparatus)),
+        ),
+    ];
+    if let Some(plug) = plug {
+        files.push(("plug.stl".into(), plug));
+    }
     Ok(Deck {
         engine: EngineKind::Liggghts,
         case: c.name.clone(),
         case_sha256: sha.to_string(),
-        files: vec![
-            ("in.bulk".into(), text),
-            ("data.bulk".into(), data),
-            (
-                "cylinder.stl".into(),
-                crate::bulk::stl::to_ascii("cylinder", &mesh),
-            ),
-        ],
+        files,
         output: "log.bulk".into(),
         args: deck_args("in.bulk"),
         expected_points: 0,

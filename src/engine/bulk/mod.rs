@@ -9,8 +9,9 @@
 //!
 //! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin),
 //! the settle case (LIGGGHTS `hertz`, YADE Hertz–Mindlin) and the angle of repose,
-//! lifting-cylinder variant (both engines; the final bed is read by the native heap
-//! reading). Not implemented (an error that says so): the funnel repose decks.
+//! lifting cylinder and funnel (both engines; the final bed is read by the native heap
+//! reading). The funnel decks are written but not recorded (the paper's soil jams the
+//! native funnel, docs/bulk.md).
 
 pub mod liggghts;
 pub mod parse;
@@ -759,12 +760,26 @@ mod tests {
     }
 
     #[test]
-    fn funnel_repose_deck_is_a_clear_error() {
-        for kind in [EngineKind::Liggghts, EngineKind::Yade] {
-            let e = deck_bulk(kind, &root().join("fixtures/bulk/repose.toml"), 1, 0.3)
-                .unwrap_err()
-                .to_string();
-            assert!(e.contains("funnel") && e.contains("not implemented"), "{e}");
-        }
+    fn repose_decks_carry_the_apparatus_and_its_release() {
+        let cyl = root().join("fixtures/bulk/ci/repose_cylinder_eepa.toml");
+        let d = deck_bulk(EngineKind::Liggghts, &cyl, 1, 0.25).unwrap();
+        let text = &d.files[0].1;
+        assert!(text.contains("move/mesh mesh app linear 0.0 0.0 5e-2"), "{text}");
+        // 48 facets tangent to R = 0.05·0.25 m: vertices at R/cos(π/48) = 0.0125268 m.
+        let stl = &d.files.iter().find(|f| f.0 == "apparatus.stl").unwrap().1;
+        let tris = crate::bulk::stl::parse(stl.as_bytes(), 1.0).unwrap();
+        assert_eq!(tris.len(), 96);
+        let rho = tris[0][0].truncate().length();
+        assert!((rho - 0.012_526_8).abs() < 1e-7, "{rho}");
+        let y = deck_bulk(EngineKind::Yade, &cyl, 1, 0.25).unwrap_err().to_string();
+        assert!(y.contains("EEPA"), "{y}");
+        let funnel = root().join("fixtures/bulk/repose.toml");
+        let d = deck_bulk(EngineKind::Liggghts, &funnel, 1, 0.3).unwrap();
+        assert!(d.files[0].1.contains("unfix wplug\nunfix plug\n"));
+        assert!(d.files.iter().any(|f| f.0 == "plug.stl"));
+        // The packing is the native insertion: as many atoms as the native fill.
+        let cfg = config::load_repose(&funnel).unwrap();
+        let (p, _) = crate::protocol::export::repose_packing(&cfg, 1, 0.3).unwrap();
+        assert!(d.files[1].1.contains(&format!("\n{} atoms\n", p.len())));
     }
 }

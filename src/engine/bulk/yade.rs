@@ -74,18 +74,33 @@ fn mindlin_params(c: &BulkCommon) -> Result<(f64, f64, f64)> {
     Ok((beta_pp, mu_pp, mu_pw))
 }
 
-/// Materials, plate, `cylinder` facet cylinder (faces tangent to the true radius:
-/// vertices at R/cos(π/N)), the packing, the engines and the helpers `emit`, `rms`,
-/// `coordination`, `top`: the part every bulk script shares. Ends after the settling
-/// phase of the native protocol with the `XCHECK SETTLED` line.
-fn setup_and_settle(c: &BulkCommon, dt: f64, r_cyl: f64, h_cyl: f64) -> Result<String> {
+/// The `cyl` facet cylinder (faces tangent to the true radius: vertices at R/cos(π/N))
+/// and the constants `R_CYL`, `H_CYL`.
+fn cylinder_bodies(r_cyl: f64, h_cyl: f64) -> String {
+    format!(
+        "R_CYL, H_CYL = {r}, {h}
+# Faces tangent to the true radius: vertices at R/cos(pi/N).
+cyl = O.bodies.append(geom.facetCylinder(center=(0, 0, H_CYL / 2), radius=R_CYL / math.cos(math.pi / {n}), height=H_CYL,
+                      segmentsNumber={segs}, wallMask=4, material=steel, fixed=True))
+",
+        r = num(r_cyl),
+        h = num(h_cyl),
+        n = CYLINDER_SEGMENTS as f64,
+        segs = CYLINDER_SEGMENTS,
+    )
+}
+
+/// Materials, plate, the apparatus bodies (`apparatus`: Python lines), the packing, the
+/// engines and the helpers `emit`, `rms`, `coordination`, `top`: the part every bulk
+/// script shares. Ends after the settling phase of the native protocol with the
+/// `XCHECK SETTLED` line.
+fn setup_and_settle(c: &BulkCommon, dt: f64, apparatus: &str) -> Result<String> {
     let (beta, mu_pp, mu_pw) = mindlin_params(c)?;
     let soil = c.species[0].material;
     let w = c.wall_material;
     Ok(format!(
         "import math
 from yade import ymport, geom
-R_CYL, H_CYL = {r}, {h}
 DT, V_STOP, T_MAX = {dt}, {vstop}, {tmax}
 out = open('bulk.out', 'w')
 def emit(s):
@@ -94,10 +109,7 @@ O.reset()
 soil = O.materials.append(FrictMat(young={es}, poisson={nus}, density={rhos}, frictionAngle=math.atan({mu_pp})))
 steel = O.materials.append(FrictMat(young={ew}, poisson={nuw}, density={rhow}, frictionAngle=math.atan({mu_pw})))
 floor = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=steel))
-# Faces tangent to the true radius: vertices at R/cos(pi/N).
-cyl = O.bodies.append(geom.facetCylinder(center=(0, 0, H_CYL / 2), radius=R_CYL / math.cos(math.pi / {n}), height=H_CYL,
-                      segmentsNumber={segs}, wallMask=4, material=steel, fixed=True))
-sph = O.bodies.append(ymport.text('packing.txt', material=soil))
+{apparatus}sph = O.bodies.append(ymport.text('packing.txt', material=soil))
 sphs = set(sph)
 O.engines = [
     ForceResetter(),
@@ -125,8 +137,6 @@ mass = sum(O.bodies[i].state.mass for i in sph)
 zcm = sum(O.bodies[i].state.mass * O.bodies[i].state.pos[2] for i in sph) / mass
 emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top(), zcm))
 ",
-        r = num(r_cyl),
-        h = num(h_cyl),
         dt = num(dt),
         vstop = num(c.solver.settle_velocity_m_s),
         tmax = num(c.solver.max_settle_time_s),
@@ -138,8 +148,6 @@ emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordinat
         rhow = num(w.density_kg_m3),
         mu_pp = num(mu_pp),
         mu_pw = num(mu_pw),
-        n = CYLINDER_SEGMENTS as f64,
-        segs = CYLINDER_SEGMENTS,
         skin = num(c.solver.skin_m),
         beta = num(beta),
     ))
@@ -206,7 +214,7 @@ out.close()
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
         dt = num(dt),
-        setup = setup_and_settle(c, dt, g.radius_m, g.height_m)?,
+        setup = setup_and_settle(c, dt, &cylinder_bodies(g.radius_m, g.height_m))?,
         gap = num(c.solver.skin_m.max(1e-3)),
         rate = num(cfg.rate_m_s),
         target = num(g.target_n),
@@ -220,10 +228,12 @@ out.close()
     ))
 }
 
-/// The angle-of-repose script, lifting-cylinder variant: `bulk.py` and `packing.txt`.
-/// The facet cylinder of the compression script is given the lift speed as a
-/// kinematic velocity (fixed bodies keep their velocity and are moved by
-/// `NewtonIntegrator`); the protocol is `protocol::repose`'s (see
+/// The angle-of-repose script: `bulk.py`, `packing.txt` (+ `apparatus.stl` and
+/// `plug.stl` for the funnel). Cylinder: the facet cylinder of the compression script,
+/// given the lift speed as a kinematic velocity (fixed bodies keep their velocity and
+/// are moved by `NewtonIntegrator`). Funnel: the facets of `apparatus.stl`
+/// (`ymport.stl`, the LIGGGHTS deck's mesh) and a plug of two facets at the outlet,
+/// erased at the release. The protocol is `protocol::repose`'s (see
 /// [`super::liggghts::repose_deck`]); the final bed goes to `final.particles` in the
 /// format of [`super::parse::final_bed`].
 pub fn repose_deck(
@@ -235,28 +245,53 @@ pub fn repose_deck(
     sha: &str,
 ) -> Result<Deck> {
     let c = &cfg.common;
-    let Apparatus::Cylinder {
-        radius_m,
-        height_m,
-        lift_speed_m_s,
-        ..
-    } = *apparatus
-    else {
-        return Err(Error::Invalid(format!(
-            "{}: the YADE repose script of the funnel variant is not implemented (lifting cylinder only; docs/engines.md §9, B11)",
-            c.name
-        )));
-    };
     let dt = p.time_step_s;
+    let (bodies, release, done, funnel) = match *apparatus {
+        Apparatus::Cylinder {
+            radius_m,
+            height_m,
+            lift_speed_m_s,
+            ..
+        } => (
+            cylinder_bodies(radius_m, height_m),
+            format!(
+                "V_LIFT = {}\nfor i in cyl:\n    O.bodies[i].state.vel = (0, 0, V_LIFT)\n",
+                num(lift_speed_m_s)
+            ),
+            "V_LIFT * t > top()",
+            false,
+        ),
+        Apparatus::Funnel {
+            z_out_m,
+            plug_radius_m,
+            ..
+        } => (
+            format!(
+                "Z_OUT, R_PLUG = {}, {}
+funnel = O.bodies.append(ymport.stl('apparatus.stl', material=steel, fixed=True))
+plug = O.bodies.append([utils.facet([(-R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, R_PLUG, Z_OUT)], material=steel, fixed=True),
+                        utils.facet([(-R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, R_PLUG, Z_OUT), (-R_PLUG, R_PLUG, Z_OUT)], material=steel, fixed=True)])
+",
+                num(z_out_m),
+                num(plug_radius_m)
+            ),
+            "for i in plug:\n    O.bodies.erase(i)\ndef n_in():\n    return sum(1 for i in sph if O.bodies[i].state.pos[2] > Z_OUT)\nn_last, t_last = -1, 0.0\n".to_string(),
+            "t - t_last > 0.2",
+            true,
+        ),
+    };
+    let track = if funnel {
+        "    n = n_in()\n    if n != n_last:\n        n_last, t_last = n, t\n"
+    } else {
+        ""
+    };
     let text = format!(
-        "# dem-xcheck {ver}: angle of repose, lifting cylinder `{name}` (seed {seed}, scale {scale})
+        "# dem-xcheck {ver}: angle of repose `{name}` (seed {seed}, scale {scale})
 # config sha256 {sha}
 # time_step_s {dt}
 # Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, final bed in final.particles)
-{setup}V_LIFT, T_RELEASE = {v}, {tmaxr}
-for i in cyl:
-    O.bodies[i].state.vel = (0, 0, V_LIFT)
-t0 = O.time
+{setup}T_RELEASE = {tmaxr}
+{release}t0 = O.time
 emit('RELEASED %.9e' % t0)
 steps = 0
 max_steps = int(T_RELEASE / DT)
@@ -265,7 +300,7 @@ while steps + check < max_steps:
     O.run(check, True)
     steps += check
     t = O.time - t0
-    if t > 0.1 and rms() < V_STOP and V_LIFT * t > top():
+{track}    if t > 0.1 and rms() < V_STOP and {done}:
         done = 'rested'
         break
 emit('DONE %s %.9e' % (done, O.time - t0))
@@ -282,16 +317,25 @@ out.close()
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
         dt = num(dt),
-        setup = setup_and_settle(c, dt, radius_m, height_m)?,
-        v = num(lift_speed_m_s),
+        setup = setup_and_settle(c, dt, &bodies)?,
         tmaxr = num(cfg.max_time_s),
     );
-    Ok(script_deck(
+    let mut d = script_deck(
         &c.name,
         sha,
         text,
         yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
-    ))
+    );
+    if funnel {
+        d.files.push((
+            "apparatus.stl".into(),
+            crate::bulk::stl::to_ascii(
+                "apparatus",
+                &super::liggghts::apparatus_mesh(apparatus),
+            ),
+        ));
+    }
+    Ok(d)
 }
 
 /// The settle script: the perf-settle case (`protocol::settle`) on YADE Hertz–Mindlin:
