@@ -64,3 +64,39 @@ fn cli_exits_2_and_writes_nothing_on_bad_input() {
         assert!(!out.exists(), "a failed run left output for `{expect}`");
     }
 }
+
+#[test]
+fn repose_deck_with_a_bad_scale_or_field_exits_2_naming_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let good =
+        std::fs::read_to_string(root.join("fixtures/bulk/ci/repose_cylinder_eepa.toml")).unwrap();
+    let bad = dir.path().join("bad_repose.toml");
+    std::fs::write(
+        &bad,
+        good.replace("lift_speed_m_s = 0.05", "lift_speed_m_s = -0.05"),
+    )
+    .unwrap();
+    for (cfg, scale, expect) in [
+        (
+            root.join("fixtures/bulk/ci/repose_cylinder_eepa.toml"),
+            "1.5",
+            "scale 1.5 is outside (0, 1]",
+        ),
+        (bad.clone(), "0.25", "repose.lift_speed_m_s"),
+    ] {
+        let out = dir.path().join("out");
+        let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
+            .args(["deck", "--engine", "liggghts"])
+            .arg(&cfg)
+            .args(["--seed", "1", "--scale", scale, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(expect), "expected `{expect}` in `{stderr}`");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!out.exists(), "output written on bad input");
+    }
+}

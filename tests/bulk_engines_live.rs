@@ -1,8 +1,9 @@
 //! Live bulk runs of the CI-scale decks on LIGGGHTS and YADE (feature `live-engines`):
 //! seed 1 of each recorded configuration is run now and its metrics must be within the
 //! stated tolerance (`compare_bulk::tolerance`) of the recorded seed-1 metrics. About
-//! 2 minutes in all on this machine (the `edinburgh` deck dominates: its step is 4×
-//! the native one, see docs/engines.md, Bulk).
+//! 2 minutes for compression and settle on this machine (the `edinburgh` deck dominates:
+//! its step is 4× the native one, see docs/engines.md, Bulk), plus about 1 minute per
+//! lifting-cylinder repose run (three: EEPA on LIGGGHTS, Hertz on both engines).
 #![cfg(feature = "live-engines")]
 
 use std::path::PathBuf;

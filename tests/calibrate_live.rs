@@ -52,7 +52,9 @@ fn one_repose_design_point_runs_in_liggghts() {
         work: work.path().into(),
     };
     let params = vec![("law.particle.normal.surface_energy_j_m2".to_string(), 7.32)];
-    let r = sim.run("repose", &params, 1).unwrap_or_else(|e| panic!("{e}"));
+    let r = sim
+        .run("repose", &params, 1)
+        .unwrap_or_else(|e| panic!("{e}"));
     // The override equals the file's value, so the point is the recorded seed 1.
     let rec = dem_xcheck::engine::bulk::load_recorded(
         &root.join("reference"),

@@ -562,7 +562,12 @@ pub fn repose_deck(
         } => (
             r + 3.0 * h,
             h + v * cfg.max_time_s,
-            format!("lifting cylinder (R = {} m, H = {} m) lifted at {} m/s", num(r), num(h), num(v)),
+            format!(
+                "lifting cylinder (R = {} m, H = {} m) lifted at {} m/s",
+                num(r),
+                num(h),
+                num(v)
+            ),
             wall.clone(),
             format!(
                 "fix mvapp all move/mesh mesh app linear 0.0 0.0 {v}\nvariable zrim equal {v}*(step-${{s0}})*dt\nthermo_style custom step atoms ke v_rmsv c_ztop v_zrim\n",
@@ -580,7 +585,10 @@ pub fn repose_deck(
         } => (
             r_top_m + 3.0 * z_out_m,
             z_out_m + height_m,
-            format!("funnel (outlet {} m above the plate) opened by removing the plug", num(z_out_m)),
+            format!(
+                "funnel (outlet {} m above the plate) opened by removing the plug",
+                num(z_out_m)
+            ),
             format!(
                 "{wall}fix plug all mesh/surface file plug.stl type 2 move 0.0 0.0 {z}\n{wplug}",
                 z = num(z_out_m),

@@ -764,14 +764,19 @@ mod tests {
         let cyl = root().join("fixtures/bulk/ci/repose_cylinder_eepa.toml");
         let d = deck_bulk(EngineKind::Liggghts, &cyl, 1, 0.25).unwrap();
         let text = &d.files[0].1;
-        assert!(text.contains("move/mesh mesh app linear 0.0 0.0 5e-2"), "{text}");
+        assert!(
+            text.contains("move/mesh mesh app linear 0.0 0.0 5e-2"),
+            "{text}"
+        );
         // 48 facets tangent to R = 0.05·0.25 m: vertices at R/cos(π/48) = 0.0125268 m.
         let stl = &d.files.iter().find(|f| f.0 == "apparatus.stl").unwrap().1;
         let tris = crate::bulk::stl::parse(stl.as_bytes(), 1.0).unwrap();
         assert_eq!(tris.len(), 96);
         let rho = tris[0][0].truncate().length();
         assert!((rho - 0.012_526_8).abs() < 1e-7, "{rho}");
-        let y = deck_bulk(EngineKind::Yade, &cyl, 1, 0.25).unwrap_err().to_string();
+        let y = deck_bulk(EngineKind::Yade, &cyl, 1, 0.25)
+            .unwrap_err()
+            .to_string();
         assert!(y.contains("EEPA"), "{y}");
         let funnel = root().join("fixtures/bulk/repose.toml");
         let d = deck_bulk(EngineKind::Liggghts, &funnel, 1, 0.3).unwrap();

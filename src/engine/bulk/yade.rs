@@ -329,10 +329,7 @@ out.close()
     if funnel {
         d.files.push((
             "apparatus.stl".into(),
-            crate::bulk::stl::to_ascii(
-                "apparatus",
-                &super::liggghts::apparatus_mesh(apparatus),
-            ),
+            crate::bulk::stl::to_ascii("apparatus", &super::liggghts::apparatus_mesh(apparatus)),
         ));
     }
     Ok(d)
