@@ -549,7 +549,10 @@ pub fn repose_deck(
     let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;
     let dt = time_step(c, p.time_step_s, &law);
     let check = check_steps(dt);
-    let max_checks = ((cfg.max_time_s / dt / check as f64) as u64).max(1);
+    // Checks after the release: the first run sets up the new fixes (`pre yes`), the
+    // others are the loop; no check after the last one (the native run stops there too).
+    let max_checks = ((cfg.max_time_s / dt / check as f64) as u64).max(2);
+    let loops = max_checks - 1;
     let vstop = num(c.solver.settle_velocity_m_s);
     let wall = wall_line(&law, "wapp", "mesh n_meshes 1 meshes app");
     // Room for the heap to spread (any slope down to ≈ 18° within the box).
@@ -630,10 +633,11 @@ pub fn repose_deck(
 {walls}{observe}{settle}variable s0 equal ${{snow}}
 variable tr equal (step-${{s0}})*dt
 {release}print \"XCHECK RELEASED ${{tnow}}\"
-variable j loop {max_checks}
+run {check} post no
+variable j loop {loops}
 label release
-run {check} pre no post no
 {track}if \"${{tr}} > 0.1 && ${{rmsv}} < {vstop} && {stop}\" then \"jump SELF rested\"
+run {check} pre no post no
 next j
 jump SELF release
 print \"XCHECK DONE timeout ${{tr}}\"
