@@ -527,11 +527,11 @@ pub fn apparatus_mesh(apparatus: &Apparatus) -> Vec<[DVec3; 3]> {
     }
 }
 
-/// The angle-of-repose deck: `in.bulk`, `data.bulk`, `apparatus.stl` (+ `plug.stl` for
-/// the funnel). Plate = primitive `zplane 0`; the cylinder or funnel = `fix
-/// mesh/surface` of [`apparatus_mesh`]. Protocol of `protocol::repose`: settle; release
-/// (cylinder: `move/mesh linear` at the lift speed; funnel: the outlet plug mesh
-/// removed); then every 1 ms stop when more than 0.1 s have passed, the RMS speed <
+/// The angle-of-repose deck: `in.bulk`, `data.bulk`, `apparatus.stl`. Plate = primitive
+/// `zplane 0`; the cylinder or funnel = `fix mesh/surface` of [`apparatus_mesh`]; the
+/// funnel's outlet plug = primitive `zplane` at the outlet height. Protocol of
+/// `protocol::repose`: settle; release (cylinder: `move/mesh linear` at the lift speed;
+/// funnel: the plug wall removed with `unfix`); then every 1 ms stop when more than 0.1 s have passed, the RMS speed <
 /// `settle_velocity_m_s` and (cylinder) its lower rim is above the highest sphere or
 /// (funnel) the count of spheres above the outlet has not changed for 0.2 s; at most
 /// `max_time_s`. The final bed goes to `final.particles` (format in
@@ -556,7 +556,7 @@ pub fn repose_deck(
     let vstop = num(c.solver.settle_velocity_m_s);
     let wall = wall_line(&law, "wapp", "mesh n_meshes 1 meshes app");
     // Room for the heap to spread (any slope down to ≈ 18° within the box).
-    let (reach, top, what, walls, release, stop, plug) = match *apparatus {
+    let (reach, top, what, walls, release, stop, funnel) = match *apparatus {
         Apparatus::Cylinder {
             radius_m: r,
             height_m: h,
@@ -577,13 +577,12 @@ pub fn repose_deck(
                 v = num(v)
             ),
             "${zrim} > ${ztopv}".to_string(),
-            None,
+            false,
         ),
         Apparatus::Funnel {
             r_top_m,
             height_m,
             z_out_m,
-            plug_radius_m,
             ..
         } => (
             r_top_m + 3.0 * z_out_m,
@@ -592,20 +591,27 @@ pub fn repose_deck(
                 "funnel (outlet {} m above the plate) opened by removing the plug",
                 num(z_out_m)
             ),
+            // One mesh wall per run in LIGGGHTS ("More than one wall of type 'mesh' is
+            // not supported"): the plug is the primitive plane at the outlet height;
+            // before the release every sphere is above it and inside the outlet, where
+            // the native plug disc is.
             format!(
-                "{wall}fix plug all mesh/surface file plug.stl type 2 move 0.0 0.0 {z}\n{wplug}",
-                z = num(z_out_m),
-                wplug = wall_line(&law, "wplug", "mesh n_meshes 1 meshes plug")
+                "{wall}{wplug}",
+                wplug = wall_line(
+                    &law,
+                    "wplug",
+                    &format!("primitive type 2 zplane {}", num(z_out_m))
+                )
             ),
             format!(
-                "unfix wplug\nunfix plug\nregion above block INF INF INF INF {z} INF units box\nvariable nin equal count(all,above)\nvariable nlast equal -1\nvariable tlast equal 0.0\nvariable still equal v_tr-v_tlast\nthermo_style custom step atoms ke v_rmsv c_ztop v_nin\n",
+                "unfix wplug\nregion above block INF INF INF INF {z} INF units box\nvariable nin equal count(all,above)\nvariable nlast equal -1\nvariable tlast equal 0.0\nvariable still equal v_tr-v_tlast\nthermo_style custom step atoms ke v_rmsv c_ztop v_nin\n",
                 z = num(z_out_m)
             ),
             "${still} > 0.2".to_string(),
-            Some(lid_stl(plug_radius_m)),
+            true,
         ),
     };
-    let track = if plug.is_some() {
+    let track = if funnel {
         "if \"${nin} != ${nlast}\" then \"variable nlast equal ${nin}\" \"variable tlast equal ${tr}\"\n"
     } else {
         ""
@@ -661,7 +667,7 @@ undump fin
         floor = wall_line(&law, "wfloor", "primitive type 2 zplane 0.0"),
         dt = num(dt),
     );
-    let mut files = vec![
+    let files = vec![
         ("in.bulk".into(), text),
         ("data.bulk".into(), data),
         (
@@ -669,9 +675,6 @@ undump fin
             crate::bulk::stl::to_ascii("apparatus", &apparatus_mesh(apparatus)),
         ),
     ];
-    if let Some(plug) = plug {
-        files.push(("plug.stl".into(), plug));
-    }
     Ok(Deck {
         engine: EngineKind::Liggghts,
         case: c.name.clone(),

@@ -780,8 +780,13 @@ mod tests {
         assert!(y.contains("EEPA"), "{y}");
         let funnel = root().join("fixtures/bulk/repose.toml");
         let d = deck_bulk(EngineKind::Liggghts, &funnel, 1, 0.3).unwrap();
-        assert!(d.files[0].1.contains("unfix wplug\nunfix plug\n"));
-        assert!(d.files.iter().any(|f| f.0 == "plug.stl"));
+        // The plug: a primitive plane at the outlet, 95 mm·0.3 above the plate.
+        let plug = format!(
+            "primitive type 2 zplane {}",
+            crate::engine::num(0.095 * 0.3)
+        );
+        assert!(d.files[0].1.contains(&plug), "{plug}");
+        assert!(d.files[0].1.contains("unfix wplug\n"));
         // The packing is the native insertion: as many atoms as the native fill.
         let cfg = config::load_repose(&funnel).unwrap();
         let (p, _) = crate::protocol::export::repose_packing(&cfg, 1, 0.3).unwrap();
