@@ -464,12 +464,27 @@ fn repose_engine_metrics(
         .map_err(|e| fail(deck, out, &format!("{}: {e}", file.display())))?;
     let bed = parse::final_bed(&bed_text)
         .map_err(|e| fail(deck, out, &format!("{}: {e}", file.display())))?;
-    let h = crate::protocol::repose::read_heap(
+    let mut h = crate::protocol::repose::read_heap(
         &bed.bed(),
         cfg.azimuths,
         &app,
         crate::protocol::repose::d_max(&cfg.common),
     );
+    // Spheres that rolled out of the LIGGGHTS box are lost (`thermo_modify lost
+    // ignore`); they left the funnel first, so the discharged mass is the packing's mass
+    // minus what is still above the outlet.
+    if let Some(z_out) = app.outlet_height_m() {
+        let total: f64 = (0..packing.len())
+            .map(|i| {
+                packing.density[i] * 4.0 / 3.0 * std::f64::consts::PI * packing.radius[i].powi(3)
+            })
+            .sum();
+        let above: f64 = (0..bed.mass.len())
+            .filter(|&i| bed.position[i].z >= z_out)
+            .map(|i| bed.mass[i])
+            .sum();
+        h.discharged_mass_kg = total - above;
+    }
     let metrics = parse::repose_metrics(&h, app.outlet_height_m().is_some())
         .map_err(|e| fail(deck, out, &e))?;
     Ok(BulkMetrics {
