@@ -30,7 +30,8 @@ for spec in \
     "fixtures/bulk/ci/compression_eepa.toml:rust,liggghts" \
     "fixtures/bulk/ci/settle.toml:rust,liggghts,yade" \
     "fixtures/bulk/ci/repose_cylinder_eepa.toml:rust,liggghts" \
-    "fixtures/bulk/ci/repose_cylinder_hertz.toml:rust,liggghts,yade"; do
+    "fixtures/bulk/ci/repose_cylinder_hertz.toml:rust,liggghts,yade" \
+    "fixtures/bulk/ci/repose_funnel_hertz.toml:rust,liggghts,yade"; do
     cfg="${spec%%:*}"
     engines="${spec#*:}"
     stem="$(basename "$cfg" .toml)"
@@ -39,6 +40,8 @@ for spec in \
     fi
     scale="$SCALE"
     [ "$stem" = settle ] && scale=1
+    # The funnel's outlet is widened to 4 d_max below scale ≈ 0.8; 0.3 keeps a funnel.
+    [ "$stem" = repose_funnel_hertz ] && scale=0.3
     # Exit 1 (a metric differs) is a finding, not a failed regeneration; exit 2 is.
     rc=0
     "$X" compare-bulk "$cfg" --engines "$engines" --seeds "$SEEDS" --scale "$scale" \

@@ -3,7 +3,8 @@
 //! stated tolerance (`compare_bulk::tolerance`) of the recorded seed-1 metrics. About
 //! 2 minutes for compression and settle on this machine (the `edinburgh` deck dominates:
 //! its step is 4× the native one, see docs/engines.md, Bulk), plus about 1 minute per
-//! lifting-cylinder repose run (three: EEPA on LIGGGHTS, Hertz on both engines).
+//! lifting-cylinder repose run (three: EEPA on LIGGGHTS, Hertz on both engines) and
+//! 10 s (LIGGGHTS) / 70 s (YADE) for the Hertz funnel.
 #![cfg(feature = "live-engines")]
 
 use std::path::PathBuf;
@@ -26,6 +27,8 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
         ("repose_cylinder_eepa", EngineKind::Liggghts),
         ("repose_cylinder_hertz", EngineKind::Liggghts),
         ("repose_cylinder_hertz", EngineKind::Yade),
+        ("repose_funnel_hertz", EngineKind::Liggghts),
+        ("repose_funnel_hertz", EngineKind::Yade),
     ] {
         let cfg = root.join(format!("fixtures/bulk/ci/{stem}.toml"));
         let rec = load_recorded(&root.join("reference"), kind, stem).unwrap();

@@ -19,7 +19,7 @@ fn root() -> PathBuf {
 const TARGET_STRESS_PA: f64 = 59_683.1;
 
 /// (configuration stem, engines recorded for it)
-const RECORDED: [(&str, &[EngineKind]); 5] = [
+const RECORDED: [(&str, &[EngineKind]); 6] = [
     (
         "compression_hertz",
         &[EngineKind::Liggghts, EngineKind::Yade],
@@ -31,12 +31,16 @@ const RECORDED: [(&str, &[EngineKind]); 5] = [
         "repose_cylinder_hertz",
         &[EngineKind::Liggghts, EngineKind::Yade],
     ),
+    (
+        "repose_funnel_hertz",
+        &[EngineKind::Liggghts, EngineKind::Yade],
+    ),
 ];
 
 /// Metrics compared per test: compression 4, settle 2, repose 3 (angle, its spread over
-/// the azimuths, heap height; the lifting cylinder discharges everything).
+/// the azimuths, heap height) and the funnel's discharged mass.
 fn metric_count(stem: &str) -> usize {
-    if stem.starts_with("compression") {
+    if stem.starts_with("compression") || stem.starts_with("repose_funnel") {
         4
     } else if stem.starts_with("repose") {
         3
@@ -139,6 +143,19 @@ fn recorded_engines_have_finite_spread() {
                     "{stem} {k}: z_cm {}",
                     s.mean
                 );
+            } else if stem.starts_with("repose_funnel") {
+                // The heap lies below the outlet (95 mm·scale); the discharged mass is at
+                // most every sphere at the mass of a 5 mm one, 1251·(π/6)(5 mm)³ = 8.188e-5 kg.
+                for r in &rec.runs {
+                    let h = r.metrics["heap_height_m"];
+                    assert!((0.003..0.095 * r.scale).contains(&h), "{stem} {k}: {h}");
+                    let m = r.metrics["discharged_mass_kg"];
+                    assert!(
+                        m > 0.0 && m <= r.particles as f64 * 8.188e-5,
+                        "{stem} {k} seed {}: discharged {m} kg",
+                        r.seed
+                    );
+                }
             } else if stem.starts_with("repose") {
                 for r in &rec.runs {
                     let (lo, hi) = heap_height_bounds(r.particles, r.scale);

@@ -10,7 +10,7 @@
 //! Implemented: sealed compression (LIGGGHTS `edinburgh`/`hertz`, YADE Hertz–Mindlin),
 //! the settle case (LIGGGHTS `hertz`, YADE Hertz–Mindlin) and the angle of repose,
 //! lifting cylinder and funnel (both engines; the final bed is read by the native heap
-//! reading). The funnel decks are written but not recorded (the paper's soil jams the
+//! reading; the funnel is recorded in the Hertz limit only: the paper's soil jams the
 //! native funnel, docs/bulk.md).
 
 pub mod liggghts;
