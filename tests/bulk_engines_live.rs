@@ -1,8 +1,10 @@
 //! Live bulk runs of the CI-scale decks on LIGGGHTS and YADE (feature `live-engines`):
 //! seed 1 of each recorded configuration is run now and its metrics must be within the
 //! stated tolerance (`compare_bulk::tolerance`) of the recorded seed-1 metrics. About
-//! 2 minutes in all on this machine (the `edinburgh` deck dominates: its step is 4×
-//! the native one, see docs/engines.md, Bulk).
+//! 2 minutes for compression and settle on this machine (the `edinburgh` deck dominates:
+//! its step is 4× the native one, see docs/engines.md, Bulk), plus about 1 minute per
+//! lifting-cylinder repose run (three: EEPA on LIGGGHTS, Hertz on both engines) and
+//! 10 s (LIGGGHTS) / 70 s (YADE) for the Hertz funnel.
 #![cfg(feature = "live-engines")]
 
 use std::path::PathBuf;
@@ -22,6 +24,11 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
         ("compression_eepa", EngineKind::Liggghts),
         ("settle", EngineKind::Liggghts),
         ("settle", EngineKind::Yade),
+        ("repose_cylinder_eepa", EngineKind::Liggghts),
+        ("repose_cylinder_hertz", EngineKind::Liggghts),
+        ("repose_cylinder_hertz", EngineKind::Yade),
+        ("repose_funnel_hertz", EngineKind::Liggghts),
+        ("repose_funnel_hertz", EngineKind::Yade),
     ] {
         let cfg = root.join(format!("fixtures/bulk/ci/{stem}.toml"));
         let rec = load_recorded(&root.join("reference"), kind, stem).unwrap();

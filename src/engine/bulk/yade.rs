@@ -11,8 +11,9 @@ use crate::contact::normal::Stiffness;
 use crate::contact::{ContactLaw, DampingLaw, NormalLaw, RollingModel, TangentialModel};
 use crate::engine::{Deck, EngineKind, num};
 use crate::error::{Error, Result};
-use crate::protocol::config::CompressionConfig;
+use crate::protocol::config::{BulkCommon, CompressionConfig, ReposeConfig};
 use crate::protocol::export::{Packing, yade_text};
+use crate::protocol::repose::Apparatus;
 
 /// Facets around the cylinder.
 pub const CYLINDER_SEGMENTS: usize = 48;
@@ -50,16 +51,9 @@ fn check_mindlin(l: &ContactLaw, who: &str) -> Result<f64> {
     }
 }
 
-/// The compression script: `bulk.py` and `packing.txt`.
-pub fn compression_deck(
-    cfg: &CompressionConfig,
-    p: &Packing,
-    seed: u64,
-    scale: f64,
-    sha: &str,
-) -> Result<Deck> {
-    let c = &cfg.common;
-    let g = CompressionGeometry::of(cfg, scale);
+/// Damping βn and friction coefficients (particle, wall) of a configuration in YADE,
+/// with the mapping's restrictions checked.
+fn mindlin_params(c: &BulkCommon) -> Result<(f64, f64, f64)> {
     let beta_pp = check_mindlin(&c.particle_law, "law.particle")?;
     let beta_pw = check_mindlin(&c.wall_law, "law.wall")?;
     if (beta_pp - beta_pw).abs() > 1e-12 {
@@ -77,20 +71,37 @@ pub fn compression_deck(
             "YADE bulk deck: YADE takes the smaller friction angle of the two materials, so the wall friction {mu_pw} cannot exceed the particle friction {mu_pp}"
         )));
     }
+    Ok((beta_pp, mu_pp, mu_pw))
+}
+
+/// The `cyl` facet cylinder (faces tangent to the true radius: vertices at R/cos(π/N))
+/// and the constants `R_CYL`, `H_CYL`.
+fn cylinder_bodies(r_cyl: f64, h_cyl: f64) -> String {
+    format!(
+        "R_CYL, H_CYL = {r}, {h}
+# Faces tangent to the true radius: vertices at R/cos(pi/N).
+cyl = O.bodies.append(geom.facetCylinder(center=(0, 0, H_CYL / 2), radius=R_CYL / math.cos(math.pi / {n}), height=H_CYL,
+                      segmentsNumber={segs}, wallMask=4, material=steel, fixed=True))
+",
+        r = num(r_cyl),
+        h = num(h_cyl),
+        n = CYLINDER_SEGMENTS as f64,
+        segs = CYLINDER_SEGMENTS,
+    )
+}
+
+/// Materials, plate, the apparatus bodies (`apparatus`: Python lines), the packing, the
+/// engines and the helpers `emit`, `rms`, `coordination`, `top`: the part every bulk
+/// script shares. Ends after the settling phase of the native protocol with the
+/// `XCHECK SETTLED` line.
+fn setup_and_settle(c: &BulkCommon, dt: f64, apparatus: &str) -> Result<String> {
+    let (beta, mu_pp, mu_pw) = mindlin_params(c)?;
     let soil = c.species[0].material;
     let w = c.wall_material;
-    let dt = p.time_step_s;
-    let n = CYLINDER_SEGMENTS as f64;
-    let text = format!(
-        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
-# config sha256 {sha}
-# time_step_s {dt}
-# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
-import math
+    Ok(format!(
+        "import math
 from yade import ymport, geom
-R_CYL, H_CYL = {r}, {h}
-DT, V_STOP, T_MAX, GAP, RATE = {dt}, {vstop}, {tmax}, {gap}, {rate}
-TARGET, CHUNK = {target}, {chunk}
+DT, V_STOP, T_MAX = {dt}, {vstop}, {tmax}
 out = open('bulk.out', 'w')
 def emit(s):
     out.write('XCHECK ' + s + '\\n'); out.flush()
@@ -98,10 +109,7 @@ O.reset()
 soil = O.materials.append(FrictMat(young={es}, poisson={nus}, density={rhos}, frictionAngle=math.atan({mu_pp})))
 steel = O.materials.append(FrictMat(young={ew}, poisson={nuw}, density={rhow}, frictionAngle=math.atan({mu_pw})))
 floor = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=steel))
-# Faces tangent to the true radius: vertices at R/cos(pi/N).
-cyl = O.bodies.append(geom.facetCylinder(center=(0, 0, H_CYL / 2), radius=R_CYL / math.cos(math.pi / {n}), height=H_CYL,
-                      segmentsNumber={segs}, wallMask=4, material=steel, fixed=True))
-sph = O.bodies.append(ymport.text('packing.txt', material=soil))
+{apparatus}sph = O.bodies.append(ymport.text('packing.txt', material=soil))
 sphs = set(sph)
 O.engines = [
     ForceResetter(),
@@ -118,16 +126,67 @@ def rms():
 def coordination():
     n = sum(1 for i in O.interactions if i.isReal and i.id1 in sphs and i.id2 in sphs)
     return 2.0 * n / len(sph)
+def top():
+    return max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for i in sph)
 check = max(1, int(round(1e-3 / DT)))
 O.run(max(1, int(round(0.05 / DT))), True)
 t_end = T_MAX
 while O.time < t_end and rms() >= V_STOP:
     O.run(check, True)
-top = max(O.bodies[i].state.pos[2] + O.bodies[i].shape.radius for i in sph)
 mass = sum(O.bodies[i].state.mass for i in sph)
 zcm = sum(O.bodies[i].state.mass * O.bodies[i].state.pos[2] for i in sph) / mass
-emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top, zcm))
-platen = O.bodies.append(utils.wall(top + GAP, axis=2, sense=-1, material=steel))
+emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordination(), top(), zcm))
+",
+        dt = num(dt),
+        vstop = num(c.solver.settle_velocity_m_s),
+        tmax = num(c.solver.max_settle_time_s),
+        es = num(soil.youngs_modulus_pa),
+        nus = num(soil.poisson_ratio),
+        rhos = num(soil.density_kg_m3),
+        ew = num(w.youngs_modulus_pa),
+        nuw = num(w.poisson_ratio),
+        rhow = num(w.density_kg_m3),
+        mu_pp = num(mu_pp),
+        mu_pw = num(mu_pw),
+        skin = num(c.solver.skin_m),
+        beta = num(beta),
+    ))
+}
+
+/// The deck files and run line of a bulk script.
+fn script_deck(name: &str, sha: &str, text: String, packing: String) -> Deck {
+    Deck {
+        engine: EngineKind::Yade,
+        case: name.to_string(),
+        case_sha256: sha.to_string(),
+        files: vec![("bulk.py".into(), text), ("packing.txt".into(), packing)],
+        output: "bulk.out".into(),
+        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
+        expected_points: 0,
+        timeout_s: 3600,
+    }
+}
+
+/// The compression script: `bulk.py` and `packing.txt`.
+pub fn compression_deck(
+    cfg: &CompressionConfig,
+    p: &Packing,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let g = CompressionGeometry::of(cfg, scale);
+    let dt = p.time_step_s;
+    let text = format!(
+        "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
+{setup}GAP, RATE = {gap}, {rate}
+TARGET, CHUNK = {target}, {chunk}
+z_top = top()
+platen = O.bodies.append(utils.wall(z_top + GAP, axis=2, sense=-1, material=steel))
 O.bodies[platen].state.vel = (0, 0, -RATE)
 t0 = O.time
 max_chunks = int(2 * H_CYL / RATE / DT / CHUNK) + 10
@@ -146,7 +205,7 @@ for k in range(max_chunks):
             if sample(2) <= 0.0:
                 done = 'left'
                 break
-            if O.bodies[platen].state.pos[2] > top + GAP:
+            if O.bodies[platen].state.pos[2] > z_top + GAP:
                 break
         break
 emit('DONE ' + done)
@@ -154,43 +213,126 @@ out.close()
 ",
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
-        r = num(g.radius_m),
-        h = num(g.height_m),
         dt = num(dt),
-        vstop = num(c.solver.settle_velocity_m_s),
-        tmax = num(c.solver.max_settle_time_s),
+        setup = setup_and_settle(c, dt, &cylinder_bodies(g.radius_m, g.height_m))?,
         gap = num(c.solver.skin_m.max(1e-3)),
         rate = num(cfg.rate_m_s),
         target = num(g.target_n),
         chunk = CHUNK_STEPS,
-        es = num(soil.youngs_modulus_pa),
-        nus = num(soil.poisson_ratio),
-        rhos = num(soil.density_kg_m3),
-        ew = num(w.youngs_modulus_pa),
-        nuw = num(w.poisson_ratio),
-        rhow = num(w.density_kg_m3),
-        mu_pp = num(mu_pp),
-        mu_pw = num(mu_pw),
-        segs = CYLINDER_SEGMENTS,
-        skin = num(c.solver.skin_m),
-        beta = num(beta_pp),
     );
-    Ok(Deck {
-        engine: EngineKind::Yade,
-        case: c.name.clone(),
-        case_sha256: sha.to_string(),
-        files: vec![
-            ("bulk.py".into(), text),
-            (
-                "packing.txt".into(),
-                yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+    Ok(script_deck(
+        &c.name,
+        sha,
+        text,
+        yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+    ))
+}
+
+/// The angle-of-repose script: `bulk.py`, `packing.txt` (+ `apparatus.stl` and
+/// `plug.stl` for the funnel). Cylinder: the facet cylinder of the compression script,
+/// given the lift speed as a kinematic velocity (fixed bodies keep their velocity and
+/// are moved by `NewtonIntegrator`). Funnel: the facets of `apparatus.stl`
+/// (`ymport.stl`, the LIGGGHTS deck's mesh) and a plug of two facets at the outlet,
+/// erased at the release. The protocol is `protocol::repose`'s (see
+/// [`super::liggghts::repose_deck`]); the final bed goes to `final.particles` in the
+/// format of [`super::parse::final_bed`].
+pub fn repose_deck(
+    cfg: &ReposeConfig,
+    p: &Packing,
+    apparatus: &Apparatus,
+    seed: u64,
+    scale: f64,
+    sha: &str,
+) -> Result<Deck> {
+    let c = &cfg.common;
+    let dt = p.time_step_s;
+    let (bodies, release, done, funnel) = match *apparatus {
+        Apparatus::Cylinder {
+            radius_m,
+            height_m,
+            lift_speed_m_s,
+            ..
+        } => (
+            cylinder_bodies(radius_m, height_m),
+            format!(
+                "V_LIFT = {}\nfor i in cyl:\n    O.bodies[i].state.vel = (0, 0, V_LIFT)\n",
+                num(lift_speed_m_s)
             ),
-        ],
-        output: "bulk.out".into(),
-        args: vec!["-n".into(), "-j1".into(), "-x".into(), "bulk.py".into()],
-        expected_points: 0,
-        timeout_s: 3600,
-    })
+            "V_LIFT * t > top()",
+            false,
+        ),
+        Apparatus::Funnel {
+            z_out_m,
+            plug_radius_m,
+            ..
+        } => (
+            format!(
+                "Z_OUT, R_PLUG = {}, {}
+funnel = O.bodies.append(ymport.stl('apparatus.stl', material=steel, fixed=True))
+plug = O.bodies.append([utils.facet([(-R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, R_PLUG, Z_OUT)], material=steel, fixed=True),
+                        utils.facet([(-R_PLUG, -R_PLUG, Z_OUT), (R_PLUG, R_PLUG, Z_OUT), (-R_PLUG, R_PLUG, Z_OUT)], material=steel, fixed=True)])
+",
+                num(z_out_m),
+                num(plug_radius_m)
+            ),
+            "for i in plug:\n    O.bodies.erase(i)\ndef n_in():\n    return sum(1 for i in sph if O.bodies[i].state.pos[2] > Z_OUT)\nn_last, t_last = -1, 0.0\n".to_string(),
+            "t - t_last > 0.2",
+            true,
+        ),
+    };
+    let track = if funnel {
+        "    n = n_in()\n    if n != n_last:\n        n_last, t_last = n, t\n"
+    } else {
+        ""
+    };
+    let text = format!(
+        "# dem-xcheck {ver}: angle of repose `{name}` (seed {seed}, scale {scale})
+# config sha256 {sha}
+# time_step_s {dt}
+# Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, final bed in final.particles)
+{setup}T_RELEASE = {tmaxr}
+{release}t0 = O.time
+emit('RELEASED %.9e' % t0)
+steps = 0
+max_steps = int(T_RELEASE / DT)
+done = 'timeout'
+while steps + check < max_steps:
+    O.run(check, True)
+    steps += check
+    t = O.time - t0
+{track}    if t > 0.1 and rms() < V_STOP and {done}:
+        done = 'rested'
+        break
+emit('DONE %s %.9e' % (done, O.time - t0))
+with open('final.particles.tmp', 'w') as f:
+    f.write('ITEM: NUMBER OF ATOMS\\n%d\\nITEM: ATOMS x y z radius vx vy vz mass\\n' % len(sph))
+    for i in sph:
+        b = O.bodies[i]
+        x, v = b.state.pos, b.state.vel
+        f.write('%.9e %.9e %.9e %.9e %.9e %.9e %.9e %.9e\\n' % (x[0], x[1], x[2], b.shape.radius, v[0], v[1], v[2], b.state.mass))
+import os
+os.replace('final.particles.tmp', 'final.particles')
+out.close()
+",
+        ver = crate::engine::HARNESS_VERSION,
+        name = c.name,
+        dt = num(dt),
+        setup = setup_and_settle(c, dt, &bodies)?,
+        tmaxr = num(cfg.max_time_s),
+    );
+    let mut d = script_deck(
+        &c.name,
+        sha,
+        text,
+        yade_text(p, &format!("{} seed {seed} scale {scale}", c.name)),
+    );
+    if funnel {
+        d.files.push((
+            "apparatus.stl".into(),
+            crate::bulk::stl::to_ascii("apparatus", &super::liggghts::apparatus_mesh(apparatus)),
+        ));
+    }
+    Ok(d)
 }
 
 /// The settle script: the perf-settle case (`protocol::settle`) on YADE Hertz–Mindlin:
