@@ -101,12 +101,12 @@ fn check(stem: &str, kind: EngineKind, native: &mut Option<Vec<BulkMetrics>>) ->
         .collect()
 }
 
-#[test]
-fn native_bulk_metrics_match_recorded_engines_statistically() {
+/// Checks every recorded stem that `select` accepts.
+fn check_recorded(select: impl Fn(&str) -> bool) {
     let mut failures = Vec::new();
-    for (stem, kinds) in RECORDED {
+    for (stem, kinds) in RECORDED.iter().filter(|(s, _)| select(s)) {
         let mut native = None;
-        for &k in kinds {
+        for &k in kinds.iter() {
             failures.extend(check(stem, k, &mut native));
         }
     }
@@ -115,6 +115,18 @@ fn native_bulk_metrics_match_recorded_engines_statistically() {
         "failing metrics:\n{}",
         failures.join("\n")
     );
+}
+
+#[test]
+fn native_bulk_metrics_match_recorded_engines_statistically() {
+    check_recorded(|s| !s.starts_with("repose"));
+}
+
+/// The native repose runs take ≈ 5 min in a debug build (≈ 40 s in release).
+#[test]
+#[ignore = "release only: nine native repose runs; .ci/run runs it with --release --ignored"]
+fn native_repose_matches_recorded_engines_statistically() {
+    check_recorded(|s| s.starts_with("repose"));
 }
 
 #[test]
