@@ -187,6 +187,7 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
             "surface_z_m": bed.surface_z_m,
             "bulk_density_kg_m3": bed.bulk_density_kg_m3,
             "settle_time_s": bed.settle_time_s,
+            "compaction": bed.compaction,
             "steps": bed.system.step,
             "time_step_s": bed.system.setup.time_step_s,
             "wall_time_s": bed.wall_time_s,

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::compact::{Compaction, RANDOM_CLOSE_PACKING};
 use super::tool::Tool;
 use crate::case::line_of;
 use crate::error::CaseError;
@@ -50,6 +51,9 @@ struct RawTillage {
     bed_settle_time_s: Option<f64>,
     settle_velocity_m_s: Option<f64>,
     max_settle_time_s: Option<f64>,
+    target_bulk_density_kg_m3: Option<f64>,
+    compaction_tolerance: Option<f64>,
+    platen_speed_m_s: Option<f64>,
 }
 
 /// The validated tillage configuration at full size (the run applies `scale`).
@@ -106,6 +110,9 @@ pub struct TillageConfig {
     pub coarse_graining: f64,
     /// Minimum settling time of the bed [s].
     pub bed_settle_time_s: f64,
+    /// Platen compaction of the settled bed (`target_bulk_density_kg_m3`); none when
+    /// the bed is used as settled.
+    pub compaction: Option<Compaction>,
 }
 
 struct Ctx<'a> {
@@ -211,6 +218,11 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
         coarse_graining: c.positive(&f("coarse_graining"), t.coarse_graining.unwrap_or(1.0))?,
         bed_settle_time_s: c
             .positive(&f("bed_settle_time_s"), t.bed_settle_time_s.unwrap_or(0.2))?,
+        compaction: None,
+    };
+    let cfg = TillageConfig {
+        compaction: compaction(&c, t, &cfg.common)?,
+        ..cfg
     };
     if !(cfg.measured_start < cfg.measured_end && cfg.measured_end < cfg.lift_at) {
         return Err(c.err(
@@ -251,6 +263,64 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
         ));
     }
     Ok(cfg)
+}
+
+/// The compaction settings: the target must lie below random close packing of the
+/// densest species (a platen cannot pack spheres denser without crushing them); the
+/// tolerance (relative, default 2 %) in (0, 0.5]; the platen speed (default
+/// 0.05 m/s) positive.
+fn compaction(
+    c: &Ctx,
+    t: &RawTillage,
+    common: &BulkCommon,
+) -> Result<Option<Compaction>, CaseError> {
+    let f = |k: &str| format!("tillage.{k}");
+    let Some(target) = t.target_bulk_density_kg_m3 else {
+        if t.compaction_tolerance.is_some() || t.platen_speed_m_s.is_some() {
+            let k = if t.compaction_tolerance.is_some() {
+                "compaction_tolerance"
+            } else {
+                "platen_speed_m_s"
+            };
+            return Err(c.err(
+                &f(k),
+                "set without tillage.target_bulk_density_kg_m3",
+                "only with a compaction target",
+            ));
+        }
+        return Ok(None);
+    };
+    let target = c.positive(&f("target_bulk_density_kg_m3"), target)?;
+    let rho_p = common
+        .species
+        .iter()
+        .map(|s| s.material.density_kg_m3)
+        .fold(0.0, f64::max);
+    let limit = RANDOM_CLOSE_PACKING * rho_p;
+    if target > limit {
+        return Err(c.err(
+            &f("target_bulk_density_kg_m3"),
+            format!(
+                "{target} kg/m³ cannot be reached: random close packing of spheres of the \
+                 soil's particle density {rho_p} kg/m³ is {RANDOM_CLOSE_PACKING} × {rho_p} = \
+                 {limit:.0} kg/m³"
+            ),
+            &format!("<= {limit:.0} kg/m³"),
+        ));
+    }
+    let tolerance = t.compaction_tolerance.unwrap_or(0.02);
+    if !(tolerance > 0.0 && tolerance <= 0.5) {
+        return Err(c.err(
+            &f("compaction_tolerance"),
+            format!("{tolerance} is outside (0, 0.5]"),
+            "0 < tolerance <= 0.5 (relative)",
+        ));
+    }
+    Ok(Some(Compaction {
+        target_bulk_density_kg_m3: target,
+        tolerance,
+        platen_speed_m_s: c.positive(&f("platen_speed_m_s"), t.platen_speed_m_s.unwrap_or(0.05))?,
+    }))
 }
 
 /// Loads a tillage configuration file.

@@ -56,6 +56,46 @@ pub fn surface_profile(
     }
 }
 
+/// Mean height [m] of the bed surface z_s(x, y) = max over spheres above (x, y) of
+/// z + √(r² − d²) (d the horizontal distance to the centre; the floor `floor_z`
+/// where no sphere lies above), sampled on a square grid of spacing `h` over
+/// `x_range` × `y_range`: the volume under the surface per unit area. Each sphere
+/// raises the grid points under its footprint (O(N (r/h)²)).
+pub fn mean_surface_height(
+    grains: &[Grain],
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+    h: f64,
+    floor_z: f64,
+) -> f64 {
+    let nx = (((x_range.1 - x_range.0) / h).floor() as usize).max(1);
+    let ny = (((y_range.1 - y_range.0) / h).floor() as usize).max(1);
+    let mut z = vec![floor_z; nx * ny];
+    let index = |v: f64, lo: f64, n: usize| (((v - lo) / h - 0.5).max(0.0) as usize).min(n - 1);
+    for g in grains {
+        let (i0, i1) = (
+            index(g.x[0] - g.r, x_range.0, nx),
+            index(g.x[0] + g.r, x_range.0, nx),
+        );
+        let (j0, j1) = (
+            index(g.x[1] - g.r, y_range.0, ny),
+            index(g.x[1] + g.r, y_range.0, ny),
+        );
+        for i in i0..=(i1 + 1).min(nx - 1) {
+            let x = x_range.0 + (i as f64 + 0.5) * h;
+            for j in j0..=(j1 + 1).min(ny - 1) {
+                let y = y_range.0 + (j as f64 + 0.5) * h;
+                let h2 = g.r * g.r - (x - g.x[0]).powi(2) - (y - g.x[1]).powi(2);
+                if h2 > 0.0 {
+                    let zz = &mut z[i * ny + j];
+                    *zz = zz.max(g.x[2] + h2.sqrt());
+                }
+            }
+        }
+    }
+    z.iter().sum::<f64>() / z.len() as f64
+}
+
 /// Width [m] of the ditch at a profile: the contiguous run of bins around the tool
 /// line `y_tool` whose surface lies more than `threshold` below the undisturbed
 /// surface `z0`. Zero when the bin at the tool line is not below the threshold.
@@ -141,6 +181,25 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mean_surface_height_of_a_square_layer_of_spheres() {
+        // Spheres of radius r on a square lattice of spacing 2r, centres at z = r: the
+        // surface is z = r + √(r² − d²) inside each footprint circle, r outside it.
+        // Its mean over a cell (2r)² is r + (2/3)πr³/(4r²) = r (1 + π/6).
+        let r = 0.005;
+        let grains: Vec<Grain> = (0..20)
+            .flat_map(|i| {
+                (0..20).map(move |j| Grain {
+                    x: [(2 * i + 1) as f64 * r, (2 * j + 1) as f64 * r, r],
+                    r,
+                })
+            })
+            .collect();
+        let m = mean_surface_height(&grains, (0.0, 40.0 * r), (0.0, 40.0 * r), r / 20.0, r);
+        let exact = r * (1.0 + std::f64::consts::PI / 6.0);
+        assert!((m - exact).abs() < 2e-3 * exact, "{m} vs {exact}");
+    }
 
     /// A synthetic bed: a layer of spheres on a square grid with top at 0.1 m, with a
     /// trench of known width cut out around y = 0.

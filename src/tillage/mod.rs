@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod coarse;
+pub mod compact;
 pub mod config;
 pub mod liggghts;
 pub mod measure;

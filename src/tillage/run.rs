@@ -15,6 +15,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::coarse::coarse_grain;
+use super::compact::{self, CompactionRecord};
 use super::config::TillageConfig;
 use super::measure::{self, Grain, Profile};
 use super::tool::Triangle;
@@ -93,10 +94,15 @@ pub struct Bed {
     pub system: System,
     /// Mean surface height of the settled bed [m].
     pub surface_z_m: f64,
-    /// Bulk density of the settled bed (mass / (L·W·surface)) [kg/m³].
+    /// Bulk density of the bed: mass / (L·W·mean height of the bed surface) [kg/m³]
+    /// ([`bulk_density`]).
     pub bulk_density_kg_m3: f64,
-    /// Simulated settling time [s].
+    /// Simulated settling time [s] (with the compaction strokes).
     pub settle_time_s: f64,
+    /// Platen compaction, when configured (the platen is the bed's last wall,
+    /// inactive).
+    #[serde(default)]
+    pub compaction: Option<CompactionRecord>,
     /// Wall-clock time of the preparation [s].
     pub wall_time_s: f64,
 }
@@ -107,7 +113,10 @@ pub fn bed_key(cfg: &TillageConfig, scale: f64, seed: u64) -> String {
     // The progress interval is output only, not an input of the bed.
     let mut common = cfg.common.clone();
     common.solver.progress_every_s = None;
+    // "v2": the bulk density is measured from the mean surface height (not the
+    // profile mean); beds saved before carry the old number.
     let text = serde_json::to_string(&(
+        "v2",
         &common,
         cfg.bin_length_m,
         cfg.bin_width_m,
@@ -116,6 +125,7 @@ pub fn bed_key(cfg: &TillageConfig, scale: f64, seed: u64) -> String {
         cfg.bed_settle_time_s,
         scale,
         seed,
+        cfg.compaction,
     ))
     .unwrap_or_default();
     let h = sha2::Sha256::digest(text.as_bytes());
@@ -189,7 +199,8 @@ fn profile_mean(p: &Profile, g: &Geometry) -> f64 {
 
 /// Prepares the settled bed: random insertion (seeded) up to the height that settles
 /// to about the soil depth, settling, strike-off of every particle whose centre
-/// lies above the soil depth, and a second settling.
+/// lies above the soil depth, a second settling and, when the configuration has a
+/// target bulk density, platen compaction ([`compact::compact`]).
 pub fn prepare_bed(cfg: &TillageConfig, scale: f64, seed: u64) -> Result<Bed, Error> {
     let clock = Instant::now();
     if !(scale > 0.0 && scale <= 1.0) {
@@ -251,25 +262,87 @@ pub fn prepare_bed(cfg: &TillageConfig, scale: f64, seed: u64) -> Result<Bed, Er
         c.solver.max_settle_time_s,
     )?;
     let sys = s.system;
-    let xs: Vec<f64> = (0..9)
-        .map(|k| (k as f64 + 0.5) / 9.0 * g.length_m)
-        .collect();
-    let surface = xs
-        .iter()
-        .map(|&x| profile_mean(&profile(&sys, &g, x), &g))
-        .sum::<f64>()
-        / xs.len() as f64;
-    let mass: f64 = sys.particles.mass.iter().sum();
-    Ok(Bed {
+    let bed = Bed {
         key: bed_key(cfg, scale, seed),
         seed,
         geometry: g,
-        surface_z_m: surface,
-        bulk_density_kg_m3: mass / (g.length_m * g.width_m * surface),
+        surface_z_m: bed_surface(&sys, &g),
+        bulk_density_kg_m3: bulk_density(&sys, &g),
         settle_time_s: t_settle,
+        compaction: None,
         wall_time_s: clock.elapsed().as_secs_f64(),
         system: sys,
+    };
+    match &cfg.compaction {
+        Some(settings) => compact_bed(cfg, bed, settings),
+        None => Ok(bed),
+    }
+}
+
+/// Compacts a settled bed by a platen to the target of `settings`
+/// ([`compact::compact`]); the returned bed has the key of `cfg` (which should
+/// carry these settings), its new surface and density, and the compaction record.
+pub fn compact_bed(
+    cfg: &TillageConfig,
+    bed: Bed,
+    settings: &compact::Compaction,
+) -> Result<Bed, Error> {
+    let clock = Instant::now();
+    let c = coarse_grain(&cfg.common, cfg.coarse_graining)?;
+    let g = bed.geometry;
+    let density = |sys: &System| bulk_density(sys, &g);
+    let bin = compact::Bin {
+        area_m2: g.length_m * g.width_m,
+        gap_m: c.solver.skin_m.max(0.5 * g.d_min_m),
+        settle_min_s: 0.25 * cfg.bed_settle_time_s,
+        density: &density,
+    };
+    let rho_max = c
+        .species
+        .iter()
+        .map(|sp| sp.material.density_kg_m3)
+        .fold(0.0, f64::max);
+    let (s, rec) = compact::compact(bed.system, &c, settings, &bin, rho_max)?;
+    let sys = s.system;
+    Ok(Bed {
+        key: bed_key(cfg, g.scale, bed.seed),
+        seed: bed.seed,
+        geometry: g,
+        surface_z_m: bed_surface(&sys, &g),
+        bulk_density_kg_m3: bulk_density(&sys, &g),
+        settle_time_s: bed.settle_time_s + rec.time_s,
+        compaction: Some(rec),
+        wall_time_s: bed.wall_time_s + clock.elapsed().as_secs_f64(),
+        system: sys,
     })
+}
+
+/// Mean surface height of a bed [m]: the mean of the profile means (walls left out)
+/// at 9 cross-sections evenly along the bin.
+pub fn bed_surface(sys: &System, g: &Geometry) -> f64 {
+    let n = 9;
+    (0..n)
+        .map(|k| (k as f64 + 0.5) / n as f64 * g.length_m)
+        .map(|x| profile_mean(&profile(sys, g, x), g))
+        .sum::<f64>()
+        / n as f64
+}
+
+/// Bulk density of a bed [kg/m³]: particle mass / (bin area × bed height), the bed
+/// height being the mean height of the bed surface ([`measure::mean_surface_height`],
+/// grid ¼ of the smallest diameter, one largest diameter from every wall left out).
+pub fn bulk_density(sys: &System, g: &Geometry) -> f64 {
+    let mass: f64 = sys.particles.mass.iter().sum();
+    let m = g.d_max_m;
+    let w = 0.5 * g.width_m;
+    let height = measure::mean_surface_height(
+        &grains(sys),
+        (m, g.length_m - m),
+        (-w + m, w - m),
+        0.25 * g.d_min_m,
+        0.0,
+    );
+    mass / (g.length_m * g.width_m * height)
 }
 
 /// One force / tracer sample.
