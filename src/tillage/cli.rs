@@ -154,6 +154,18 @@ pub fn tillage(args: &TillageArgs) -> Result<i32> {
             bed.bulk_density_kg_m3,
             bed.wall_time_s
         );
+        if let Some(c) = &bed.compaction {
+            for (k, st) in c.strokes.iter().enumerate() {
+                eprintln!(
+                    "  platen stroke {}: stop {:.1} kg/m³ at {:.4} m (peak {:.0} Pa), {:.1} kg/m³ after re-settling",
+                    k + 1,
+                    st.stop_density_kg_m3,
+                    st.platen_z_m,
+                    st.peak_stress_pa,
+                    st.density_after_kg_m3
+                );
+            }
+        }
         for &v in speeds.iter().filter(|_| !args.no_native) {
             let mut vtk = if args.vtk {
                 Some(crate::bulk::vtk::VtkSeries::new(
