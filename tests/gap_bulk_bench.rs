@@ -40,11 +40,12 @@ fn bulk_bench_finds_the_withheld_bulk_effects() {
     // The control: no gap.
     assert!(r.controls_ok, "{}", r.text());
     // Wall friction μw ≈ 0.11 (model 0.5) moves the solid fraction by ≈ 0.02, about
-    // 1.5 standard errors at this scale (docs/gap.md): it may go undetected, but the
-    // answer must never be a confident wrong effect.
+    // 1.5 standard errors at this scale (docs/gap.md): it may go undetected ("no gap")
+    // or be detected without an explanation ("unexplained"), but the answer must never
+    // be a confident wrong effect (here: rolling resistance).
     let wall = case("wall_friction#1");
     assert!(
-        wall.answer == "wall_friction" || wall.answer == "no gap",
+        ["wall_friction", "no gap", "unexplained"].contains(&wall.answer.as_str()),
         "{}",
         r.text()
     );
