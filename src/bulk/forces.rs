@@ -100,6 +100,20 @@ pub(crate) struct Packed {
     pub(crate) w: DVec3,
 }
 
+impl Packed {
+    /// The record of particle `i`.
+    #[inline]
+    pub(crate) fn of(p: &Particles, i: usize) -> Self {
+        Self {
+            x: p.position[i],
+            r: p.radius[i],
+            v: p.velocity[i],
+            species: p.species[i],
+            w: p.angular_velocity[i],
+        }
+    }
+}
+
 /// Loads of one sphere–wall contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WallLoad {
@@ -164,15 +178,7 @@ pub fn pack(sys: &System, buf: &mut ForceBuffers) {
         .par_iter_mut()
         .enumerate()
         .with_min_len(1024)
-        .for_each(|(i, b)| {
-            *b = Packed {
-                x: p.position[i],
-                r: p.radius[i],
-                v: p.velocity[i],
-                species: p.species[i],
-                w: p.angular_velocity[i],
-            }
-        });
+        .for_each(|(i, b)| *b = Packed::of(p, i));
 }
 
 /// Evaluates every sphere–sphere contact into `buf.pair`. `buf.packed` must hold

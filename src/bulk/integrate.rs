@@ -60,13 +60,7 @@ pub(crate) fn kick_drift_pack(
         // First step after particles were added: nothing to compare with.
         kick_drift(p, dt);
         for (i, b) in packed.iter_mut().enumerate() {
-            *b = Packed {
-                x: p.position[i],
-                r: p.radius[i],
-                v: p.velocity[i],
-                species: p.species[i],
-                w: p.angular_velocity[i],
-            };
+            *b = Packed::of(p, i);
         }
         return f64::INFINITY;
     }

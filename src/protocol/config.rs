@@ -210,13 +210,14 @@ pub struct ReposeConfig {
     pub max_time_s: f64,
 }
 
-struct Ctx<'a> {
-    text: &'a str,
-    file: &'a Path,
+/// A configuration file being validated: errors name the file, the field and its line.
+pub(crate) struct Ctx<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) file: &'a Path,
 }
 
 impl Ctx<'_> {
-    fn err(
+    pub(crate) fn err(
         &self,
         field: &str,
         message: impl Into<String>,
@@ -231,11 +232,19 @@ impl Ctx<'_> {
         }
     }
 
-    fn positive(&self, field: &str, v: f64) -> Result<f64, CaseError> {
+    pub(crate) fn positive(&self, field: &str, v: f64) -> Result<f64, CaseError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
             Err(self.err(field, format!("{v} is not positive"), "> 0"))
+        }
+    }
+
+    pub(crate) fn fraction(&self, field: &str, v: f64) -> Result<f64, CaseError> {
+        if (0.0..=1.0).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("{v} is outside [0, 1]"), "0 <= f <= 1"))
         }
     }
 

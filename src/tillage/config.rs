@@ -11,9 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use super::compact::{Compaction, RANDOM_CLOSE_PACKING};
 use super::tool::Tool;
-use crate::case::line_of;
 use crate::error::CaseError;
-use crate::protocol::config::BulkCommon;
+use crate::protocol::config::{BulkCommon, Ctx};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,37 +112,6 @@ pub struct TillageConfig {
     /// Platen compaction of the settled bed (`target_bulk_density_kg_m3`); none when
     /// the bed is used as settled.
     pub compaction: Option<Compaction>,
-}
-
-struct Ctx<'a> {
-    text: &'a str,
-    file: &'a Path,
-}
-
-impl Ctx<'_> {
-    fn err(&self, field: &str, message: impl Into<String>, allowed: &str) -> CaseError {
-        CaseError::Field {
-            file: self.file.to_path_buf(),
-            line: line_of(self.text, field),
-            field: field.into(),
-            message: message.into(),
-            allowed: allowed.into(),
-        }
-    }
-    fn positive(&self, field: &str, v: f64) -> Result<f64, CaseError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(field, format!("{v} is not positive"), "> 0"))
-        }
-    }
-    fn fraction(&self, field: &str, v: f64) -> Result<f64, CaseError> {
-        if (0.0..=1.0).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.err(field, format!("{v} is outside [0, 1]"), "0 <= f <= 1"))
-        }
-    }
 }
 
 fn relative(file: &Path, p: &str) -> PathBuf {
@@ -305,7 +273,7 @@ fn compaction(
                  soil's particle density {rho_p} kg/m³ is {RANDOM_CLOSE_PACKING} × {rho_p} = \
                  {limit:.0} kg/m³"
             ),
-            &format!("<= {limit:.0} kg/m³"),
+            format!("<= {limit:.0} kg/m³"),
         ));
     }
     let tolerance = t.compaction_tolerance.unwrap_or(0.02);
