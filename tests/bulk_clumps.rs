@@ -49,6 +49,24 @@ fn dimer(sys: &mut System, centre: DVec3, q: DQuat, r: f64, h: f64) -> usize {
     clump::add(sys, 0, centre, q, &offsets, m, 0.0)
 }
 
+/// Moment of inertia [kg·m²] about a transverse axis through the midpoint of the
+/// solid union of two spheres (radius r, centres at x = ±h, mass `mass`), by
+/// summing discs: dI = ρ π a² (a²/4 + x²) dx, a² the larger cross-section.
+fn transverse_inertia_by_discs(mass: f64, r: f64, h: f64) -> f64 {
+    let n = 100_000;
+    let dx = 2.0 * (h + r) / n as f64;
+    let (mut v, mut i) = (0.0, 0.0);
+    for k in 0..n {
+        let x = -h - r + (k as f64 + 0.5) * dx;
+        let a2 = (r * r - (x + h).powi(2))
+            .max(r * r - (x - h).powi(2))
+            .max(0.0);
+        v += PI * a2 * dx;
+        i += PI * a2 * (0.25 * a2 + x * x) * dx;
+    }
+    mass / v * i
+}
+
 fn axis(sys: &System, c: usize) -> DVec3 {
     let b = &sys.clumps.bodies[c];
     let p = &sys.particles.position;
@@ -61,9 +79,10 @@ fn free_dimer_precesses_about_its_angular_momentum() {
     let mut sys = system(r, 0.5, 0.5, 0.0);
     let q = DQuat::from_rotation_y(0.4);
     let c = dimer(&mut sys, DVec3::ZERO, q, r, h);
-    let m = sys.particles.mass[0];
-    // Symmetric top: I∥ = 2(2/5)mr², I⊥ = I∥ + 2mh² (two spheres at ±h).
-    let i_perp = 2.0 * (0.4 * m * r * r + m * h * h);
+    let mass = 2.0 * sys.particles.mass[0];
+    // Symmetric top: I⊥ of the solid union of the two spheres (uniform density,
+    // the shared lens once), by discs along the axis.
+    let i_perp = transverse_inertia_by_discs(mass, r, h);
     let l = DVec3::new(0.0, 0.0, 100.0 * i_perp); // Ω = |L|/I⊥ = 100 rad/s
     sys.clumps.bodies[c].angular_momentum = l;
     sys.clumps.bodies[c].velocity = DVec3::new(0.01, 0.0, 0.0);

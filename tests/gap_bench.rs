@@ -10,6 +10,7 @@ fn ci_bench_finds_the_withheld_effects() {
     assert!(r.right_first >= 0.9, "{}", r.text());
     assert!(r.controls_ok, "{}", r.text());
     assert!(r.out_of_catalogue_ok, "{}", r.text());
+    assert_eq!(r.confident_wrong, 0, "{}", r.text());
     assert!(r.mean_shrink_pct >= 70.0, "{}", r.text());
     assert!(r.min_discrepancy_shrink_pct >= 70.0, "{}", r.text());
     // Every effect of the contact catalogue is covered with at least two magnitudes.

@@ -136,15 +136,71 @@ impl Clumps {
     }
 }
 
-/// Inertia tensor of solid spheres of mass `m` and radius `r` at `offsets` from
-/// the centre of mass: Σ m[(2/5) r² 𝟙 + |b|² 𝟙 − b bᵀ] (parallel-axis theorem).
-/// The members' common lens is counted once per member: exact for one sphere
-/// and for touching spheres, an approximation in between (stated in the docs).
-fn inertia_body(m: f64, r: f64, offsets: &[DVec3]) -> DMat3 {
+/// Inertia tensor about the centre of mass, body frame [kg·m²], of a clump of
+/// mass `mass_kg` made of equal spheres of radius `r` at `offsets`, uniform
+/// density. Two members: the exact solid of their union ([`union_of_two`]), so
+/// the lens they share counts once. Otherwise Σ (M/n)[(2/5) r² 𝟙 + |b|² 𝟙 − b bᵀ]
+/// (parallel-axis theorem), exact when the members do not overlap.
+fn inertia_body(mass_kg: f64, r: f64, offsets: &[DVec3]) -> DMat3 {
+    if let [b0, b1] = offsets {
+        let (mid, half) = (0.5 * (*b0 + *b1), 0.5 * (*b1 - *b0));
+        let u = union_of_two(r, half.length());
+        let axis = half.normalize_or(DVec3::X);
+        let ax = DMat3::from_cols(axis * axis.x, axis * axis.y, axis * axis.z);
+        let rho = mass_kg / u.volume;
+        let own = ax * (rho * u.axial) + (DMat3::IDENTITY - ax) * (rho * u.transverse);
+        return own + parallel_axis(mass_kg, mid);
+    }
+    let m = mass_kg / offsets.len() as f64;
     offsets.iter().fold(DMat3::ZERO, |acc, b| {
-        let iso = DMat3::from_diagonal(DVec3::splat(m * (0.4 * r * r + b.length_squared())));
-        acc + iso - DMat3::from_cols(*b * b.x, *b * b.y, *b * b.z) * m
+        acc + DMat3::from_diagonal(DVec3::splat(0.4 * m * r * r)) + parallel_axis(m, *b)
     })
+}
+
+/// Steiner term m(|b|² 𝟙 − b bᵀ) of a mass `m` displaced by `b` [kg·m²].
+fn parallel_axis(m: f64, b: DVec3) -> DMat3 {
+    DMat3::from_diagonal(DVec3::splat(m * b.length_squared()))
+        - DMat3::from_cols(b * b.x, b * b.y, b * b.z) * m
+}
+
+/// Volume and second moments (per unit density) of the union of two spheres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct UnionMoments {
+    /// Volume [m³].
+    volume: f64,
+    /// ∫ ρ⊥² dV about the axis through both centres [m⁵].
+    axial: f64,
+    /// ∫ (ρ⊥²/2 + x²) dV, the moment about a transverse
+    /// axis through the midpoint [m⁵].
+    transverse: f64,
+}
+
+/// Moments of the union of two spheres of radius `r` centred at x = ±h: twice
+/// the sphere (parallel axis h) less the lens |x| ≤ r − h, which is two caps.
+/// A cap is integrated in discs of radius² a² = r² − u², u = |x| + h ∈ [h, r]:
+/// dV = π a² dx, axial π a⁴/2 dx, transverse π a²(a²/4 + x²) dx.
+fn union_of_two(r: f64, h: f64) -> UnionMoments {
+    use std::f64::consts::PI;
+    let (r2, h2) = (r * r, h * h);
+    // Antiderivatives in u of a², a⁴ and a²(u − h)².
+    let a2 = |u: f64| r2 * u - u.powi(3) / 3.0;
+    let a4 = |u: f64| r2 * r2 * u - 2.0 * r2 * u.powi(3) / 3.0 + u.powi(5) / 5.0;
+    let a2x2 = |u: f64| {
+        r2 * u.powi(3) / 3.0 - h * r2 * u * u + r2 * h2 * u - u.powi(5) / 5.0 + h * u.powi(4) / 2.0
+            - h2 * u.powi(3) / 3.0
+    };
+    // Apart spheres (h ≥ r) have no lens.
+    let lo = h.min(r);
+    let cap_v = PI * (a2(r) - a2(lo));
+    let cap_ax = 0.5 * PI * (a4(r) - a4(lo));
+    let cap_tr = PI * (0.25 * (a4(r) - a4(lo)) + a2x2(r) - a2x2(lo));
+    let sphere_v = 4.0 / 3.0 * PI * r.powi(3);
+    let sphere_ax = 0.4 * sphere_v * r2;
+    UnionMoments {
+        volume: 2.0 * (sphere_v - cap_v),
+        axial: 2.0 * (sphere_ax - cap_ax),
+        transverse: 2.0 * (sphere_ax + sphere_v * h2 - cap_tr),
+    }
 }
 
 /// Adds a clump at rest of equal members of species `species` (whose radius is
@@ -178,7 +234,7 @@ pub fn add(
         orientation,
         mass_kg,
         volume_m3,
-        inverse_inertia_body: inertia_body(m, r, offsets).inverse(),
+        inverse_inertia_body: inertia_body(mass_kg, r, offsets).inverse(),
         offsets: offsets.to_vec(),
     });
     c as usize
@@ -357,15 +413,80 @@ mod tests {
     }
 
     #[test]
-    fn dimer_inertia_has_the_closed_form() {
-        // Two spheres m, r at ±h on x: I_xx = 2(2/5)mr², I_yy = I_zz = I_xx + 2mh².
-        let (m, r, h) = (2.0, 0.5, 0.3);
-        let i = inertia_body(m, r, &[DVec3::new(-h, 0.0, 0.0), DVec3::new(h, 0.0, 0.0)]);
-        let ixx = 2.0 * 0.4 * m * r * r;
-        assert!((i.x_axis.x - ixx).abs() < 1e-15);
-        assert!((i.y_axis.y - (ixx + 2.0 * m * h * h)).abs() < 1e-15);
-        assert!((i.z_axis.z - (ixx + 2.0 * m * h * h)).abs() < 1e-15);
-        assert!(i.x_axis.y.abs() + i.x_axis.z.abs() + i.y_axis.z.abs() < 1e-15);
+    fn apart_members_have_the_parallel_axis_inertia() {
+        // Two spheres M/2, r at ±h on x, h ≥ r (no lens): I_xx = 2(2/5)(M/2)r²,
+        // I_yy = I_zz = I_xx + M h².
+        let (mass, r) = (4.0, 0.5);
+        for h in [0.5, 0.8] {
+            let i = inertia_body(
+                mass,
+                r,
+                &[DVec3::new(-h, 0.0, 0.0), DVec3::new(h, 0.0, 0.0)],
+            );
+            let ixx = 0.4 * mass * r * r;
+            assert!((i.x_axis.x - ixx).abs() < 1e-14, "h = {h}");
+            assert!((i.y_axis.y - (ixx + mass * h * h)).abs() < 1e-14);
+            assert!((i.z_axis.z - (ixx + mass * h * h)).abs() < 1e-14);
+            assert!(i.x_axis.y.abs() + i.x_axis.z.abs() + i.y_axis.z.abs() < 1e-15);
+        }
+    }
+
+    /// Axial and transverse moments of the union (unit density) by discs along
+    /// the axis: radius² = the larger of the two spheres' cross-sections.
+    fn union_moments_by_discs(r: f64, h: f64) -> (f64, f64) {
+        let n = 200_000;
+        let (z0, z1) = (-h - r, h + r);
+        let dz = (z1 - z0) / n as f64;
+        (0..n)
+            .map(|k| {
+                let z = z0 + (k as f64 + 0.5) * dz;
+                let a2 = (r * r - (z + h).powi(2))
+                    .max(r * r - (z - h).powi(2))
+                    .max(0.0);
+                (0.5 * PI * a2 * a2 * dz, PI * a2 * (0.25 * a2 + z * z) * dz)
+            })
+            .fold((0.0, 0.0), |(x, y), (a, b)| (x + a, y + b))
+    }
+
+    #[test]
+    fn overlapping_dimer_counts_its_lens_once() {
+        let r_eq = 1e-3;
+        let sphere_v = 4.0 / 3.0 * PI * r_eq * r_eq * r_eq;
+        for a in [1.0, 1.2, 1.6, 2.0] {
+            let d = Dimer { aspect_ratio: a };
+            let (r, h) = (d.member_radius(r_eq), 0.5 * d.separation(r_eq));
+            let u = union_of_two(r, h);
+            assert!((u.volume / sphere_v - 1.0).abs() < 1e-12, "α = {a}");
+            let (ax, tr) = union_moments_by_discs(r, h);
+            assert!(
+                (u.axial / ax - 1.0).abs() < 1e-6,
+                "α = {a}: {} vs {ax}",
+                u.axial
+            );
+            assert!(
+                (u.transverse / tr - 1.0).abs() < 1e-6,
+                "α = {a}: {} vs {tr}",
+                u.transverse
+            );
+        }
+        // α = 1: one sphere, I = (2/5) M R² about every axis.
+        let mass = 2.0;
+        let i = inertia_body(mass, r_eq, &[DVec3::ZERO, DVec3::ZERO]);
+        let want = 0.4 * mass * r_eq * r_eq;
+        for k in 0..3 {
+            assert!((i.col(k)[k] / want - 1.0).abs() < 1e-12);
+        }
+        // The lens counted twice (member masses M/2) puts too much mass near the
+        // middle and understates the transverse moment: α = 1.5.
+        let d = Dimer { aspect_ratio: 1.5 };
+        let (r, h) = (d.member_radius(r_eq), 0.5 * d.separation(r_eq));
+        let exact = inertia_body(mass, r, &d.offsets(r_eq));
+        let twice = 0.4 * mass * r * r + mass * h * h;
+        assert!(
+            exact.y_axis.y > twice * 1.01,
+            "{} vs {twice}",
+            exact.y_axis.y
+        );
     }
 
     fn system() -> System {

@@ -195,6 +195,19 @@ pub struct BenchResult {
     pub simulations: u64,
 }
 
+impl BenchResult {
+    /// A wrong answer that names an effect with weight ≥ [`CONFIDENT_WEIGHT`].
+    pub fn confidently_wrong(&self) -> bool {
+        !self.correct && self.confidence.is_some_and(|w| w >= CONFIDENT_WEIGHT)
+    }
+}
+
+/// The Akaike weight from which an answer counts as confident: the effect is more
+/// likely than every alternative together, "no effect" included (Burnham &
+/// Anderson 2002 §2.9: the weight is the probability that the model is the best
+/// of the set).
+pub const CONFIDENT_WEIGHT: f64 = 0.5;
+
 /// The bench summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BenchReport {
@@ -214,6 +227,9 @@ pub struct BenchReport {
     pub controls_ok: bool,
     /// Whether every out-of-catalogue case answered "unexplained".
     pub out_of_catalogue_ok: bool,
+    /// Wrong answers naming an effect with an Akaike weight of at least
+    /// [`CONFIDENT_WEIGHT`]: the confident wrong answers the goal excludes.
+    pub confident_wrong: usize,
     /// Mean held-out shrink of the RMS z over the correctly diagnosed effect cases [%].
     pub mean_shrink_pct: f64,
     /// Smallest held-out discrepancy shrink over the correctly diagnosed effect cases [%].
@@ -536,6 +552,7 @@ pub fn summarise(
             .iter()
             .filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_)))
             .all(|r| r.correct),
+        confident_wrong: results.iter().filter(|r| r.confidently_wrong()).count(),
         mean_shrink_pct: good.iter().sum::<f64>() / good.len().max(1) as f64,
         min_discrepancy_shrink_pct: effect_cases
             .iter()
@@ -597,16 +614,47 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },
             if self.out_of_catalogue_ok { "yes" } else { "NO" },
+            self.confident_wrong,
+            self.results.iter().filter(|r| !r.correct).count(),
             self.mean_shrink_pct,
             self.min_discrepancy_shrink_pct,
             self.simulations,
             self.wall_time_s
         ));
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(correct: bool, confidence: Option<f64>) -> BenchResult {
+        BenchResult {
+            id: "x".into(),
+            truth: Truth::Control,
+            magnitude: ("none".into(), 0.0),
+            answer: "moisture".into(),
+            correct,
+            confidence,
+            shrink_pct: 0.0,
+            discrepancy_shrink_pct: 0.0,
+            heldout_rms: [1.0, 1.0],
+            verdict_line: String::new(),
+            simulations: 0,
+        }
+    }
+
+    #[test]
+    fn only_wrong_answers_with_a_weight_of_a_half_or_more_are_confident() {
+        assert!(result(false, Some(0.5)).confidently_wrong());
+        assert!(!result(false, Some(0.29)).confidently_wrong());
+        assert!(!result(false, None).confidently_wrong()); // "no gap" / "unexplained"
+        assert!(!result(true, Some(0.99)).confidently_wrong());
     }
 }

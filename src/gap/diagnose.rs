@@ -781,9 +781,14 @@ pub fn diagnose(
             effects,
             confidence,
         } => format!(
-            "gap explained by {} (Akaike weight {:.2}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
+            "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
             confidence,
+            if *confidence < super::bench::CONFIDENT_WEIGHT {
+                ", not confident: the alternatives together are more likely"
+            } else {
+                ""
+            },
             before_rms,
             after_rms,
             pct(1.0 - after_rms / before_rms)

@@ -28,14 +28,23 @@ pub use repose::ReposeMetrics;
 
 /// An empty system with the species, laws and gravity of `common` (time step set
 /// later by [`set_time_step`], once the walls exist). With a clump shape the
-/// member species follow the configured ones (index `k + n`, same material,
-/// member radius), so the law tables and the time-step limits cover them.
+/// member species follow the configured ones (index `k + n`, member radius), so
+/// the law tables and the time-step limits cover them. A member species' density
+/// is scaled by (R/r)³ so that its sphere mass, which the mixing rules turn into
+/// the m* of the damping, is the clump's mass (the rigid-body mass, as LAMMPS
+/// `pair granular` and LIGGGHTS multisphere use in the effective mass); the
+/// members' own masses are set by `clump::add`.
 pub fn new_system(common: &BulkCommon) -> System {
     let mut species = common.species.clone();
     if let Some(d) = common.shape {
-        species.extend(common.species.iter().map(|s| crate::bulk::Species {
-            radius_m: d.member_radius(s.radius_m),
-            material: s.material,
+        species.extend(common.species.iter().map(|s| {
+            let r = d.member_radius(s.radius_m);
+            let mut material = s.material;
+            material.density_kg_m3 *= (s.radius_m / r).powi(3);
+            crate::bulk::Species {
+                radius_m: r,
+                material,
+            }
         }));
     }
     System::new(Setup {
