@@ -442,3 +442,21 @@ fn separated_pair_in_the_verlet_list_carries_no_load_and_a_fresh_history() {
     }
     assert_eq!(s.system.pair_contacts.states[0], Default::default());
 }
+
+/// The rotational limit (a sphere spinning under a full shell of 12 tangential
+/// springs, `timestep::rotational_limit`) does not bind for the paper's soil: the
+/// default steps stay min(¼ T_R, 0.2 × the k2 limit).
+#[test]
+fn rotational_limit_does_not_bind_for_the_paper_soil() {
+    use dem_xcheck::protocol::{self, config};
+    use std::path::Path;
+    let cfg = config::load_compression(Path::new("fixtures/bulk/compression.toml")).unwrap();
+    let sys = protocol::new_system(&cfg.common);
+    let s = &cfg.common.solver;
+    let lim = timestep::limits(&sys, s.max_overlap_fraction, s.safety);
+    println!("{lim:?}");
+    assert!(lim.rotational_s.is_finite() && lim.rotational_s > 0.0);
+    assert!(lim.rotational_s > lim.allowed_s, "{lim:?}");
+    let without = (timestep::RAYLEIGH_FRACTION * lim.rayleigh_s).min(s.safety * lim.critical_s);
+    assert_eq!(lim.allowed_s, without);
+}
