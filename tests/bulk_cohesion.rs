@@ -113,10 +113,7 @@ fn a_wet_pair_holds_together_where_a_dry_pair_separates() {
     }
     dry.run(steps).unwrap();
     assert!(max_gap < c.rupture_distance(), "{max_gap}");
-    assert!(
-        wet.system.pair_contacts.states[0].cohesion.bridge,
-        "bridge intact"
-    );
+    assert!(wet.system.pair_contacts.cohesion[0].bridge, "bridge intact");
     // Dry: free flight, gap = v_rel·t (to the 1 µm start and the Hertz push).
     let t = steps as f64 * dry.system.setup.time_step_s;
     assert!(
@@ -163,7 +160,7 @@ fn a_ruptured_bridge_does_not_re_form_until_the_next_contact() {
         (p[1] - p[0]).length() - 2.0 * R < 1.2 * c.rupture_distance()
     })
     .unwrap();
-    assert!(!s.system.pair_contacts.states[0].cohesion.bridge);
+    assert!(!s.system.pair_contacts.cohesion[0].bridge);
     assert_eq!(s.system.particles.force, vec![DVec3::ZERO; 2]);
     let v = (s.system.particles.velocity[1] - s.system.particles.velocity[0]).x;
     let want = (2.0 * w / m_star()).sqrt();
@@ -185,7 +182,7 @@ fn a_ruptured_bridge_does_not_re_form_until_the_next_contact() {
     })
     .unwrap();
     s.run(1).unwrap();
-    assert!(s.system.pair_contacts.states[0].cohesion.bridge);
+    assert!(s.system.pair_contacts.cohesion[0].bridge);
 }
 
 #[test]
@@ -260,7 +257,7 @@ fn a_bond_stretches_as_a_harmonic_oscillator_and_breaks_at_its_strength() {
     let v0 = 1.5 * stretch_c * omega;
     let mut s = pair(law, v0);
     s.form_bonds();
-    s.run_while(10_000_000, |sys| sys.pair_contacts.states[0].cohesion.bond)
+    s.run_while(10_000_000, |sys| sys.pair_contacts.cohesion[0].bond)
         .unwrap();
     let broke_at = gap(&s) + 1e-6;
     assert!((broke_at / stretch_c - 1.0).abs() < 2e-2, "{broke_at}");
@@ -360,12 +357,12 @@ fn pour(threads: usize) -> (Vec<DVec3>, bonds::BondCounts) {
         s.run(1500)
     })
     .unwrap();
-    let bridged = s
-        .system
-        .pair_contacts
+    let pc = &s.system.pair_contacts;
+    let bridged = pc
         .states
         .iter()
-        .filter(|st| st.cohesion.bridge && st.normal.evaluations == 0)
+        .zip(&pc.cohesion)
+        .filter(|(st, h)| h.bridge && st.normal.evaluations == 0)
         .count();
     assert!(bridged > 0, "some pairs held apart by a bridge");
     (

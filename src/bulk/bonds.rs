@@ -4,14 +4,15 @@
 //! loads it: every particle pair whose surface gap is at most the law's
 //! `formation_gap_m` (overlapping pairs included) gets an intact, stress-free bond.
 //!
-//! A bond lives in its pair's history, so it survives neighbour rebuilds while the
-//! pair stays in the Verlet list (kept up to skin + reach, `ContactLaw::reach`);
+//! A bond lives in its pair's add-on history (the side table
+//! `PairContacts::cohesion`), so it survives neighbour rebuilds while the pair
+//! stays in the Verlet list (kept up to skin + reach, `ContactLaw::reach`);
 //! a pair that leaves the list loses its history, and its bond counts as broken
 //! ([`BondCounts::broken`] = formed − intact).
 
 use super::Solver;
 use super::neighbour::rebuild;
-use super::state::System;
+use super::state::{System, fit_cohesion};
 
 /// Bond diagnostics of a system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -26,12 +27,7 @@ pub struct BondCounts {
 
 /// The bond counts of `sys`.
 pub fn counts(sys: &System) -> BondCounts {
-    let intact = sys
-        .pair_contacts
-        .states
-        .iter()
-        .filter(|s| s.cohesion.bond)
-        .count() as u64;
+    let intact = sys.pair_contacts.cohesion.iter().filter(|h| h.bond).count() as u64;
     BondCounts {
         formed: sys.bonds_formed,
         intact,
@@ -56,15 +52,16 @@ impl Solver {
         let (x, r) = (&sys.particles.position, &sys.particles.radius);
         let mut formed = 0;
         let pc = &mut sys.pair_contacts;
-        for (&(i, j), st) in pc.pairs.iter().zip(pc.states.iter_mut()) {
+        fit_cohesion(&mut pc.cohesion, pc.pairs.len());
+        for (&(i, j), h) in pc.pairs.iter().zip(pc.cohesion.iter_mut()) {
             let (i, j) = (i as usize, j as usize);
             let overlap = r[i] + r[j] - (x[j] - x[i]).length();
-            if st.cohesion.bond || -overlap > b.formation_gap_m {
+            if h.bond || -overlap > b.formation_gap_m {
                 continue;
             }
-            st.cohesion.bond = true;
-            st.cohesion.bond_overlap0_m = overlap;
-            st.cohesion.bond_shear_n = glam::DVec3::ZERO;
+            h.bond = true;
+            h.bond_overlap0_m = overlap;
+            h.bond_shear_n = glam::DVec3::ZERO;
             formed += 1;
         }
         sys.bonds_formed += formed as u64;

@@ -7,10 +7,10 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::neighbour::Adjacency;
-use super::state::{Particles, Species, System};
+use super::state::{Particles, Species, System, WallKey, fit_cohesion};
 use super::wall::{Feature, Shape, Wall, WallHit};
 use crate::contact::{
-    Body, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
+    Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
 };
 
 /// Law constants per species pair and per (wall, species), computed once
@@ -184,7 +184,8 @@ pub fn pack(sys: &System, buf: &mut ForceBuffers) {
 /// Evaluates every sphere–sphere contact into `buf.pair`. `buf.packed` must hold
 /// the current particle state ([`pack`]). A pair that stays apart is neither read
 /// nor written: its history is fresh and its load zero since it separated (or
-/// since the rebuild, [`refresh_touching`]).
+/// since the rebuild, [`refresh_touching`]). The add-on side table is read only
+/// when the law has an add-on.
 pub fn pair_forces(
     sys: &mut System,
     inter: &Interactions,
@@ -193,36 +194,87 @@ pub fn pair_forces(
 ) {
     let dt = sys.setup.time_step_s;
     debug_assert_eq!(buf.packed.len(), sys.particles.len());
-    refresh_touching(sys, buf);
-    let packed = &buf.packed;
     // Capillary bridges and bonds load some pairs while apart (`pair_load`).
     let cohesive = law.is_cohesive();
     let pc = &mut sys.pair_contacts;
+    if cohesive {
+        fit_cohesion(&mut pc.cohesion, pc.pairs.len());
+    }
+    refresh_touching(sys, buf);
+    let packed = &buf.packed;
+    let pc = &mut sys.pair_contacts;
     buf.pair.resize(pc.pairs.len(), PairLoad::default());
-    pc.pairs
+    let chunks = pc
+        .pairs
         .par_chunks(PAIR_CHUNK)
         .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
         .zip(buf.pair.par_chunks_mut(PAIR_CHUNK))
-        .zip(buf.touching.par_chunks_mut(PAIR_CHUNK))
-        .for_each(|(((pairs, states), outs), touching)| {
-            let rows = pairs.iter().zip(states).zip(outs).zip(touching);
-            for (((&(i, j), st), out), t) in rows {
-                let (a, b) = (&packed[i as usize], &packed[j as usize]);
-                *t = match pair_load(law, inter, a, b, st, dt, cohesive) {
-                    Some(l) => {
-                        *out = l;
-                        true
-                    }
-                    None => {
-                        if *t {
-                            st.reset();
-                            *out = PairLoad::default();
-                        }
-                        false
-                    }
-                };
+        .zip(buf.touching.par_chunks_mut(PAIR_CHUNK));
+    // One closure per branch, inlined: the loop without add-ons has no add-on code.
+    if cohesive {
+        chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
+            #[inline(always)]
+            |((((pairs, st), out), t), h)| {
+                pair_rows(law, inter, packed, pairs, st, Some(h), out, t, dt)
+            },
+        );
+    } else {
+        chunks.for_each(
+            #[inline(always)]
+            |(((pairs, st), out), t)| pair_rows(law, inter, packed, pairs, st, None, out, t, dt),
+        );
+    }
+}
+
+/// One chunk of [`pair_forces`]; `cohesion` is the chunk of the side table, `None`
+/// without add-ons.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pair_rows(
+    law: &ContactLaw,
+    inter: &Interactions,
+    packed: &[Packed],
+    pairs: &[(u32, u32)],
+    states: &mut [ContactState],
+    mut cohesion: Option<&mut [CohesionHistory]>,
+    outs: &mut [PairLoad],
+    touching: &mut [bool],
+    dt: f64,
+) {
+    let rows = pairs.iter().zip(states).zip(outs).zip(touching).enumerate();
+    for (k, (((&(i, j), st), out), t)) in rows {
+        let mut h = cohesion.as_deref_mut().and_then(|c| c.get_mut(k));
+        let (a, b) = (&packed[i as usize], &packed[j as usize]);
+        *t = match pair_load(law, inter, a, b, st, h.as_deref_mut(), dt) {
+            Some(l) => {
+                *out = l;
+                true
             }
-        });
+            None => {
+                if *t {
+                    forget(st, h);
+                    *out = PairLoad::default();
+                }
+                false
+            }
+        };
+    }
+}
+
+/// Forgets the whole history of a contact nothing holds any more.
+#[inline]
+fn forget(st: &mut ContactState, cohesion: Option<&mut CohesionHistory>) {
+    st.reset();
+    if let Some(h) = cohesion {
+        *h = CohesionHistory::default();
+    }
+}
+
+/// True when a contact carries a load: touching (its history was evaluated), or
+/// held apart by a liquid bridge or a bond.
+#[inline]
+fn is_loaded(st: &ContactState, cohesion: Option<&CohesionHistory>) -> bool {
+    st.is_touching() || cohesion.is_some_and(CohesionHistory::holds)
 }
 
 impl ForceBuffers {
@@ -235,11 +287,12 @@ impl ForceBuffers {
 
 /// Re-derives the touching flags from the histories after a neighbour rebuild (or
 /// a restored state): a pair touches when its history has been evaluated or a
-/// liquid bridge or bond holds it ([`ContactState::is_loaded`]). The
+/// liquid bridge or bond holds it ([`is_loaded`]). The
 /// loads of the pairs apart are zeroed, so the gather can sum every slot without
 /// a branch (a data-dependent branch there costs more than the zero it skips).
 fn refresh_touching(sys: &System, buf: &mut ForceBuffers) {
     let states = &sys.pair_contacts.states;
+    let cohesion = &sys.pair_contacts.cohesion;
     if buf.touching_build == Some(sys.builds) && buf.touching.len() == states.len() {
         return;
     }
@@ -250,9 +303,10 @@ fn refresh_touching(sys: &System, buf: &mut ForceBuffers) {
         .par_iter_mut()
         .zip(buf.pair.par_iter_mut())
         .zip(states.par_iter())
+        .enumerate()
         .with_min_len(4096)
-        .for_each(|((t, l), s)| {
-            *t = s.is_loaded();
+        .for_each(|(k, ((t, l), s))| {
+            *t = is_loaded(s, cohesion.get(k));
             if !*t {
                 *l = PairLoad::default();
             }
@@ -266,7 +320,8 @@ const PAIR_CHUNK: usize = 512;
 pub(crate) const PARTICLE_CHUNK: usize = 512;
 
 /// The law at one sphere–sphere contact; `None` while apart (surface gap ≥ 0),
-/// unless a `cohesive` law's bridge or bond still holds the pair.
+/// unless a bridge or bond in its add-on history (`cohesion`, present when the
+/// law has an add-on) still holds the pair.
 #[inline(always)]
 fn pair_load(
     law: &ContactLaw,
@@ -274,21 +329,21 @@ fn pair_load(
     a: &Packed,
     b: &Packed,
     st: &mut ContactState,
+    cohesion: Option<&mut CohesionHistory>,
     dt: f64,
-    cohesive: bool,
 ) -> Option<PairLoad> {
     let d = b.x - a.x;
     let (ri, rj) = (a.r, b.r);
     let dist2 = d.length_squared();
     let sum = ri + rj;
-    if dist2 >= sum * sum && !(cohesive && st.is_loaded()) {
+    if dist2 >= sum * sum && !cohesion.as_deref().is_some_and(|h| is_loaded(st, Some(h))) {
         return None;
     }
     let dist = dist2.sqrt();
     let n = d / dist;
     let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
     let k = inter.pair(a.species, b.species);
-    let f = evaluate(law, k, &kin, st, dt);
+    let f = evaluate(law, k, &kin, st, cohesion, dt);
     let cross = n.cross(f.tangential);
     Some(PairLoad {
         force: f.tangential - n * f.normal,
@@ -310,6 +365,10 @@ pub fn wall_forces(
     let p = &sys.particles;
     let walls = &sys.walls;
     let wc = &mut sys.wall_contacts;
+    let cohesive = law.is_cohesive();
+    if cohesive {
+        fit_cohesion(&mut wc.cohesion, wc.keys.len());
+    }
     let keys = &wc.keys;
     buf.hits.resize(
         keys.len(),
@@ -322,18 +381,21 @@ pub fn wall_forces(
     );
     buf.skip.resize(keys.len(), false);
     buf.wall.resize(keys.len(), WallLoad::default());
+    let (states, cohesion) = (&mut wc.states, &mut wc.cohesion);
     if !walls.iter().any(|w| matches!(w.shape, Shape::Mesh { .. })) {
         // No mesh, so nothing to de-duplicate: closest point and law in one pass.
-        wc.states
-            .par_iter_mut()
-            .zip(buf.wall.par_iter_mut())
-            .zip(keys.par_iter())
-            .with_min_len(256)
-            .for_each(|((st, out), &(i, w, prim))| {
+        wall_rows(
+            keys,
+            states,
+            cohesion,
+            cohesive,
+            &mut buf.wall,
+            #[inline(always)]
+            |_, (i, w, prim), st, h, out| {
                 let iu = i as usize;
                 let wall = &walls[w as usize];
                 let ri = p.radius[iu];
-                let h = if wall.active {
+                let hit = if wall.active {
                     wall.hit(prim as usize, p.position[iu], ri)
                 } else {
                     WallHit {
@@ -343,8 +405,9 @@ pub fn wall_forces(
                         feature: Feature::Face,
                     }
                 };
-                *out = wall_load(law, inter, st, &h, wall, p, iu, w, dt);
-            });
+                *out = wall_load(law, inter, st, h, &hit, wall, p, iu, w, dt);
+            },
+        );
         return;
     }
     buf.hits
@@ -359,63 +422,118 @@ pub fn wall_forces(
         .par_iter_mut()
         .enumerate()
         .with_min_len(256)
-        .for_each(|(k, s)| {
-            let (i, w, _) = keys[k];
-            let wall = &walls[w as usize];
-            *s = !wall.active;
-            if *s
-                || !matches!(wall.shape, Shape::Mesh { .. })
-                || hits[k].overlap <= 0.0
-                || hits[k].feature == Feature::Face
-            {
-                return;
-            }
-            let tol = 1e-6 * p.radius[i as usize];
-            let same = |m: usize| keys[m].0 == i && keys[m].1 == w;
-            let mut m = k;
-            while m > 0 && same(m - 1) {
-                m -= 1;
-            }
-            while m < keys.len() && same(m) {
-                let o = &hits[m];
-                if m != k
-                    && o.overlap > 0.0
-                    && (o.feature == Feature::Face
-                        || (m < k && (o.point - hits[k].point).length() < tol))
-                {
-                    *s = true;
-                    return;
-                }
-                m += 1;
-            }
-        });
+        .for_each(|(k, s)| *s = mesh_duplicate(k, keys, hits, walls, p));
     let skip = &buf.skip;
-    wc.states
-        .par_iter_mut()
-        .zip(buf.wall.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(k, (st, out))| {
-            let (i, w, _) = keys[k];
+    wall_rows(
+        keys,
+        states,
+        cohesion,
+        cohesive,
+        &mut buf.wall,
+        #[inline(always)]
+        |k, (i, w, _), st, h, out| {
             if skip[k] {
-                if st.normal.evaluations != 0 {
-                    st.reset();
+                if st.is_touching() {
+                    forget(st, h);
                 }
                 *out = WallLoad::default();
                 return;
             }
             let iu = i as usize;
-            *out = wall_load(law, inter, st, &hits[k], &walls[w as usize], p, iu, w, dt);
-        });
+            *out = wall_load(
+                law,
+                inter,
+                st,
+                h,
+                &hits[k],
+                &walls[w as usize],
+                p,
+                iu,
+                w,
+                dt,
+            );
+        },
+    );
 }
 
-/// The law at one sphere–wall contact (no force while apart).
+/// True when wall contact `k` must be skipped: its wall is inactive, or it is an
+/// edge/vertex contact of a mesh that a face of the same mesh touches, or that an
+/// earlier edge/vertex contact with the same closest point already counts.
+fn mesh_duplicate(
+    k: usize,
+    keys: &[WallKey],
+    hits: &[WallHit],
+    walls: &[Wall],
+    p: &Particles,
+) -> bool {
+    let (i, w, _) = keys[k];
+    let wall = &walls[w as usize];
+    if !wall.active {
+        return true;
+    }
+    if !matches!(wall.shape, Shape::Mesh { .. })
+        || hits[k].overlap <= 0.0
+        || hits[k].feature == Feature::Face
+    {
+        return false;
+    }
+    let tol = 1e-6 * p.radius[i as usize];
+    let same = |m: usize| keys[m].0 == i && keys[m].1 == w;
+    let mut m = k;
+    while m > 0 && same(m - 1) {
+        m -= 1;
+    }
+    while m < keys.len() && same(m) {
+        let o = &hits[m];
+        if m != k
+            && o.overlap > 0.0
+            && (o.feature == Feature::Face || (m < k && (o.point - hits[k].point).length() < tol))
+        {
+            return true;
+        }
+        m += 1;
+    }
+    false
+}
+
+/// Runs `f(k, key, state, add-on history, load)` over every wall contact in
+/// parallel; the add-on side table is passed only when the law has an add-on (`on`).
+fn wall_rows<F>(
+    keys: &[WallKey],
+    states: &mut [ContactState],
+    cohesion: &mut [CohesionHistory],
+    on: bool,
+    outs: &mut [WallLoad],
+    f: F,
+) where
+    F: Fn(usize, WallKey, &mut ContactState, Option<&mut CohesionHistory>, &mut WallLoad)
+        + Sync
+        + Send,
+{
+    // `f` is inlined into both loops (`#[inline(always)]` at the call sites), so
+    // the loop without add-ons has no add-on code.
+    let rows = states.par_iter_mut().zip(outs.par_iter_mut()).zip(keys);
+    if on {
+        rows.zip(cohesion.par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(k, (((st, out), &key), h))| f(k, key, st, Some(h), out));
+    } else {
+        rows.enumerate()
+            .with_min_len(256)
+            .for_each(|(k, ((st, out), &key))| f(k, key, st, None, out));
+    }
+}
+
+/// The law at one sphere–wall contact (no force while apart, unless a bridge in
+/// its add-on history `cohesion` still holds it).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn wall_load(
     law: &ContactLaw,
     inter: &Interactions,
     st: &mut ContactState,
+    cohesion: Option<&mut CohesionHistory>,
     h: &WallHit,
     wall: &Wall,
     p: &Particles,
@@ -423,9 +541,9 @@ fn wall_load(
     w: u32,
     dt: f64,
 ) -> WallLoad {
-    if h.overlap <= 0.0 && !(law.is_cohesive() && st.is_loaded()) {
-        if st.normal.evaluations != 0 {
-            st.reset();
+    if h.overlap <= 0.0 && !cohesion.as_deref().is_some_and(|c| is_loaded(st, Some(c))) {
+        if st.is_touching() {
+            forget(st, cohesion);
         }
         return WallLoad::default();
     }
@@ -440,7 +558,7 @@ fn wall_load(
         DVec3::ZERO,
         0.0,
     );
-    let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, dt);
+    let f = evaluate(law, inter.wall(w, p.species[iu]), &kin, st, cohesion, dt);
     WallLoad {
         force: f.tangential - h.normal * f.normal,
         torque: h.normal.cross(f.tangential) * ri + f.rolling_torque,

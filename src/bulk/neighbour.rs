@@ -10,8 +10,8 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::state::{System, WallKey};
-use crate::contact::ContactState;
+use super::state::{System, WallKey, fit_cohesion};
+use crate::contact::CohesionHistory;
 
 /// Per-particle adjacency of the contact lists (compressed rows), rebuilt with the
 /// neighbour list. The pairs are sorted by (i, j), so the contacts where a particle
@@ -80,11 +80,15 @@ pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
     sys.clumps.drop_internal_pairs(&mut new_pairs);
     let pc = &mut sys.pair_contacts;
     pc.states = carry_over(&pc.pairs, &pc.states, &new_pairs);
+    let on = sys.setup.particle_law.is_cohesive();
+    pc.cohesion = carry_cohesion(&pc.pairs, &mut pc.cohesion, &new_pairs, on);
     pc.pairs = new_pairs;
 
     let new_keys = wall_candidates(sys, skin + sys.setup.wall_law.reach());
     let wc = &mut sys.wall_contacts;
     wc.states = carry_over(&wc.keys, &wc.states, &new_keys);
+    let on = sys.setup.wall_law.is_cohesive();
+    wc.cohesion = carry_cohesion(&wc.keys, &mut wc.cohesion, &new_keys, on);
     wc.keys = new_keys;
 
     sys.positions_at_build.clone_from(&sys.particles.position);
@@ -93,15 +97,32 @@ pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
     build_adjacency(sys, adj);
 }
 
+/// The add-on side table for `new` keys, carried over like the contact histories
+/// when the law has an add-on (`on`), else empty: a run without add-ons keeps no
+/// add-on history. A table that does not match the old keys (the law was just
+/// switched on) starts fresh.
+fn carry_cohesion<K: Ord + Copy + Send + Sync>(
+    old: &[K],
+    old_cohesion: &mut Vec<CohesionHistory>,
+    new: &[K],
+    on: bool,
+) -> Vec<CohesionHistory> {
+    if !on {
+        return Vec::new();
+    }
+    fit_cohesion(old_cohesion, old.len());
+    carry_over(old, old_cohesion, new)
+}
+
 /// States for `new` keys: the old state where the key existed, else a fresh one.
 /// Both key lists are sorted: each chunk of `new` finds its start in `old` by a
 /// binary search and merges from there (the same result for any split).
-fn carry_over<K: Ord + Copy + Send + Sync>(
+fn carry_over<K: Ord + Copy + Send + Sync, S: Copy + Default + Send + Sync>(
     old: &[K],
-    old_states: &[ContactState],
+    old_states: &[S],
     new: &[K],
-) -> Vec<ContactState> {
-    let mut out = vec![ContactState::default(); new.len()];
+) -> Vec<S> {
+    let mut out = vec![S::default(); new.len()];
     out.par_chunks_mut(4096)
         .zip(new.par_chunks(4096))
         .for_each(|(out, new)| {
@@ -275,6 +296,32 @@ fn build_adjacency(sys: &System, adj: &mut Adjacency) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn add_on_history_follows_its_pair_across_a_rebuild_and_only_when_on() {
+        let bridge = CohesionHistory {
+            bridge: true,
+            ..Default::default()
+        };
+        let bond = CohesionHistory {
+            bond: true,
+            bond_overlap0_m: -3e-6,
+            ..Default::default()
+        };
+        let old = [(0u32, 2u32), (1, 3)];
+        // New pairs before, between and after the old ones: the entries move with them.
+        let new = [(0u32, 1u32), (0, 2), (1, 2), (1, 3), (2, 3)];
+        let fresh = CohesionHistory::default();
+        let got = carry_cohesion(&old, &mut vec![bridge, bond], &new, true);
+        assert_eq!(got, vec![fresh, bridge, fresh, bond, fresh]);
+        // Off: no side table at all.
+        assert!(carry_cohesion(&old, &mut vec![bridge, bond], &new, false).is_empty());
+        // Just switched on (no table yet): one fresh entry per pair.
+        assert_eq!(
+            carry_cohesion(&old, &mut Vec::new(), &new, true),
+            vec![fresh; 5]
+        );
+    }
 
     #[test]
     fn cell_list_matches_brute_force() {

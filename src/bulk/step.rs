@@ -52,11 +52,11 @@ impl Solver {
         // its last step (recomputing them with v(t) instead of v(t − Δt/2) would not
         // resume bit for bit). No contact history is advanced here.
         if self.system.step == 0 {
-            let pair_states = self.system.pair_contacts.states.clone();
-            let wall_states = self.system.wall_contacts.states.clone();
+            let pair_contacts = self.system.pair_contacts.clone();
+            let wall_contacts = self.system.wall_contacts.clone();
             self.forces_only();
-            self.system.pair_contacts.states = pair_states;
-            self.system.wall_contacts.states = wall_states;
+            self.system.pair_contacts = pair_contacts;
+            self.system.wall_contacts = wall_contacts;
             self.buffers.invalidate_touching();
         }
         self.primed = (self.system.particles.len(), self.system.walls.len());

@@ -21,7 +21,7 @@ pub use damping::{Damping, DampingConstants, DampingLaw};
 pub use mixing::{Body, Material, PairParams};
 pub use normal::{NormalConstants, NormalLaw, NormalResponse};
 pub use rolling::{Rolling, RollingInput, RollingModel};
-pub use state::{Branch, CohesionHistory, ContactState, NormalHistory};
+pub use state::{Branch, CohesionHistory, ContactState, NormalHistory, SavedContact};
 pub use tangential::{FrictionLimit, Tangential, TangentialModel, TangentialSpring};
 
 /// A complete contact law.
@@ -167,19 +167,24 @@ fn friction_load(policy: FrictionLimit, total: f64, r: &NormalResponse, overlap:
     }
 }
 
-/// Evaluates the contact law. Pure apart from the contact `state`; no I/O.
-/// When `overlap ≤ 0` the surfaces are apart: the history is reset and no force acts.
+/// Evaluates the contact law. Pure apart from the contact `state` and the add-ons'
+/// `cohesion` history; no I/O. `cohesion` is `None` when the law has no add-on (the
+/// bulk solver then keeps no add-on history); a cohesive law given `None` loads
+/// the contact alone. When `overlap ≤ 0` the surfaces are apart: the contact
+/// history is reset and only a bridge or a bond may still act.
 #[inline]
 pub fn evaluate(
     law: &ContactLaw,
     k: &LawConstants,
     kin: &Kinematics,
     state: &mut ContactState,
+    cohesion: Option<&mut CohesionHistory>,
     dt: f64,
 ) -> ContactForce {
+    let cohesion = cohesion.filter(|_| law.is_cohesive());
     if kin.overlap <= 0.0 {
-        if law.is_cohesive() {
-            return apart(law, k, kin, state, dt);
+        if let Some(h) = cohesion {
+            return apart(law, k, kin, state, h, dt);
         }
         state.reset();
         return ContactForce {
@@ -248,11 +253,11 @@ pub fn evaluate(
         };
         law.rolling.torque(&mut state.rolling_torque, &input, dt)
     };
-    let mut cohesion = 0.0;
-    if law.is_cohesive() {
+    let mut cohesion_normal = 0.0;
+    if let Some(h) = cohesion {
         // Added after the Coulomb limit: the friction load is the contact's own.
-        let (c, shear) = cohesion_loads(law, k, kin, state, dt);
-        cohesion = c;
+        let (c, shear) = cohesion_loads(law, k, kin, h, dt);
+        cohesion_normal = c;
         normal += c;
         tangential += shear;
     }
@@ -264,7 +269,7 @@ pub fn evaluate(
         rolling_torque,
         branch: Some(r.branch),
         sliding,
-        cohesion,
+        cohesion: cohesion_normal,
     }
 }
 
@@ -275,10 +280,11 @@ fn apart(
     k: &LawConstants,
     kin: &Kinematics,
     state: &mut ContactState,
+    cohesion: &mut CohesionHistory,
     dt: f64,
 ) -> ContactForce {
-    state.reset_contact();
-    let (normal, tangential) = cohesion_loads(law, k, kin, state, dt);
+    state.reset();
+    let (normal, tangential) = cohesion_loads(law, k, kin, cohesion, dt);
     ContactForce {
         normal,
         tangential,
@@ -296,10 +302,9 @@ fn cohesion_loads(
     law: &ContactLaw,
     k: &LawConstants,
     kin: &Kinematics,
-    state: &mut ContactState,
+    h: &mut CohesionHistory,
     dt: f64,
 ) -> (f64, DVec3) {
-    let h = &mut state.cohesion;
     let mut normal = 0.0;
     let mut shear = DVec3::ZERO;
     match &law.capillary {
@@ -415,7 +420,7 @@ mod tests {
                 relative_angular_velocity: DVec3::new(0.0, 0.0, 2.0),
                 ..Default::default()
             };
-            f = evaluate(&law, &k, &kin, &mut st, dt);
+            f = evaluate(&law, &k, &kin, &mut st, None, dt);
         }
         (f, 40e-6)
     }
@@ -433,14 +438,14 @@ mod tests {
             ..hertz_mindlin(TangentialSpring::Incremental, 0.5)
         };
         let k = law.constants(soil_pair());
-        let mut st = ContactState::default();
-        let at = |st: &mut ContactState, overlap: f64| {
+        let mut st = (ContactState::default(), CohesionHistory::default());
+        let at = |st: &mut (ContactState, CohesionHistory), overlap: f64| {
             let kin = Kinematics {
                 overlap,
                 normal: DVec3::X,
                 ..Default::default()
             };
-            evaluate(&law, &k, &kin, st, 1e-6)
+            evaluate(&law, &k, &kin, &mut st.0, Some(&mut st.1), 1e-6)
         };
         // Apart before any contact: no bridge, no force.
         assert_eq!(at(&mut st, -50e-6).normal, 0.0);
@@ -454,11 +459,11 @@ mod tests {
         // F = F0/(1 + 2.625 + 15.625); the contact history is gone, the bridge kept.
         let f = at(&mut st, -50e-6);
         assert!((f.normal + f0 / 19.25).abs() < 1e-15, "{f:?}");
-        assert_eq!(st.normal.evaluations, 0);
-        assert!(st.cohesion.bridge);
+        assert_eq!(st.0.normal.evaluations, 0);
+        assert!(st.1.bridge);
         // Beyond s_rup: ruptured; back at 50 µm: still nothing (no re-formation).
         assert_eq!(at(&mut st, -101e-6).normal, 0.0);
-        assert!(!st.cohesion.bridge);
+        assert!(!st.1.bridge);
         assert_eq!(at(&mut st, -50e-6).normal, 0.0);
         // The next contact forms it again.
         at(&mut st, 1e-7);
@@ -554,9 +559,9 @@ mod tests {
         };
         let mut f1 = DVec3::ZERO;
         for _ in 0..5 {
-            f1 = evaluate(&law, &k, &kin(d1, 1.0), &mut st, dt).tangential;
+            f1 = evaluate(&law, &k, &kin(d1, 1.0), &mut st, None, dt).tangential;
         }
-        let f2 = evaluate(&law, &k, &kin(d2, 0.0), &mut st, dt).tangential;
+        let f2 = evaluate(&law, &k, &kin(d2, 0.0), &mut st, None, dt).tangential;
         (f1, f2)
     }
 
@@ -600,7 +605,7 @@ mod tests {
             tangential_velocity: DVec3::new(0.0, 0.0, 5.0),
             ..Default::default()
         };
-        let f = evaluate(&law, &k, &kin, &mut st, 1e-5);
+        let f = evaluate(&law, &k, &kin, &mut st, None, 1e-5);
         let fn_hertz = k.normal.k1 * 20e-6f64.powf(1.5);
         assert!(f.sliding);
         assert!((f.tangential.length() / (0.3 * fn_hertz) - 1.0).abs() < 1e-12);

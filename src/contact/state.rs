@@ -68,7 +68,10 @@ pub struct NormalHistory {
     pub evaluations: u64,
 }
 
-/// History of the whole contact: one struct per slot.
+/// History of the contact itself, one struct per slot: the hot per-pair record of
+/// the bulk solver (88 bytes). The cohesion add-ons keep theirs apart
+/// ([`CohesionHistory`], a side table in the bulk solver) because it outlives the
+/// contact and is only needed when an add-on is on.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactState {
     /// Normal slot.
@@ -79,9 +82,6 @@ pub struct ContactState {
     pub shear_spring: DVec3,
     /// Rolling spring torque [N·m] (EPSD2 only).
     pub rolling_torque: DVec3,
-    /// Cohesion add-ons (liquid bridge, bond), which outlive the contact.
-    #[serde(default, skip_serializing_if = "CohesionHistory::is_fresh")]
-    pub cohesion: CohesionHistory,
 }
 
 /// History of the cohesion add-ons: what a pair keeps while its surfaces are apart.
@@ -103,28 +103,99 @@ impl CohesionHistory {
     pub fn is_fresh(&self) -> bool {
         *self == Self::default()
     }
+
+    /// True when a liquid bridge or an intact bond holds the pair.
+    #[inline]
+    pub fn holds(&self) -> bool {
+        self.bridge || self.bond
+    }
 }
 
 impl ContactState {
-    /// Forgets everything: called when the surfaces separate (LIGGGHTS
-    /// `surfacesClose` resets the EEPA history; YADE erases the interaction).
+    /// Forgets the contact history (normal, shear, rolling): called when the
+    /// surfaces separate (LIGGGHTS `surfacesClose` resets the EEPA history; YADE
+    /// erases the interaction). A bridge or a bond may still hold the pair: its
+    /// [`CohesionHistory`] is kept apart and reset by the caller when it must go.
     pub fn reset(&mut self) {
         *self = Self::default();
     }
 
-    /// Forgets the contact history (normal, shear, rolling) but keeps the cohesion
-    /// add-ons: the surfaces parted, a bridge or a bond may still hold the pair.
-    pub fn reset_contact(&mut self) {
-        *self = Self {
-            cohesion: self.cohesion,
-            ..Self::default()
-        };
+    /// True when the surfaces touched at the last evaluation (the history was
+    /// evaluated since the contact formed).
+    #[inline]
+    pub fn is_touching(&self) -> bool {
+        self.normal.evaluations != 0
+    }
+}
+
+/// The whole history of a contact as it was saved before the split (one JSON
+/// object per contact, `cohesion` left out while fresh): the on-disk form of the
+/// bulk contact lists, read and written unchanged.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SavedContact {
+    /// Normal slot.
+    pub normal: NormalHistory,
+    /// Tangential spring history.
+    #[serde(alias = "shear_force")]
+    pub shear_spring: DVec3,
+    /// Rolling spring torque [N·m].
+    pub rolling_torque: DVec3,
+    /// Cohesion add-ons.
+    #[serde(default, skip_serializing_if = "CohesionHistory::is_fresh")]
+    pub cohesion: CohesionHistory,
+}
+
+impl SavedContact {
+    /// Joins the two parts of a contact history.
+    pub fn join(c: &ContactState, cohesion: CohesionHistory) -> Self {
+        Self {
+            normal: c.normal,
+            shear_spring: c.shear_spring,
+            rolling_torque: c.rolling_torque,
+            cohesion,
+        }
     }
 
-    /// True when the pair carries a load: touching (its history was evaluated), or
-    /// held apart by a liquid bridge or a bond.
-    #[inline]
-    pub fn is_loaded(&self) -> bool {
-        self.normal.evaluations != 0 || self.cohesion.bridge || self.cohesion.bond
+    /// The contact part.
+    pub fn contact(&self) -> ContactState {
+        ContactState {
+            normal: self.normal,
+            shear_spring: self.shear_spring,
+            rolling_torque: self.rolling_torque,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hot_record_is_88_bytes() {
+        // NormalHistory 5 × 8 B + shear spring 24 B + rolling torque 24 B = 88 B
+        // (128 B while the cohesion history was inside).
+        assert_eq!(std::mem::size_of::<NormalHistory>(), 40);
+        assert!(std::mem::size_of::<ContactState>() <= 88);
+        assert_eq!(std::mem::size_of::<CohesionHistory>(), 40);
+    }
+
+    #[test]
+    fn saved_contact_reads_the_old_record_with_and_without_cohesion() {
+        let old = r#"{"normal":{"plastic_overlap":1e-6,"max_overlap":2e-6,"prev_overlap":1.5e-6,
+            "k_adh":3.0,"evaluations":7},"shear_force":[1.0,2.0,3.0],"rolling_torque":[0.0,0.0,4.0],
+            "cohesion":{"bridge":true,"bond":false,"bond_overlap0_m":0.0,"bond_shear_n":[0.0,0.0,0.0]}}"#;
+        let s: SavedContact = serde_json::from_str(old).unwrap();
+        assert_eq!(s.contact().normal.evaluations, 7);
+        assert_eq!(s.contact().shear_spring, DVec3::new(1.0, 2.0, 3.0));
+        assert_eq!(s.contact().rolling_torque.z, 4.0);
+        assert!(s.cohesion.bridge && !s.cohesion.bond);
+        let back = serde_json::to_string(&SavedContact::join(&s.contact(), s.cohesion)).unwrap();
+        assert_eq!(serde_json::from_str::<SavedContact>(&back).unwrap(), s);
+        // Fresh cohesion is left out, as before the split.
+        let fresh = SavedContact::join(&s.contact(), CohesionHistory::default());
+        let text = serde_json::to_string(&fresh).unwrap();
+        assert!(!text.contains("cohesion"), "{text}");
+        let no_cohesion: SavedContact = serde_json::from_str(&text).unwrap();
+        assert!(no_cohesion.cohesion.is_fresh());
     }
 }

@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use super::{ImpactOutcome, PairRun, path::sample as make_sample};
 use crate::case::{Case, ImpactDriver};
-use crate::contact::{Body, ContactForce, ContactState, Kinematics, evaluate};
+use crate::contact::{Body, CohesionHistory, ContactForce, ContactState, Kinematics, evaluate};
 
 struct Rigid {
     x: DVec3,
@@ -104,8 +104,9 @@ pub fn run(case: &Case, d: &ImpactDriver) -> PairRun {
     let mut j = Rigid::new(&case.body_j, xj, DVec3::ZERO, DVec3::ZERO);
     let dt = d.time_step_s;
     let mut state = ContactState::default();
+    let mut cohesion = CohesionHistory::default();
     let mut kin = kinematics(&i, &j, wall);
-    let mut f = evaluate(law, &k, &kin, &mut state, dt);
+    let mut f = evaluate(law, &k, &kin, &mut state, Some(&mut cohesion), dt);
     let mut samples = vec![make_sample(0, 0.0, kin.overlap, &f, 0, &state)];
     let rel0 = i.v - j.v;
     let mut out = ImpactOutcome::default();
@@ -118,7 +119,7 @@ pub fn run(case: &Case, d: &ImpactDriver) -> PairRun {
         i.x += i.v * dt;
         j.x += j.v * dt;
         kin = kinematics(&i, &j, wall);
-        f = evaluate(law, &k, &kin, &mut state, dt);
+        f = evaluate(law, &k, &kin, &mut state, Some(&mut cohesion), dt);
         let [(fi, ti), (fj, tj)] = loads(&f, &kin, ri, j.radius);
         i.kick(fi, ti, 0.5 * dt);
         j.kick(fj, tj, 0.5 * dt);

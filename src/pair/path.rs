@@ -6,25 +6,26 @@ use glam::DVec3;
 
 use super::{PairRun, Sample};
 use crate::case::{Case, PathDriver};
-use crate::contact::{ContactState, Kinematics, evaluate};
+use crate::contact::{CohesionHistory, ContactState, Kinematics, evaluate};
 
 /// Runs the path, recording every step.
 pub fn run(case: &Case, p: &PathDriver) -> PairRun {
     let law = &case.law;
     let k = law.constants(case.pair());
     let mut state = ContactState::default();
+    let mut cohesion = CohesionHistory::default();
     let dt = p.time_step_s;
     let mut samples = Vec::new();
     let mut step = 0u64;
     let mut overlap = p.waypoints_m[0];
-    let eval = |overlap: f64, rate: f64, state: &mut ContactState| {
+    let mut eval = |overlap: f64, rate: f64, state: &mut ContactState| {
         let kin = Kinematics {
             overlap,
             overlap_rate: rate,
             normal: DVec3::X,
             ..Default::default()
         };
-        evaluate(law, &k, &kin, state, dt)
+        evaluate(law, &k, &kin, state, Some(&mut cohesion), dt)
     };
     let first = eval(overlap, 0.0, &mut state);
     samples.push(sample(0, 0.0, overlap, &first, 0, &state));

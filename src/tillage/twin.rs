@@ -57,6 +57,14 @@ pub fn twin_bed(bed: &Bed, twin: Twin, time_step_s: Option<f64>) -> Bed {
         {
             s.reset();
         }
+        for h in sys
+            .pair_contacts
+            .cohesion
+            .iter_mut()
+            .chain(sys.wall_contacts.cohesion.iter_mut())
+        {
+            *h = Default::default();
+        }
     }
     b
 }
