@@ -209,7 +209,7 @@ mod tests {
         let l = limits(&sys, 0.05, BULK_SAFETY);
         // Pair: R* = r/2, δ = 0.05 R*, G* = G/(2(2 − ν)); k_t = 8G*√(R*δ) (Mindlin);
         // ω² = 12 k_t r²/((2/5) m r²), m = ρ(4/3)πr³ = 8.1878e-5 kg.
-        let (r_star, m) = (
+        let (r_star, m): (f64, f64) = (
             1.25e-3,
             1251.0 * 4.0 / 3.0 * std::f64::consts::PI * 2.5e-3_f64.powi(3),
         );
@@ -222,12 +222,13 @@ mod tests {
             l.rotational_s
         );
         assert!((m / 8.1878e-5 - 1.0).abs() < 1e-4);
-        // ≈ 1.1e-4 s: above the case's fixed 5e-5 s and the Rayleigh quarter 6.5e-5 s.
+        // ≈ 1.1e-4 s: above the case's fixed 5e-5 s and the other two limits (5.8e-5 s).
         assert!(
             l.rotational_s > 1.0e-4 && l.rotational_s < 1.2e-4,
             "{}",
             l.rotational_s
         );
-        assert_eq!(l.allowed_s, RAYLEIGH_FRACTION * l.rayleigh_s);
+        let others = (RAYLEIGH_FRACTION * l.rayleigh_s).min(BULK_SAFETY * l.critical_s);
+        assert_eq!(l.allowed_s, others);
     }
 }
