@@ -282,10 +282,7 @@ fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
             r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination
         );
         if let Some(st) = r.stages_s {
-            println!(
-                "  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather {:.2}",
-                st[0], st[1], st[2], st[3], st[4], st[5]
-            );
+            println!("  {}", crate::bulk::StageTimers::line(&st));
         }
         rows.push(r);
         if !a.no_liggghts {
@@ -351,10 +348,7 @@ fn bench_compression(a: &BenchCompressionArgs) -> Result<i32> {
             r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination, f
         );
         if let Some(st) = r.stages_s {
-            println!(
-                "  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather+kick {:.2}",
-                st[0], st[1], st[2], st[3], st[4], st[5]
-            );
+            println!("  {}", crate::bulk::StageTimers::line(&st));
         }
         rust_rate.push((n, r.particle_steps_per_s));
         rows.push(json!({ "run": r, "lid_force_n": f }));

@@ -7,7 +7,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::neighbour::Adjacency;
-use super::state::{Particles, Species, System, WallKey, fit_cohesion};
+use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, fit_cohesion};
 use super::wall::{Feature, Shape, Wall, WallHit};
 use crate::contact::{
     Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
@@ -192,24 +192,111 @@ pub fn pair_forces(
     law: &ContactLaw,
     buf: &mut ForceBuffers,
 ) {
-    let dt = sys.setup.time_step_s;
     debug_assert_eq!(buf.packed.len(), sys.particles.len());
+    let dt = sys.setup.time_step_s;
+    let (pair, _) = buf.stages();
+    pair_stage(&mut sys.pair_contacts, sys.builds, pair, inter, law, dt);
+}
+
+/// Sphere–sphere and sphere–wall contacts in one fork–join: the two stages write
+/// disjoint slots and read nothing the other writes, so running them side by
+/// side (`rayon::join`) gives the same bits as running them one after the other,
+/// and the wall stage, too small to split well on its own, fills the idle
+/// workers of the pair stage. Returns the time of each (they overlap).
+pub fn contact_forces(
+    sys: &mut System,
+    inter: &Interactions,
+    laws: (&ContactLaw, &ContactLaw),
+    buf: &mut ForceBuffers,
+) -> (std::time::Duration, std::time::Duration) {
+    debug_assert_eq!(buf.packed.len(), sys.particles.len());
+    let dt = sys.setup.time_step_s;
+    let System {
+        particles,
+        walls,
+        pair_contacts,
+        wall_contacts,
+        builds,
+        ..
+    } = sys;
+    let (pair, wall) = buf.stages();
+    let builds = *builds;
+    rayon::join(
+        move || {
+            let t0 = std::time::Instant::now();
+            pair_stage(pair_contacts, builds, pair, inter, laws.0, dt);
+            t0.elapsed()
+        },
+        move || {
+            let t0 = std::time::Instant::now();
+            wall_stage(particles, walls, wall_contacts, wall, inter, laws.1, dt);
+            t0.elapsed()
+        },
+    )
+}
+
+/// The buffers the pair stage uses.
+struct PairBuffers<'a> {
+    packed: &'a [Packed],
+    loads: &'a mut Vec<PairLoad>,
+    touching: &'a mut Vec<bool>,
+    touching_build: &'a mut Option<u64>,
+}
+
+/// The buffers the wall stage uses.
+struct WallBuffers<'a> {
+    loads: &'a mut Vec<WallLoad>,
+    hits: &'a mut Vec<WallHit>,
+    skip: &'a mut Vec<bool>,
+}
+
+impl ForceBuffers {
+    /// Splits the buffers into the pair stage's and the wall stage's.
+    fn stages(&mut self) -> (PairBuffers<'_>, WallBuffers<'_>) {
+        (
+            PairBuffers {
+                packed: &self.packed,
+                loads: &mut self.pair,
+                touching: &mut self.touching,
+                touching_build: &mut self.touching_build,
+            },
+            WallBuffers {
+                loads: &mut self.wall,
+                hits: &mut self.hits,
+                skip: &mut self.skip,
+            },
+        )
+    }
+}
+
+/// [`pair_forces`] on the parts it needs.
+fn pair_stage(
+    pc: &mut PairContacts,
+    builds: u64,
+    buf: PairBuffers<'_>,
+    inter: &Interactions,
+    law: &ContactLaw,
+    dt: f64,
+) {
     // Capillary bridges and bonds load some pairs while apart (`pair_load`).
     let cohesive = law.is_cohesive();
-    let pc = &mut sys.pair_contacts;
     if cohesive {
         fit_cohesion(&mut pc.cohesion, pc.pairs.len());
     }
-    refresh_touching(sys, buf);
-    let packed = &buf.packed;
-    let pc = &mut sys.pair_contacts;
-    buf.pair.resize(pc.pairs.len(), PairLoad::default());
+    let PairBuffers {
+        packed,
+        loads,
+        touching,
+        touching_build,
+    } = buf;
+    refresh_touching(pc, builds, loads, touching, touching_build);
+    loads.resize(pc.pairs.len(), PairLoad::default());
     let chunks = pc
         .pairs
         .par_chunks(PAIR_CHUNK)
         .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
-        .zip(buf.pair.par_chunks_mut(PAIR_CHUNK))
-        .zip(buf.touching.par_chunks_mut(PAIR_CHUNK));
+        .zip(loads.par_chunks_mut(PAIR_CHUNK))
+        .zip(touching.par_chunks_mut(PAIR_CHUNK));
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
     if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
@@ -290,18 +377,23 @@ impl ForceBuffers {
 /// liquid bridge or bond holds it ([`is_loaded`]). The
 /// loads of the pairs apart are zeroed, so the gather can sum every slot without
 /// a branch (a data-dependent branch there costs more than the zero it skips).
-fn refresh_touching(sys: &System, buf: &mut ForceBuffers) {
-    let states = &sys.pair_contacts.states;
-    let cohesion = &sys.pair_contacts.cohesion;
-    if buf.touching_build == Some(sys.builds) && buf.touching.len() == states.len() {
+fn refresh_touching(
+    pc: &PairContacts,
+    builds: u64,
+    loads: &mut Vec<PairLoad>,
+    touching: &mut Vec<bool>,
+    touching_build: &mut Option<u64>,
+) {
+    let (states, cohesion) = (&pc.states, &pc.cohesion);
+    if *touching_build == Some(builds) && touching.len() == states.len() {
         return;
     }
-    buf.touching.clear();
-    buf.touching.resize(states.len(), false);
-    buf.pair.resize(states.len(), PairLoad::default());
-    buf.touching
+    touching.clear();
+    touching.resize(states.len(), false);
+    loads.resize(states.len(), PairLoad::default());
+    touching
         .par_iter_mut()
-        .zip(buf.pair.par_iter_mut())
+        .zip(loads.par_iter_mut())
         .zip(states.par_iter())
         .enumerate()
         .with_min_len(4096)
@@ -311,7 +403,7 @@ fn refresh_touching(sys: &System, buf: &mut ForceBuffers) {
                 *l = PairLoad::default();
             }
         });
-    buf.touching_build = Some(sys.builds);
+    *touching_build = Some(builds);
 }
 
 /// Contacts per parallel work item.
@@ -362,9 +454,28 @@ pub fn wall_forces(
     buf: &mut ForceBuffers,
 ) {
     let dt = sys.setup.time_step_s;
-    let p = &sys.particles;
-    let walls = &sys.walls;
-    let wc = &mut sys.wall_contacts;
+    let (_, wall) = buf.stages();
+    wall_stage(
+        &sys.particles,
+        &sys.walls,
+        &mut sys.wall_contacts,
+        wall,
+        inter,
+        law,
+        dt,
+    );
+}
+
+/// [`wall_forces`] on the parts it needs.
+fn wall_stage(
+    p: &Particles,
+    walls: &[Wall],
+    wc: &mut WallContacts,
+    buf: WallBuffers<'_>,
+    inter: &Interactions,
+    law: &ContactLaw,
+    dt: f64,
+) {
     let cohesive = law.is_cohesive();
     if cohesive {
         fit_cohesion(&mut wc.cohesion, wc.keys.len());
@@ -380,7 +491,7 @@ pub fn wall_forces(
         },
     );
     buf.skip.resize(keys.len(), false);
-    buf.wall.resize(keys.len(), WallLoad::default());
+    buf.loads.resize(keys.len(), WallLoad::default());
     let (states, cohesion) = (&mut wc.states, &mut wc.cohesion);
     if !walls.iter().any(|w| matches!(w.shape, Shape::Mesh { .. })) {
         // No mesh, so nothing to de-duplicate: closest point and law in one pass.
@@ -389,7 +500,7 @@ pub fn wall_forces(
             states,
             cohesion,
             cohesive,
-            &mut buf.wall,
+            &mut *buf.loads,
             #[inline(always)]
             |_, (i, w, prim), st, h, out| {
                 let iu = i as usize;
@@ -417,19 +528,19 @@ pub fn wall_forces(
         .for_each(|(h, &(i, w, prim))| {
             *h = walls[w as usize].hit(prim as usize, p.position[i as usize], p.radius[i as usize]);
         });
-    let hits = &buf.hits;
+    let hits = &*buf.hits;
     buf.skip
         .par_iter_mut()
         .enumerate()
         .with_min_len(256)
         .for_each(|(k, s)| *s = mesh_duplicate(k, keys, hits, walls, p));
-    let skip = &buf.skip;
+    let skip = &*buf.skip;
     wall_rows(
         keys,
         states,
         cohesion,
         cohesive,
-        &mut buf.wall,
+        &mut *buf.loads,
         #[inline(always)]
         |k, (i, w, _), st, h, out| {
             if skip[k] {

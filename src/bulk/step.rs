@@ -5,17 +5,18 @@
 //!    `clump::kick_drift` moves the rigid clumps and places their members;
 //! 2. walls: move (prescribed velocity or force control);
 //! 3. `neighbour`: rebuild the cell list if the skin is used up (histories carried);
-//! 4. `forces::pair_forces`: every sphere–sphere contact into its slot;
-//! 5. `forces::wall_forces`: every sphere–wall contact into its slot;
-//! 6. `forces::gather_kick`: ordered per-particle sums, gravity, wall totals, and
+//! 4. `forces::contact_forces`: every sphere–sphere contact (`pair_forces`) and,
+//!    side by side in the same fork–join, every sphere–wall contact
+//!    (`wall_forces`), each into its own slot;
+//! 5. `forces::gather_kick`: ordered per-particle sums, gravity, wall totals, and
 //!    the second half kick in the same pass; then `clump::kick` for the clumps;
-//! 7. clock, and every [`QUARANTINE_EVERY`] steps the non-finite check.
+//! 6. clock, and every [`QUARANTINE_EVERY`] steps the non-finite check.
 
 use std::time::{Duration, Instant};
 
 use super::Solver;
 use super::clump;
-use super::forces::{gather, gather_kick, pack, pair_forces, wall_forces};
+use super::forces::{contact_forces, gather, gather_kick, pack, pair_forces, wall_forces};
 use super::integrate::kick_drift_pack;
 use super::neighbour::{needs_rebuild_after, rebuild};
 use super::quarantine::{self, NonFinite};
@@ -32,12 +33,40 @@ pub struct StageTimers {
     pub walls: Duration,
     /// Neighbour rebuilds.
     pub neighbour: Duration,
-    /// Pair forces.
+    /// Pair and wall forces together (they run side by side).
+    pub contact_forces: Duration,
+    /// Pair forces (overlaps the wall forces in time).
     pub pair_forces: Duration,
-    /// Wall forces.
+    /// Wall forces (overlaps the pair forces in time).
     pub wall_forces: Duration,
     /// Gather.
     pub gather: Duration,
+}
+
+impl StageTimers {
+    /// The stages in seconds: integrate, walls, neighbour, contact forces, pair
+    /// forces, wall forces, gather (pair and wall forces overlap inside the
+    /// contact forces).
+    pub fn seconds(&self) -> [f64; 7] {
+        [
+            self.integrate,
+            self.walls,
+            self.neighbour,
+            self.contact_forces,
+            self.pair_forces,
+            self.wall_forces,
+            self.gather,
+        ]
+        .map(|d| d.as_secs_f64())
+    }
+
+    /// One line of [`Self::seconds`] for the bench printouts.
+    pub fn line(st: &[f64; 7]) -> String {
+        format!(
+            "stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, contact forces {:.2} (pair {:.2} beside wall {:.2}), gather+kick {:.2}",
+            st[0], st[1], st[2], st[3], st[4], st[5], st[6]
+        )
+    }
 }
 
 impl Solver {
@@ -99,9 +128,12 @@ impl Solver {
         }
         let t3 = Instant::now();
         let (pl, wl) = (self.system.setup.particle_law, self.system.setup.wall_law);
-        pair_forces(&mut self.system, &self.interactions, &pl, &mut self.buffers);
-        let t4 = Instant::now();
-        wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
+        let (t_pair, t_wall) = contact_forces(
+            &mut self.system,
+            &self.interactions,
+            (&pl, &wl),
+            &mut self.buffers,
+        );
         let t5 = Instant::now();
         gather_kick(&mut self.system, &self.adjacency, &self.buffers, dt);
         if !self.system.clumps.is_empty() {
@@ -115,8 +147,9 @@ impl Solver {
         tm.integrate += (t1 - t0) + (t7 - t6);
         tm.walls += t2 - t1;
         tm.neighbour += t3 - t2;
-        tm.pair_forces += t4 - t3;
-        tm.wall_forces += t5 - t4;
+        tm.contact_forces += t5 - t3;
+        tm.pair_forces += t_pair;
+        tm.wall_forces += t_wall;
         tm.gather += t6 - t5;
         if self.system.step.is_multiple_of(QUARANTINE_EVERY) {
             quarantine::check(&self.system)?;

@@ -217,17 +217,7 @@ pub fn run_native(
             particle_steps_per_s: n as f64 * c.steps as f64 / loop_s,
             z_cm_m: d.z_centre_of_mass_m,
             coordination: d.coordination,
-            stages_s: Some(
-                [
-                    t.integrate,
-                    t.walls,
-                    t.neighbour,
-                    t.pair_forces,
-                    t.wall_forces,
-                    t.gather,
-                ]
-                .map(|d| d.as_secs_f64()),
-            ),
+            stages_s: Some(t.seconds()),
         },
         lid,
     ))

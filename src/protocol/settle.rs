@@ -126,7 +126,7 @@ pub struct BenchRun {
     /// Final coordination number.
     pub coordination: f64,
     /// Per-stage wall time [s] (Rust only): integrate, walls, neighbour, pair forces, wall forces, gather.
-    pub stages_s: Option<[f64; 6]>,
+    pub stages_s: Option<[f64; 7]>,
 }
 
 /// Runs the case natively on a local pool of `threads`.
@@ -154,20 +154,8 @@ pub fn run_native(c: &SettleCase, threads: usize, progress: bool) -> Result<Benc
         particle_steps_per_s: n as f64 * c.steps as f64 / loop_s,
         z_cm_m: d.z_centre_of_mass_m,
         coordination: d.coordination,
-        stages_s: Some(stages(&s.timers)),
+        stages_s: Some(s.timers.seconds()),
     })
-}
-
-fn stages(t: &crate::bulk::StageTimers) -> [f64; 6] {
-    [
-        t.integrate,
-        t.walls,
-        t.neighbour,
-        t.pair_forces,
-        t.wall_forces,
-        t.gather,
-    ]
-    .map(|d| d.as_secs_f64())
 }
 
 /// LIGGGHTS `read_data` file of the initial state (atom_style granular:

@@ -80,7 +80,7 @@ pub struct BenchRun {
     pub load_average: (f64, f64),
     /// Native stage wall times [s] (integrate, walls, neighbour, pair forces, wall
     /// forces, gather), the priming step included; none for LIGGGHTS.
-    pub stages_s: Option<[f64; 6]>,
+    pub stages_s: Option<[f64; 7]>,
 }
 
 /// Times `steps` steps of the pass at `speed_kmh` over `bed` on `threads` rayon
@@ -125,17 +125,7 @@ pub fn run_native(
         }
         let loop_s = clock.elapsed().as_secs_f64();
         let tm = &s.timers;
-        let stages_s = Some(
-            [
-                tm.integrate,
-                tm.walls,
-                tm.neighbour,
-                tm.pair_forces,
-                tm.wall_forces,
-                tm.gather,
-            ]
-            .map(|d| d.as_secs_f64()),
-        );
+        let stages_s = Some(tm.seconds());
         Ok(BenchRun {
             engine: "rust".into(),
             cores: threads,
@@ -256,10 +246,7 @@ fn row(r: &BenchRun) {
         r.load_average.1
     );
     if let Some(st) = r.stages_s {
-        println!(
-            "  stages [s]: integrate {:.2}, walls {:.2}, neighbour {:.2}, pair forces {:.2}, wall forces {:.2}, gather {:.2}",
-            st[0], st[1], st[2], st[3], st[4], st[5]
-        );
+        println!("  {}", crate::bulk::StageTimers::line(&st));
     }
 }
 
