@@ -29,6 +29,7 @@ for spec in \
     "fixtures/bulk/ci/compression_hertz.toml:rust,liggghts,yade" \
     "fixtures/bulk/ci/compression_eepa.toml:rust,liggghts" \
     "fixtures/bulk/ci/compression_luding.toml:rust,yade" \
+    "fixtures/bulk/ci/compression_hertz_dimer.toml:rust,yade" \
     "fixtures/bulk/ci/settle.toml:rust,liggghts,yade" \
     "fixtures/bulk/ci/repose_cylinder_eepa.toml:rust,liggghts" \
     "fixtures/bulk/ci/repose_cylinder_hertz.toml:rust,liggghts,yade" \

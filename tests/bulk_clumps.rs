@@ -12,6 +12,8 @@ use dem_xcheck::bulk::clump::{self, Dimer};
 use dem_xcheck::bulk::insert::{Region, Xoshiro256StarStar};
 use dem_xcheck::bulk::{Setup, Solver, Species, System, Wall, timestep};
 use dem_xcheck::contact::{ContactLaw, Material, Rolling};
+use dem_xcheck::engine::EngineKind;
+use dem_xcheck::engine::bulk::{compression_deck, deck_bulk};
 use dem_xcheck::gap::effects::{BulkSetup, by_name};
 use dem_xcheck::protocol::{self, config, export};
 use glam::{DQuat, DVec3};
@@ -325,10 +327,75 @@ fn aspect_ratio_is_validated_and_engine_decks_refuse_clumps() {
             .shape,
         None
     );
-    let e = export::compression_packing(&cfg, 1, 0.2)
+    // The packing carries the clumps: LIGGGHTS-PUBLIC has no `fix multisphere`, so its
+    // deck refuses them; the YADE compression deck writes them as clumps.
+    let p = export::compression_packing(&cfg, 1, 0.2).unwrap();
+    assert!(p.has_clumps());
+    let e = compression_deck(EngineKind::Liggghts, &cfg, "", 1, 0.2)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("particles.aspect_ratio"), "{e}");
+    assert!(
+        e.contains("particles.aspect_ratio") && e.contains("LIGGGHTS"),
+        "{e}"
+    );
+    // YADE has no EEPA: its deck runs the elastic-limit twin of the CI soil.
+    let cfg = config::load_compression(Path::new("fixtures/bulk/ci/compression_hertz_dimer.toml"))
+        .unwrap();
+    let (d, p) = compression_deck(EngineKind::Yade, &cfg, "", 1, 0.25).unwrap();
+    let script = &d.files[0].1;
+    assert!(
+        script.contains("O.bodies.appendClumped(groups[k], discretization=160)"),
+        "{script}"
+    );
+    assert!(script.contains("# DIFFERENCE: the Mindlin viscous damping"));
+    let rows: Vec<Vec<f64>> = d.files[1]
+        .1
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), p.len());
+    assert_eq!(
+        2 * p.bodies(),
+        p.len(),
+        "bodies are the clumps, as natively"
+    );
+    assert!(
+        rows.iter().all(|r| r.len() == 5 && r[4] >= 0.0),
+        "all dimers"
+    );
+    // Dimer closed forms at α = 1.5 (bulk::clump::Dimer): members of one clump are
+    // consecutive, d = 2r(α − 1) = r apart, and each holds half the union
+    // (2π/3)r³[4 − (1 + α)(2 − α)²] = (2π/3)·3.375·r³.
+    for pair in rows.chunks(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        assert_eq!(a[4], b[4]);
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        assert!((d - a[3]).abs() < 1e-12, "separation {d} vs r {}", a[3]);
+    }
+    for i in 0..p.len() {
+        let half_union = PI / 3.0 * 3.375 * p.radius[i].powi(3);
+        assert!((p.volume[i] - half_union).abs() < 1e-12 * half_union);
+    }
+}
+
+/// The YADE repose deck writes spheres only: a clumped repose configuration is
+/// refused with the field named.
+#[test]
+fn yade_repose_deck_refuses_clumps() {
+    let path = Path::new("fixtures/bulk/ci/repose_cylinder_hertz.toml");
+    let text = std::fs::read_to_string(path).unwrap().replacen(
+        "mass_fractions",
+        "aspect_ratio = 1.5\nmass_fractions",
+        1,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("r.toml");
+    std::fs::write(&cfg, text).unwrap();
+    for kind in [EngineKind::Yade, EngineKind::Liggghts] {
+        let e = deck_bulk(kind, &cfg, 1, 0.25).unwrap_err().to_string();
+        assert!(e.contains("particles.aspect_ratio"), "{kind}: {e}");
+    }
 }
 
 #[test]

@@ -83,3 +83,46 @@ fn yade_integrates_the_same_dimer_mass_and_inertia() {
         }
     }
 }
+
+/// The clumps of the YADE compression deck (`ci/compression_hertz_dimer.toml`, seed 1,
+/// scale 0.25): the script's particle set-up alone (cut after its `XCHECK CLUMPS`
+/// line) builds every dimer with `appendClumped` from `soil` members, and YADE's
+/// total clump mass is ρ·Σ(4/3)πR³ with R³ = r³[4 − (1 + α)(2 − α)²]/2 = 1.6875 r³
+/// for the member radius r at α = 1.5 (`bulk::clump::Dimer`), to YADE's grid
+/// error (≈ 1e-4 at 160 cells per radius).
+#[test]
+fn yade_compression_deck_clumps_carry_the_native_mass() {
+    let exe = process::find_engine(EngineKind::Yade).unwrap_or_else(|e| panic!("not run: {e}"));
+    let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/bulk/ci/compression_hertz_dimer.toml");
+    let mut deck = dem_xcheck::engine::bulk::deck_bulk(EngineKind::Yade, &cfg, 1, 0.25).unwrap();
+    let script = &mut deck.files[0].1;
+    let cut = script.find("sphs = set(sph)").expect("the particle set-up");
+    script.truncate(cut);
+    script.push_str("out.close()\n");
+    let rows: Vec<Vec<f64>> = deck.files[1]
+        .1
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    let rho = 1251.0; // materials.soil.density_kg_m3 of the configuration
+    let want: f64 = rows
+        .iter()
+        .map(|r| rho * 4.0 / 3.0 * PI * 1.6875 * r[3].powi(3) / 2.0)
+        .sum();
+    let dir = tempfile::tempdir().unwrap();
+    deck.write(dir.path()).unwrap();
+    let text = process::run_to_text(&exe, &deck, dir.path(), &[])
+        .unwrap_or_else(|e| panic!("not run: {e}"));
+    let w: Vec<&str> = text
+        .lines()
+        .find(|l| l.starts_with("XCHECK CLUMPS"))
+        .expect("XCHECK CLUMPS line")
+        .split_whitespace()
+        .collect();
+    let (n, m): (usize, f64) = (w[2].parse().unwrap(), w[3].parse().unwrap());
+    println!("YADE: {n} clumps, {m:e} kg; closed form {want:e} kg");
+    assert_eq!(2 * n, rows.len(), "every sphere is a member");
+    assert!((m / want - 1.0).abs() < 1e-3, "clump mass {m} vs {want}");
+}

@@ -3,7 +3,8 @@
 //! stated tolerance (`compare_bulk::tolerance`) of the recorded seed-1 metrics. About
 //! 2 minutes for compression and settle on this machine (the `edinburgh` deck dominates:
 //! its step is 4× the native one, see docs/engines.md, Bulk), 35 s for the YADE Luding
-//! compression, plus about 1 minute per
+//! compression, 40 s for the YADE dimer (clump) compression (150 `appendClumped` dimers),
+//! plus about 1 minute per
 //! lifting-cylinder repose run (three: EEPA on LIGGGHTS, Hertz on both engines) and
 //! 10 s (LIGGGHTS) / 70 s (YADE) for the Hertz funnel.
 #![cfg(feature = "live-engines")]
@@ -21,6 +22,7 @@ fn engines_reproduce_their_recorded_bulk_metrics() {
         ("compression_hertz", EngineKind::Yade),
         ("compression_eepa", EngineKind::Liggghts),
         ("compression_luding", EngineKind::Yade),
+        ("compression_hertz_dimer", EngineKind::Yade),
         ("settle", EngineKind::Liggghts),
         ("settle", EngineKind::Yade),
         ("repose_cylinder_eepa", EngineKind::Liggghts),

@@ -19,7 +19,7 @@ fn root() -> PathBuf {
 const TARGET_STRESS_PA: f64 = 59_683.1;
 
 /// (configuration stem, engines recorded for it)
-const RECORDED: [(&str, &[EngineKind]); 7] = [
+const RECORDED: [(&str, &[EngineKind]); 8] = [
     (
         "compression_hertz",
         &[EngineKind::Liggghts, EngineKind::Yade],
@@ -28,6 +28,13 @@ const RECORDED: [(&str, &[EngineKind]); 7] = [
     // Native Luding in YADE's native mode (PhiF, walls elastic kp: G1) against YADE
     // `Law2_ScGeom_LudingPhys_Basic` (docs/engines.md, Bulk, B9).
     ("compression_luding", &[EngineKind::Yade]),
+    // Rigid dimers (aspect ratio 1.5) as YADE `appendClumped` clumps. YADE damps a
+    // clump member's contact with the member's own sphere mass (0.593 of the clump
+    // mass at α = 1.5), the native rule with the clump mass (docs/engines.md, Bulk);
+    // the record (3 seeds) passes every metric all the same: axial strain
+    // 0.034 ± 0.010 vs 0.044 ± 0.048 (p = 0.75), solid fraction 0.499 vs 0.489
+    // (p = 0.39), coordination 1.94 vs 1.97 (p = 0.80).
+    ("compression_hertz_dimer", &[EngineKind::Yade]),
     ("settle", &[EngineKind::Liggghts, EngineKind::Yade]),
     ("repose_cylinder_eepa", &[EngineKind::Liggghts]),
     (

@@ -5,7 +5,8 @@
 //!
 //! * LIGGGHTS `read_data` (atom_style granular: `id type diameter density x y z`);
 //! * a YADE text file, one sphere a line: `x y z r` [m] (what
-//!   `yade.ymport.text` reads), with a `#` header naming the density.
+//!   `yade.ymport.text` reads), with a `#` header naming the density; a packing of
+//!   rigid clumps adds the clump index as a fifth column (`-1`: a free sphere).
 
 use std::f64::consts::PI;
 
@@ -14,6 +15,7 @@ use serde::Serialize;
 
 use super::config::{CompressionConfig, ReposeConfig};
 use super::repose::Apparatus;
+use crate::bulk::clump;
 use crate::error::Error;
 
 /// An inserted packing and the scaled apparatus it was inserted into.
@@ -23,8 +25,15 @@ pub struct Packing {
     pub position: Vec<DVec3>,
     /// Radii [m].
     pub radius: Vec<f64>,
-    /// Densities [kg/m³].
+    /// Densities [kg/m³]: mass / sphere volume (a clump member: half the clump's
+    /// mass over its own sphere, so not the material density).
     pub density: Vec<f64>,
+    /// Clump of each sphere ([`clump::NONE`]: a free sphere); the members of one
+    /// clump are consecutive (`bulk::clump`).
+    pub clump: Vec<u32>,
+    /// Solid volume of each sphere [m³]: its sphere, or its share of its clump's
+    /// union ([`clump::particle_volume_m3`]).
+    pub volume: Vec<f64>,
     /// Time step the native protocol uses [s].
     pub time_step_s: f64,
     /// Cylinder radius [m] (compression, lifting cylinder; funnel: top radius).
@@ -34,9 +43,39 @@ pub struct Packing {
 }
 
 impl Packing {
-    /// Total particle volume [m³].
+    /// Total solid volume [m³] (a clump counts its union once).
     pub fn volume_m3(&self) -> f64 {
-        self.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum()
+        self.volume.iter().sum()
+    }
+
+    /// True when some spheres are members of rigid clumps.
+    pub fn has_clumps(&self) -> bool {
+        self.clump.iter().any(|&c| c != clump::NONE)
+    }
+
+    /// An error when the packing has rigid clumps (`particles.aspect_ratio` > 1):
+    /// `what` writes spheres only.
+    pub fn refuse_clumps(&self, what: &str) -> Result<(), Error> {
+        if !self.has_clumps() {
+            return Ok(());
+        }
+        Err(clumps_error(what, self.clumps()))
+    }
+
+    /// Number of clumps.
+    pub fn clumps(&self) -> usize {
+        let ids: std::collections::BTreeSet<u32> = self
+            .clump
+            .iter()
+            .copied()
+            .filter(|&c| c != clump::NONE)
+            .collect();
+        ids.len()
+    }
+
+    /// Bodies: free spheres plus clumps (what the native protocols count as particles).
+    pub fn bodies(&self) -> usize {
+        self.clump.iter().filter(|&&c| c == clump::NONE).count() + self.clumps()
     }
 
     /// Number of particles.
@@ -87,18 +126,22 @@ pub fn repose_packing(
     Ok((packing_of(&f.sys, radius, height)?, f.apparatus))
 }
 
-/// Positions, radii and densities (mass / sphere volume) of a filled system of
-/// spheres; a system with rigid clumps is refused (the engine decks write single
-/// spheres, not LIGGGHTS `fix multisphere` or YADE clumps).
+/// Positions, radii, densities (mass / sphere volume), clump membership and solid
+/// volumes of a filled system; the decks that write single spheres refuse a packing
+/// with clumps ([`Packing::refuse_clumps`]).
 fn packing_of(sys: &crate::bulk::System, radius: f64, height: f64) -> Result<Packing, Error> {
-    refuse_clumps(sys, "this deck")?;
     let p = &sys.particles;
+    let n = p.len();
     Ok(Packing {
         position: p.position.clone(),
         radius: p.radius.clone(),
-        density: (0..p.len())
+        density: (0..n)
             .map(|i| p.mass[i] / (4.0 / 3.0 * PI * p.radius[i].powi(3)))
             .collect(),
+        clump: (0..n)
+            .map(|i| sys.clumps.of(i).map_or(clump::NONE, |c| c as u32))
+            .collect(),
+        volume: (0..n).map(|i| clump::particle_volume_m3(sys, i)).collect(),
         time_step_s: sys.setup.time_step_s,
         cylinder_radius_m: radius,
         cylinder_height_m: height,
@@ -111,11 +154,14 @@ pub fn refuse_clumps(sys: &crate::bulk::System, what: &str) -> Result<(), Error>
     if sys.clumps.is_empty() {
         return Ok(());
     }
-    Err(Error::Invalid(format!(
-        "particles.aspect_ratio: {what} writes single spheres; the {} two-sphere clumps are native only \
-         (LIGGGHTS `fix multisphere` / YADE clumps are not generated)",
-        sys.clumps.bodies.len()
-    )))
+    Err(clumps_error(what, sys.clumps.bodies.len()))
+}
+
+fn clumps_error(what: &str, n: usize) -> Error {
+    Error::Invalid(format!(
+        "particles.aspect_ratio: {what} writes single spheres; the {n} two-sphere clumps run \
+         natively and in the YADE compression deck only (LIGGGHTS-PUBLIC has no `fix multisphere`)"
+    ))
 }
 
 /// LIGGGHTS `read_data` text (atom_style granular) of a packing, `types` atom types
@@ -159,16 +205,35 @@ pub fn read_data(
     s
 }
 
-/// YADE text packing: `x y z r` per line (`ymport.text`), `#` comments first.
+/// YADE text packing: `x y z r` per line (`ymport.text`), `#` comments first; a
+/// packing with clumps writes `x y z r c` (c: clump index, `-1` for a free sphere),
+/// read by the compression script, whose members carry the material density.
 pub fn yade_text(p: &Packing, title: &str) -> String {
-    let rho = p.density.first().copied().unwrap_or(0.0);
-    let mut s = format!(
-        "# {title} (written by dem-xcheck {}): x y z r [m], density {rho:e} kg/m^3\n",
-        env!("CARGO_PKG_VERSION")
-    );
+    let clumped = p.has_clumps();
+    let mut s = if clumped {
+        format!(
+            "# {title} (written by dem-xcheck {}): x y z r [m] clump (-1: free sphere); members carry the material density\n",
+            env!("CARGO_PKG_VERSION")
+        )
+    } else {
+        let rho = p.density.first().copied().unwrap_or(0.0);
+        format!(
+            "# {title} (written by dem-xcheck {}): x y z r [m], density {rho:e} kg/m^3\n",
+            env!("CARGO_PKG_VERSION")
+        )
+    };
     for i in 0..p.len() {
         let x = p.position[i];
-        s += &format!("{:e} {:e} {:e} {:e}\n", x.x, x.y, x.z, p.radius[i]);
+        s += &format!("{:e} {:e} {:e} {:e}", x.x, x.y, x.z, p.radius[i]);
+        if clumped {
+            let c = p.clump[i];
+            s += &if c == clump::NONE {
+                " -1".to_string()
+            } else {
+                format!(" {c}")
+            };
+        }
+        s.push('\n');
     }
     s
 }
@@ -191,7 +256,11 @@ mod tests {
             let x = p.position[i];
             assert!((x.x * x.x + x.y * x.y).sqrt() + p.radius[i] <= 0.008 + 1e-12);
             assert!((p.density[i] - 1251.0).abs() < 1e-9);
+            assert_eq!(p.clump[i], clump::NONE);
+            let v = 4.0 / 3.0 * PI * p.radius[i].powi(3);
+            assert!((p.volume[i] - v).abs() < 1e-15 * v);
         }
+        assert!(!p.has_clumps() && p.refuse_clumps("t").is_ok());
         let d = liggghts_data(&p, "t", 2, DVec3::splat(-0.01), DVec3::splat(0.05));
         let atoms: Vec<&str> = d.lines().skip_while(|l| *l != "Atoms").skip(2).collect();
         assert_eq!(atoms.len(), p.len());

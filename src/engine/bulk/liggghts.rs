@@ -370,6 +370,7 @@ pub fn compression_deck(
     scale: f64,
     sha: &str,
 ) -> Result<Deck> {
+    p.refuse_clumps("the LIGGGHTS compression deck")?;
     let c = &cfg.common;
     let g = CompressionGeometry::of(cfg, scale);
     let soil = c.species[0].material;
@@ -541,6 +542,7 @@ pub fn repose_deck(
     scale: f64,
     sha: &str,
 ) -> Result<Deck> {
+    p.refuse_clumps("the LIGGGHTS repose deck")?;
     let c = &cfg.common;
     let soil = c.species[0].material;
     let law = law_lines(&c.particle_law, &c.wall_law, &soil, &c.wall_material)?;

@@ -8,6 +8,9 @@
 //! XCHECK DONE <left|stroke>
 //! ```
 //!
+//! A YADE compression of rigid clumps also writes `XCHECK CLUMPS <count> <mass_kg>`
+//! (the clumps built and their total mass; not a metric).
+//!
 //! The repose decks write `XCHECK SETTLED` (as above), `XCHECK RELEASED <time_s>`,
 //! `XCHECK DONE <rested|timeout> <time_since_release_s>`, and the final bed in
 //! `final.particles`: a LAMMPS `dump custom` snapshot (LIGGGHTS writes it with `dump`,

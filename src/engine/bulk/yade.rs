@@ -294,7 +294,7 @@ pub fn luding_params(c: &BulkCommon) -> Result<(LudingYade, LudingYade)> {
 /// engines and the helpers `emit`, `rms`, `coordination`, `top`: the part every bulk
 /// script shares. Ends after the settling phase of the native protocol with the
 /// `XCHECK SETTLED` line.
-fn setup_and_settle(c: &BulkCommon, dt: f64, apparatus: &str) -> Result<String> {
+fn setup_and_settle(c: &BulkCommon, dt: f64, apparatus: &str, particles: &str) -> Result<String> {
     let (materials, functors) = materials_and_functors(c)?;
     Ok(format!(
         "import math
@@ -305,8 +305,7 @@ def emit(s):
     out.write('XCHECK ' + s + '\\n'); out.flush()
 O.reset()
 {materials}floor = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=steel))
-{apparatus}sph = O.bodies.append(ymport.text('packing.txt', material=soil))
-sphs = set(sph)
+{apparatus}{particles}sphs = set(sph)
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb(), Bo1_Facet_Aabb()], verletDist={skin}),
@@ -338,6 +337,43 @@ emit('SETTLED %.9e %d %.9e %.9e %.9e %.9e' % (O.time, len(sph), rms(), coordinat
     ))
 }
 
+/// The free spheres of `packing.txt`, read by `ymport.text` (material `soil`).
+const FREE_SPHERES: &str = "sph = O.bodies.append(ymport.text('packing.txt', material=soil))\n";
+
+/// The spheres and rigid clumps of a five-column `packing.txt` (`export::yade_text`):
+/// each clump is `O.bodies.appendClumped(members, discretization=N)`, whose mass and
+/// inertia YADE integrates from the members' material density over the union on a
+/// grid of N cells per radius (YADE `Clump::updateProperties`), so the members are
+/// `soil` spheres (the configured density) and the clump mass is ρ·V_union = the
+/// native clump mass (π/6·d³·ρ, `bulk::clump::Dimer`). `sph` lists every sphere
+/// (members included: `NewtonIntegrator` moves and gives them the clump's velocity
+/// field); the clumps and their total mass go to `XCHECK CLUMPS <count> <mass_kg>`.
+fn clumped_spheres() -> String {
+    format!(
+        "def load_packing():
+    free, groups = [], {{}}
+    for line in open('packing.txt'):
+        w = line.split()
+        if not w or w[0].startswith('#'):
+            continue
+        s = utils.sphere((float(w[0]), float(w[1]), float(w[2])), float(w[3]), material=soil)
+        if int(w[4]) < 0:
+            free.append(s)
+        else:
+            groups.setdefault(int(w[4]), []).append(s)
+    ids, clumps = list(O.bodies.append(free)), []
+    for k in sorted(groups):
+        cid, members = O.bodies.appendClumped(groups[k], discretization={disc})
+        ids += members
+        clumps.append(cid)
+    return ids, clumps
+sph, clumps = load_packing()
+emit('CLUMPS %d %.9e' % (len(clumps), sum(O.bodies[c].state.mass for c in clumps)))
+",
+        disc = crate::engine::yade::clump::DISCRETIZATION
+    )
+}
+
 /// The deck files and run line of a bulk script.
 fn script_deck(name: &str, sha: &str, text: String, packing: String) -> Deck {
     Deck {
@@ -352,7 +388,24 @@ fn script_deck(name: &str, sha: &str, text: String, packing: String) -> Deck {
     }
 }
 
-/// The compression script: `bulk.py` and `packing.txt`.
+/// The header note of a clumped compression script: YADE's damping mass of a clump
+/// member (docs/engines.md, Bulk). Member sphere over clump mass of a dimer:
+/// r³/R³ = 2/[4 − (1 + α)(2 − α)²] (`bulk::clump::Dimer`).
+fn clump_difference(c: &BulkCommon) -> String {
+    let a = c.shape.map_or(1.0, |d| d.aspect_ratio);
+    let ratio = 2.0 / (4.0 - (1.0 + a) * (2.0 - a).powi(2));
+    format!(
+        "# DIFFERENCE: the Mindlin viscous damping of a contact uses the masses of the two
+# bodies in contact (Law2_ScGeom_MindlinPhys_Mindlin::go, mbar from Body::byId(id)->state->mass);
+# for a clump member that is the member's own sphere mass rho*4/3*pi*r^3, which YADE leaves on
+# the member ({ratio:.3} of the clump mass at aspect ratio {a}), not the clump mass the native
+# rule (LAMMPS mass_rigid) takes, so YADE damps a clump contact by sqrt({ratio:.3}) = {s:.3} of it.
+",
+        s = ratio.sqrt()
+    )
+}
+
+/// The compression script: `bulk.py` and `packing.txt` (rigid clumps: [`clumped_spheres`]).
 pub fn compression_deck(
     cfg: &CompressionConfig,
     p: &Packing,
@@ -363,12 +416,17 @@ pub fn compression_deck(
     let c = &cfg.common;
     let g = CompressionGeometry::of(cfg, scale);
     let dt = p.time_step_s;
+    let (particles, note) = if p.has_clumps() {
+        (clumped_spheres(), clump_difference(c))
+    } else {
+        (FREE_SPHERES.to_string(), String::new())
+    };
     let text = format!(
         "# dem-xcheck {ver}: sealed uniaxial compression `{name}` (seed {seed}, scale {scale})
 # config sha256 {sha}
 # time_step_s {dt}
 # Run: yade -n -j1 -x bulk.py   (output: XCHECK lines in bulk.out, src/engine/bulk/parse.rs)
-{setup}GAP, RATE = {gap}, {rate}
+{note}{setup}GAP, RATE = {gap}, {rate}
 TARGET, CHUNK = {target}, {chunk}
 z_top = top()
 platen = O.bodies.append(utils.wall(z_top + GAP, axis=2, sense=-1, material=steel))
@@ -399,7 +457,7 @@ out.close()
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
         dt = num(dt),
-        setup = setup_and_settle(c, dt, &cylinder_bodies(g.radius_m, g.height_m))?,
+        setup = setup_and_settle(c, dt, &cylinder_bodies(g.radius_m, g.height_m), &particles)?,
         gap = num(c.solver.skin_m.max(1e-3)),
         rate = num(cfg.rate_m_s),
         target = num(g.target_n),
@@ -429,6 +487,7 @@ pub fn repose_deck(
     scale: f64,
     sha: &str,
 ) -> Result<Deck> {
+    p.refuse_clumps("the YADE repose deck")?;
     let c = &cfg.common;
     let dt = p.time_step_s;
     let (bodies, release, done, funnel) = match *apparatus {
@@ -502,7 +561,7 @@ out.close()
         ver = crate::engine::HARNESS_VERSION,
         name = c.name,
         dt = num(dt),
-        setup = setup_and_settle(c, dt, &bodies)?,
+        setup = setup_and_settle(c, dt, &bodies, FREE_SPHERES)?,
         tmaxr = num(cfg.max_time_s),
     );
     let mut d = script_deck(
