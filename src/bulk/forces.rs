@@ -7,7 +7,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::neighbour::Adjacency;
-use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, fit_cohesion};
+use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, add_on_table};
 use super::wall::{Feature, Shape, Wall, WallHit};
 use crate::contact::{
     Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
@@ -279,10 +279,7 @@ fn pair_stage(
     dt: f64,
 ) {
     // Capillary bridges and bonds load some pairs while apart (`pair_load`).
-    let cohesive = law.is_cohesive();
-    if cohesive {
-        fit_cohesion(&mut pc.cohesion, pc.pairs.len());
-    }
+    let cohesive = add_on_table(law, &mut pc.cohesion, pc.pairs.len());
     let PairBuffers {
         packed,
         loads,
@@ -476,10 +473,7 @@ fn wall_stage(
     law: &ContactLaw,
     dt: f64,
 ) {
-    let cohesive = law.is_cohesive();
-    if cohesive {
-        fit_cohesion(&mut wc.cohesion, wc.keys.len());
-    }
+    let cohesive = add_on_table(law, &mut wc.cohesion, wc.keys.len());
     let keys = &wc.keys;
     buf.hits.resize(
         keys.len(),

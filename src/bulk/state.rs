@@ -123,6 +123,20 @@ pub(crate) fn fit_cohesion(cohesion: &mut Vec<CohesionHistory>, n: usize) {
     }
 }
 
+/// True when `law` has a cohesion add-on; then `cohesion` is fitted to `n`
+/// contacts ([`fit_cohesion`]), otherwise left untouched (the force stages).
+pub(crate) fn add_on_table(
+    law: &ContactLaw,
+    cohesion: &mut Vec<CohesionHistory>,
+    n: usize,
+) -> bool {
+    let on = law.is_cohesive();
+    if on {
+        fit_cohesion(cohesion, n);
+    }
+    on
+}
+
 /// Equal side tables, an empty one standing for `n` fresh entries.
 fn same_cohesion(a: &[CohesionHistory], b: &[CohesionHistory], n: usize) -> bool {
     let at = |t: &[CohesionHistory], k: usize| t.get(k).copied().unwrap_or_default();

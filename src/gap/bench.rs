@@ -202,11 +202,7 @@ impl BenchResult {
     }
 }
 
-/// The Akaike weight from which an answer counts as confident: the effect is more
-/// likely than every alternative together, "no effect" included (Burnham &
-/// Anderson 2002 §2.9: the weight is the probability that the model is the best
-/// of the set).
-pub const CONFIDENT_WEIGHT: f64 = 0.5;
+pub use super::diagnose::CONFIDENT_WEIGHT;
 
 /// The bench summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -605,6 +605,12 @@ fn akaike_weights(ranking: &mut [CandidateScore], none_aic: f64) -> f64 {
     w(none_aic) / total
 }
 
+/// The Akaike weight from which an answer counts as confident: the effect is more
+/// likely than every alternative together, "no effect" included (Burnham &
+/// Anderson 2002 §2.9: the weight is the probability that the model is the best
+/// of the set).
+pub const CONFIDENT_WEIGHT: f64 = 0.5;
+
 /// Runs the whole diagnosis.
 pub fn diagnose(
     set: &MeasuredSet,
@@ -784,7 +790,7 @@ pub fn diagnose(
             "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
             confidence,
-            if *confidence < super::bench::CONFIDENT_WEIGHT {
+            if *confidence < CONFIDENT_WEIGHT {
                 ", not confident: the alternatives together are more likely"
             } else {
                 ""
