@@ -102,6 +102,33 @@ fn cli_adapter_writes_metrics_curves_and_plot() {
         csv.starts_with("time_s,platen_z_m,strain,stress_pa,force_n,phase\n")
             && csv.lines().count() > 10
     );
+    // The turning point is a recorded row: the largest strain of the curve file.
+    let strains: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse::<f64>().unwrap())
+        .filter(|x| x.is_finite())
+        .collect();
+    let max = strains.iter().cloned().fold(f64::MIN, f64::max);
+    let peak = m["peak_strain"]["mean"].as_f64().unwrap();
+    assert!(
+        (peak - max).abs() < 1e-12 && peak > eps,
+        "peak {peak}, curve max {max}"
+    );
+    let recovered = m["recovered_strain"]["mean"].as_f64().unwrap();
+    assert!(
+        (recovered - (peak - eps)).abs() < 1e-12,
+        "recovered {recovered}"
+    );
+    // 25, 50, 75 % of 300 N on 80 mm (59.68 kPa), rising along the loading branch.
+    let at: Vec<f64> = ["14.9_kpa", "29.8_kpa", "44.8_kpa"]
+        .iter()
+        .map(|k| m["strain_at_stress"][k]["mean"].as_f64().unwrap())
+        .collect();
+    assert!(
+        0.0 <= at[0] && at[0] < at[1] && at[1] < at[2] && at[2] < peak,
+        "{at:?}"
+    );
     assert!(
         std::fs::read_to_string(dir.path().join("out/stress_strain.svg"))
             .unwrap()

@@ -239,11 +239,35 @@ pub fn compression(args: &CompressionArgs) -> Result<i32> {
         "h0_m": summary(&runs.iter().map(|r| r.h0_m).collect::<Vec<_>>()),
         "h1_m": summary(&runs.iter().map(|r| r.h1_m).collect::<Vec<_>>()),
         "solid_fraction_h0": summary(&runs.iter().map(|r| r.solid_fraction_h0).collect::<Vec<_>>()),
+        "peak_strain": summary(&runs.iter().map(|r| r.peak_strain).collect::<Vec<_>>()),
+        "recovered_strain": summary(&runs.iter().map(|r| r.peak_strain - r.axial_strain).collect::<Vec<_>>()),
+        "strain_at_stress": strain_at_stresses(&cfg, &runs),
         "paper": { "measured": 0.2812, "edem": [0.2784, 0.2839, 0.2804], "source": "seed paper, Eq. 1 and optimisation results" },
         "runs": runs,
     });
     write_file(&args.out.join("metrics.json"), &json_text(&doc))?;
     Ok(0)
+}
+
+/// Loading-branch strain at fixed fractions of the target stress, over the runs
+/// (`compression::strain_at_stress`), keyed by the stress in kPa. The target
+/// stress does not depend on the scale (the target force goes with s²).
+fn strain_at_stresses(
+    cfg: &config::CompressionConfig,
+    runs: &[compression::CompressionResult],
+) -> serde_json::Value {
+    let r = 0.5 * cfg.inner_diameter_m;
+    let target_pa = cfg.target_force_n / (std::f64::consts::PI * r * r);
+    let mut out = serde_json::Map::new();
+    for f in compression::STRESS_FRACTIONS {
+        let stress = f * target_pa;
+        let v: Vec<f64> = runs
+            .iter()
+            .map(|run| compression::strain_at_stress(&run.curve, stress))
+            .collect();
+        out.insert(format!("{:.1}_kpa", stress / 1e3), summary(&v));
+    }
+    out.into()
 }
 
 /// Runs a benchmark and prints particle-steps/s (and ratios).

@@ -72,7 +72,20 @@ pub struct Design {
     pub controls: usize,
     /// Whether to add the out-of-catalogue case (λp raised by Δ).
     pub out_of_catalogue: bool,
+    /// Compression quantities observed at every rate, with their units.
+    pub quantities: Vec<(&'static str, &'static str)>,
+    /// Seeds of the diagnosed model (1, 2, …).
+    pub model_seeds: u64,
+    /// Seeds of the truth ([`TRUTH_FIRST_SEED`], …).
+    pub truth_seeds: u64,
 }
+
+/// The quantities of the CI bench.
+const CI_QUANTITIES: [(&str, &str); 3] = [
+    ("axial_strain", "pct"),
+    ("solid_fraction", "1"),
+    ("load_transmission", "1"),
+];
 
 impl Design {
     /// The CI bench: rolling resistance, wall friction, bonds, one control (minutes).
@@ -88,6 +101,9 @@ impl Design {
             magnitudes: 1,
             controls: 1,
             out_of_catalogue: false,
+            quantities: CI_QUANTITIES.to_vec(),
+            model_seeds: 3,
+            truth_seeds: 4,
         }
     }
 
@@ -128,6 +144,11 @@ impl Design {
             magnitudes: 2,
             controls: 2,
             out_of_catalogue: true,
+            // Adding the peak and recovered strain (same runs) made it worse: 5 of 14
+            // right against 7 (docs/gap.md).
+            quantities: CI_QUANTITIES.to_vec(),
+            model_seeds: 3,
+            truth_seeds: 4,
         }
     }
 }
@@ -180,20 +201,20 @@ pub fn holdout(rates: &[f64]) -> Holdout {
 }
 
 /// The observations of the bench: (test, condition, quantity, unit).
-fn queries(rates: &[f64]) -> Vec<(&'static str, Option<Condition>, &'static str, &'static str)> {
+fn queries(design: &Design) -> Vec<(&'static str, Option<Condition>, &'static str, &'static str)> {
     let mut q = Vec::new();
-    for &v in rates {
-        q.push(("compression", Some(rate(v)), "axial_strain", "pct"));
-        q.push(("compression", Some(rate(v)), "solid_fraction", "1"));
-        q.push(("compression", Some(rate(v)), "load_transmission", "1"));
+    for &v in &design.rates {
+        for &(quantity, unit) in &design.quantities {
+            q.push(("compression", Some(rate(v)), quantity, unit));
+        }
     }
     q
 }
 
 /// The twin "measured" data: the truth simulator with the hidden effect.
-fn twin(truth: &BulkSimulator, hidden: &[Active], rates: &[f64]) -> Result<MeasuredSet> {
+fn twin(truth: &BulkSimulator, hidden: &[Active], design: &Design) -> Result<MeasuredSet> {
     let mut observations = Vec::new();
-    for (test, condition, quantity, unit) in queries(rates) {
+    for (test, condition, quantity, unit) in queries(design) {
         let s = truth.simulate(
             &Query {
                 test,
@@ -289,8 +310,9 @@ pub fn run_design(
 ) -> Result<BenchReport> {
     let t0 = Instant::now();
     let tests = tests(root)?;
-    let model = BulkSimulator::new(tests.clone(), vec![1, 2, 3]);
-    let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..TRUTH_FIRST_SEED + 4).collect());
+    let model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
+    let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
+    let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());
     let opts = Options {
         iterations: 0,
         ..Options::default()
@@ -299,7 +321,7 @@ pub fn run_design(
     let mut results = Vec::new();
     for (id, t, magnitude, hidden) in plan(seed, design) {
         let hidden: Vec<Active> = hidden.into_iter().collect();
-        let mut set = twin(&truth, &hidden, &design.rates)?;
+        let mut set = twin(&truth, &hidden, design)?;
         if let Some(dir) = out {
             let file = dir
                 .join(format!("bulk_{}", id.replace('#', "_")))

@@ -10,7 +10,10 @@
 //! Quantities: repose `aor` [deg], `heap_height` [m]; compression
 //! `axial_strain` [pct, 100 (h0 − h1)/h0, seed paper Eq. 1], `solid_fraction`
 //! [1], `load_transmission` [1, floor force less the weight over the platen force at
-//! the peak: what a load cell under the cell would read, Janssen's wall-friction loss]; tillage `ditch_width` [m], `draught` [N], `disturbed_width` [m].
+//! the peak: what a load cell under the cell would read, Janssen's wall-friction loss],
+//! `peak_strain` [pct, at the turning point of the stroke] and `recovered_strain`
+//! [pct, peak less axial: the elastic spring-back on unloading]; tillage
+//! `ditch_width` [m], `draught` [N], `disturbed_width` [m].
 //! A protocol at scale s shrinks the apparatus and keeps the stresses
 //! (`protocol` module: target forces ∝ s²), so lengths are returned at full
 //! size (÷ s) and forces × 1/s²; angles and strains are scale-free.
@@ -96,7 +99,13 @@ impl Protocol {
     fn quantities(&self) -> &'static [&'static str] {
         match self {
             Protocol::Repose(_) => &["aor", "heap_height"],
-            Protocol::Compression(_) => &["axial_strain", "solid_fraction", "load_transmission"],
+            Protocol::Compression(_) => &[
+                "axial_strain",
+                "solid_fraction",
+                "load_transmission",
+                "peak_strain",
+                "recovered_strain",
+            ],
             Protocol::Tillage(_) => &["ditch_width", "draught", "disturbed_width"],
         }
     }
@@ -307,6 +316,9 @@ impl BulkSimulator {
                 out.insert("axial_strain", 100.0 * m.axial_strain);
                 out.insert("solid_fraction", m.solid_fraction_h0);
                 out.insert("load_transmission", m.load_transmission);
+                // Read off the same stress–strain curve as the axial strain [%].
+                out.insert("peak_strain", 100.0 * m.peak_strain);
+                out.insert("recovered_strain", 100.0 * (m.peak_strain - m.axial_strain));
             }
             Protocol::Tillage(cfg) => {
                 let mut bed = self.bed(cfg, scale, seed)?;

@@ -49,8 +49,12 @@ pub struct CompressionResult {
     pub h0_m: f64,
     /// Height when the platen leaves the sample [m].
     pub h1_m: f64,
-    /// Axial strain (h0 − h1)/h0.
+    /// Axial strain (h0 − h1)/h0 (paper Eq. 1: the residual strain).
     pub axial_strain: f64,
+    /// Strain at the turning point of the stroke, (h0 − h)/h0 when the platen force
+    /// first reaches the target; the recovered (elastic) strain is this minus
+    /// `axial_strain`.
+    pub peak_strain: f64,
     /// Largest platen force [N].
     pub peak_force_n: f64,
     /// Load transmission at the peak: (floor force − particle weight) / platen force, the
@@ -184,6 +188,8 @@ pub fn run_with(
     let weight: f64 = s.system.particles.mass.iter().sum::<f64>() * -s.system.setup.gravity.z;
     let (mut curve, mut h0, mut h1, mut peak) = (Vec::new(), f64::NAN, f64::NAN, 0.0f64);
     let mut transmission = f64::NAN;
+    // Platen height when the target force is reached: the turning point of the stroke.
+    let mut h_peak = f64::NAN;
     let mut phase = 0u8;
     let t_start = s.system.time_s;
     // Longest plausible run: the full stroke down and up, twice over.
@@ -213,6 +219,7 @@ pub fn run_with(
         }
         if phase == 1 && f >= target {
             phase = 2;
+            h_peak = z;
             s.system.walls[platen].set_motion(Motion::Velocity(DVec3::new(0.0, 0.0, cfg.rate_m_s)));
         }
         let leaving = phase == 2 && f <= 0.0;
@@ -262,6 +269,7 @@ pub fn run_with(
         h0_m: h0,
         h1_m: h1,
         axial_strain: (h0 - h1) / h0,
+        peak_strain: (h0 - h_peak) / h0,
         peak_force_n: peak,
         load_transmission: transmission,
         target_force_n: target,
@@ -290,4 +298,59 @@ pub fn curve_csv(curve: &[CurvePoint]) -> String {
         );
     }
     s
+}
+
+/// Fractions of the target stress at which [`strain_at_stress`] is reported.
+pub const STRESS_FRACTIONS: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// Strain where the loading branch (phase 1) first reaches `stress_pa`, linear
+/// between the two recorded points around the crossing; NaN when it never does.
+pub fn strain_at_stress(curve: &[CurvePoint], stress_pa: f64) -> f64 {
+    let loading: Vec<&CurvePoint> = curve.iter().filter(|p| p.phase == 1).collect();
+    for w in loading.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if a.stress_pa < stress_pa && b.stress_pa >= stress_pa {
+            let t = (stress_pa - a.stress_pa) / (b.stress_pa - a.stress_pa);
+            return a.strain + t * (b.strain - a.strain);
+        }
+    }
+    match loading.first() {
+        Some(p) if p.stress_pa >= stress_pa => p.strain,
+        _ => f64::NAN,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(strain: f64, stress_pa: f64, phase: u8) -> CurvePoint {
+        CurvePoint {
+            time_s: 0.0,
+            platen_z_m: 0.0,
+            strain,
+            stress_pa,
+            force_n: 0.0,
+            phase,
+        }
+    }
+
+    #[test]
+    fn strain_at_stress_interpolates_the_first_loading_crossing() {
+        // Linear loading σ = 100 kPa × ε up to ε = 0.3, then unloading back through
+        // the same stresses: the reading is on the loading branch only.
+        let mut c: Vec<CurvePoint> = (0..=30)
+            .map(|k| point(0.01 * k as f64, 1e3 * k as f64, 1))
+            .collect();
+        c.extend(
+            (0..=30)
+                .rev()
+                .map(|k| point(0.25 + 0.0017 * k as f64, 1e3 * k as f64, 2)),
+        );
+        for s in [2.5e3, 10e3, 15.3e3, 29e3] {
+            assert!((strain_at_stress(&c, s) - s / 1e5).abs() < 1e-12, "{s}");
+        }
+        assert!(strain_at_stress(&c, 31e3).is_nan());
+        assert_eq!(strain_at_stress(&c[5..], 1e3), 0.05);
+    }
 }

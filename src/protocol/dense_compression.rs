@@ -23,7 +23,7 @@ use serde::Serialize;
 
 use super::settle::{self, BenchRun};
 use crate::bulk::insert::Xoshiro256StarStar;
-use crate::bulk::{Motion, Setup, Solver, Species, System, Wall, diagnostics};
+use crate::bulk::{Motion, Solver, System, Wall, diagnostics};
 use crate::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Stiffness};
 use crate::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential,
@@ -122,29 +122,7 @@ fn side(c: &DenseCompressionCase) -> f64 {
 }
 
 fn system_with(c: &DenseCompressionCase, law: ContactLaw, dt: f64, skin: f64) -> System {
-    let m = material();
-    let mut sys = System::new(Setup {
-        species: vec![Species {
-            radius_m: c.radius_m,
-            material: m,
-        }],
-        particle_law: law,
-        wall_law: law,
-        gravity: DVec3::new(0.0, 0.0, -9.81),
-        time_step_s: dt,
-        skin_m: skin,
-    });
-    let l = side(c);
-    for (name, p, n) in [
-        ("x0", DVec3::ZERO, DVec3::X),
-        ("x1", DVec3::new(l, 0.0, 0.0), -DVec3::X),
-        ("y0", DVec3::ZERO, DVec3::Y),
-        ("y1", DVec3::new(0.0, l, 0.0), -DVec3::Y),
-        ("z0", DVec3::ZERO, DVec3::Z),
-    ] {
-        sys.add_wall(Wall::plane(name, p, n, m));
-    }
-    sys
+    super::settle::open_box(c.radius_m, material(), law, dt, skin, side(c))
 }
 
 /// Settles the lattice with the Hertz law of the settle case (deterministic,

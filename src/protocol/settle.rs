@@ -67,21 +67,27 @@ pub fn law() -> ContactLaw {
     ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default())
 }
 
-/// The initial state: lattice, jitter, five walls.
-pub fn system(c: &SettleCase) -> System {
-    let m = material();
+/// A box of one species of `radius_m`: an open-top square container of side
+/// `side_m` made of five planes of the particles' `material` (x = 0, x = l,
+/// y = 0, y = l, z = 0), gravity −9.81 m/s² along z, the same `law` for particle
+/// and wall contacts (the container of perf-settle CASE.md).
+pub fn open_box(
+    radius_m: f64,
+    material: Material,
+    law: ContactLaw,
+    time_step_s: f64,
+    skin_m: f64,
+    side_m: f64,
+) -> System {
     let mut sys = System::new(Setup {
-        species: vec![Species {
-            radius_m: c.radius_m,
-            material: m,
-        }],
-        particle_law: law(),
-        wall_law: law(),
+        species: vec![Species { radius_m, material }],
+        particle_law: law,
+        wall_law: law,
         gravity: DVec3::new(0.0, 0.0, -9.81),
-        time_step_s: c.time_step_s,
-        skin_m: c.skin_m,
+        time_step_s,
+        skin_m,
     });
-    let l = c.n_side as f64 * c.spacing_m;
+    let l = side_m;
     for (name, p, n) in [
         ("x0", DVec3::ZERO, DVec3::X),
         ("x1", DVec3::new(l, 0.0, 0.0), -DVec3::X),
@@ -89,8 +95,15 @@ pub fn system(c: &SettleCase) -> System {
         ("y1", DVec3::new(0.0, l, 0.0), -DVec3::Y),
         ("z0", DVec3::ZERO, DVec3::Z),
     ] {
-        sys.add_wall(Wall::plane(name, p, n, m));
+        sys.add_wall(Wall::plane(name, p, n, material));
     }
+    sys
+}
+
+/// The initial state: lattice, jitter, five walls.
+pub fn system(c: &SettleCase) -> System {
+    let side = c.n_side as f64 * c.spacing_m;
+    let mut sys = open_box(c.radius_m, material(), law(), c.time_step_s, c.skin_m, side);
     let mut rng = Xoshiro256StarStar::seed(c.seed);
     let mut j = || (2.0 * rng.uniform() - 1.0) * c.jitter_m;
     for k in 0..c.n_side {
