@@ -121,6 +121,7 @@ impl Design {
             ("rate_dependence", vec![(0.2, 0.3)]),
             ("moisture", vec![]),
             ("bonds", vec![]),
+            ("particle_shape", vec![]),
         ];
         let truths: Vec<_> = truths
             .into_iter()
