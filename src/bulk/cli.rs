@@ -240,7 +240,7 @@ pub fn compression(args: &CompressionArgs) -> Result<i32> {
         "h1_m": summary(&runs.iter().map(|r| r.h1_m).collect::<Vec<_>>()),
         "solid_fraction_h0": summary(&runs.iter().map(|r| r.solid_fraction_h0).collect::<Vec<_>>()),
         "peak_strain": summary(&runs.iter().map(|r| r.peak_strain).collect::<Vec<_>>()),
-        "recovered_strain": summary(&runs.iter().map(|r| r.peak_strain - r.axial_strain).collect::<Vec<_>>()),
+        "recovered_strain": summary(&runs.iter().map(|r| r.recovered_strain()).collect::<Vec<_>>()),
         "strain_at_stress": strain_at_stresses(&cfg, &runs),
         "paper": { "measured": 0.2812, "edem": [0.2784, 0.2839, 0.2804], "source": "seed paper, Eq. 1 and optimisation results" },
         "runs": runs,

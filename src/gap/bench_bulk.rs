@@ -109,9 +109,10 @@ impl Design {
 
     /// The full bench: every bulk effect of the catalogue that acts on the
     /// compression cell (particle shape included), two magnitudes each, two
-    /// controls and one effect outside the catalogue. Truth ranges are where the scan of docs/gap.md puts the
-    /// signal above the seed spread; the rate coefficient's bounds are widened to
-    /// ±0.3 so that 100–200 mm/s show it (λp × 1.1–1.4).
+    /// controls and one effect outside the catalogue. Truth ranges are where the
+    /// scan of docs/gap.md puts the signal above the seed spread; the rate
+    /// coefficient's bounds are widened to ±0.3 so that 100–200 mm/s show it
+    /// (λp × 1.1–1.4).
     pub fn full() -> Self {
         let truths: Vec<(&'static str, Vec<(f64, f64)>)> = vec![
             ("rolling_resistance", vec![(0.2, 0.45)]),

@@ -318,7 +318,7 @@ impl BulkSimulator {
                 out.insert("load_transmission", m.load_transmission);
                 // Read off the same stress–strain curve as the axial strain [%].
                 out.insert("peak_strain", 100.0 * m.peak_strain);
-                out.insert("recovered_strain", 100.0 * (m.peak_strain - m.axial_strain));
+                out.insert("recovered_strain", 100.0 * m.recovered_strain());
             }
             Protocol::Tillage(cfg) => {
                 let mut bed = self.bed(cfg, scale, seed)?;

@@ -52,8 +52,7 @@ pub struct CompressionResult {
     /// Axial strain (h0 − h1)/h0 (paper Eq. 1: the residual strain).
     pub axial_strain: f64,
     /// Strain at the turning point of the stroke, (h0 − h)/h0 when the platen force
-    /// first reaches the target; the recovered (elastic) strain is this minus
-    /// `axial_strain`.
+    /// first reaches the target ([`Self::recovered_strain`] is this less `axial_strain`).
     pub peak_strain: f64,
     /// Largest platen force [N].
     pub peak_force_n: f64,
@@ -282,6 +281,13 @@ pub fn run_with(
         wall_time_s: clock.elapsed().as_secs_f64(),
         curve,
     })
+}
+
+impl CompressionResult {
+    /// Recovered (elastic) strain: peak less residual, the spring-back on unloading.
+    pub fn recovered_strain(&self) -> f64 {
+        self.peak_strain - self.axial_strain
+    }
 }
 
 fn is_zero(n: &u64) -> bool {
