@@ -346,3 +346,75 @@ fn bad_capillary_and_bond_tables_name_the_field() {
         assert!(e.contains(field), "{extra}: {e}");
     }
 }
+
+#[test]
+fn a_wider_cell_keeps_the_fill_height_and_the_target_stress() {
+    let cfg = dem_xcheck::protocol::config::load_compression(
+        &root().join("fixtures/bulk/compression.toml"),
+    )
+    .unwrap();
+    let wide = cfg.clone().with_inner_diameter(0.16);
+    let stress = |c: &dem_xcheck::protocol::config::CompressionConfig| {
+        c.target_force_n / (std::f64::consts::PI * (0.5 * c.inner_diameter_m).powi(2))
+    };
+    // Paper: 300 N on 80 mm (59.7 kPa); 160 mm carries 4 × 300 N at the same stress.
+    assert_eq!(wide.inner_diameter_m, 0.16);
+    approx::assert_relative_eq!(wide.target_force_n, 1200.0, max_relative = 1e-12);
+    approx::assert_relative_eq!(stress(&wide), stress(&cfg), max_relative = 1e-12);
+    approx::assert_relative_eq!(stress(&cfg), 59_683.1, max_relative = 1e-5);
+    assert_eq!(
+        (wide.sample_height_m, wide.height_m, wide.seating_stress_pa),
+        (cfg.sample_height_m, cfg.height_m, cfg.seating_stress_pa)
+    );
+}
+
+#[test]
+fn a_cell_diameter_beyond_the_cylinder_height_is_an_error() {
+    let m = model::load(&root().join("fixtures/gap/seed-paper/model_bulk.toml")).unwrap();
+    let c = Condition {
+        name: "cell_diameter_m".into(),
+        value: 0.25,
+        file_name: "cell_diameter_mm".into(),
+        factor: 1e-3,
+    };
+    let msg = m
+        .simulator
+        .applies(
+            &Query {
+                test: "compression",
+                condition: Some(&c),
+                quantity: "axial_strain",
+            },
+            &[],
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("condition `cell_diameter_mm`") && msg.contains("cylinder height"),
+        "{msg}"
+    );
+    let ok = Condition { value: 0.12, ..c };
+    let q = Query {
+        test: "compression",
+        condition: Some(&ok),
+        quantity: "axial_strain",
+    };
+    assert_eq!(m.simulator.applies(&q, &[]).unwrap(), Vec::<bool>::new());
+    assert_eq!(m.simulator.runs(), 0);
+}
+
+#[test]
+fn a_bench_cell_wider_than_the_cylinder_is_tall_is_an_error_naming_the_option() {
+    use dem_xcheck::gap::bench_bulk;
+    for d in [0.25, -0.08, f64::NAN] {
+        let msg = bench_bulk::tests_in(&root(), Some(d))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("--cell-diameter-mm") && msg.contains("cylinder height (200 mm)"),
+            "{msg}"
+        );
+    }
+    let t = bench_bulk::tests_in(&root(), Some(bench_bulk::FULL_CELL_DIAMETER_M)).unwrap();
+    assert_eq!(t.len(), 1);
+}

@@ -194,3 +194,53 @@ fn moisture_loosens_and_bonds_stiffen_the_bench_compression() {
         "solid fraction dry {phi_dry:.4} wet {phi_wet:.4}; axial strain {eps:.2} % bonded {eps_bonded:.2} %"
     );
 }
+
+#[test]
+#[ignore = "release-only: ≈ 1 min of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
+    // Janssen (1895), load on top of a column of height H in a cylinder of diameter
+    // D: floor / platen = exp(−4 μw K H/D). Same fill height and stress, twice the
+    // diameter (the full bench's cell, `bench_bulk::FULL_CELL_DIAMETER_M`): the
+    // exponent halves, ln T_wide / ln T_narrow = 1/2. Measured over seeds 1–4 at
+    // 32 mm/s (docs/gap.md): 0.742 ± 0.067 → 0.883 ± 0.017, a log ratio of 0.42.
+    use dem_xcheck::gap::bulk::BulkSimulator;
+    use dem_xcheck::gap::measured::{Condition, Replicate};
+    use dem_xcheck::gap::model::{Query, Simulator};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sim = BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1, 2]);
+    let transmission = |d: f64| {
+        let c = Condition {
+            name: "cell_diameter_m".into(),
+            value: d,
+            file_name: "cell_diameter_mm".into(),
+            factor: 1e-3,
+        };
+        let q = Query {
+            test: "compression",
+            condition: Some(&c),
+            quantity: "load_transmission",
+        };
+        let v: Vec<f64> = sim
+            .simulate(&q, &[])
+            .unwrap()
+            .replicates
+            .iter()
+            .map(|r| match r {
+                Replicate::Scalar(x) => *x,
+                _ => unreachable!("scalar"),
+            })
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (narrow, wide) = (
+        transmission(0.08),
+        transmission(bench_bulk::FULL_CELL_DIAMETER_M),
+    );
+    let ratio = wide.ln() / narrow.ln();
+    println!("load transmission {narrow:.3} (80 mm) → {wide:.3} (160 mm): log ratio {ratio:.3}");
+    assert!(narrow < wide && wide < 1.0, "{narrow} → {wide}");
+    assert!(
+        (0.25..0.75).contains(&ratio),
+        "log ratio {ratio} (Janssen: 0.5)"
+    );
+}

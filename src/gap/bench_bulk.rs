@@ -78,6 +78,9 @@ pub struct Design {
     pub model_seeds: u64,
     /// Seeds of the truth ([`TRUTH_FIRST_SEED`], …).
     pub truth_seeds: u64,
+    /// Full-size inner diameter of the cell [m] (the fixture's 0.08 when `None`),
+    /// at the fixture's fill height and target stress; [`SCALE`] applies to it.
+    pub cell_diameter_m: Option<f64>,
 }
 
 /// The quantities of the CI bench.
@@ -104,6 +107,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
+            cell_diameter_m: None,
         }
     }
 
@@ -151,9 +155,15 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
+            // The fixture's cell. Twice its diameter (`FULL_CELL_DIAMETER_M`) cuts the
+            // seed spread 2–4× at 4× the cost; its bench is in docs/gap.md.
+            cell_diameter_m: None,
         }
     }
 }
+
+/// Full-size diameter of the wide bench cell [m] (twice the paper's 80 mm).
+pub const FULL_CELL_DIAMETER_M: f64 = 0.16;
 
 /// The catalogue of the CI bulk bench.
 pub fn catalogue() -> Vec<Candidate> {
@@ -172,8 +182,25 @@ fn no_rolling(c: &mut BulkCommon) {
 
 /// The bench model's tests (`root`: the repository, for the fixture files).
 pub fn tests(root: &Path) -> Result<BTreeMap<String, BulkTest>> {
+    tests_in(root, None)
+}
+
+/// [`tests`] in a cell of full-size inner diameter `d` [m] (same fill height
+/// and target stress).
+pub fn tests_in(root: &Path, d: Option<f64>) -> Result<BTreeMap<String, BulkTest>> {
     let mut compression =
         crate::protocol::config::load_compression(&root.join("fixtures/bulk/compression.toml"))?;
+    if let Some(d) = d {
+        if !(d.is_finite() && d > 0.0 && d < compression.height_m) {
+            return Err(Error::Invalid(format!(
+                "--cell-diameter-mm {}: the cell diameter must be positive and below the \
+                 cylinder height ({} mm)",
+                d * 1e3,
+                compression.height_m * 1e3
+            )));
+        }
+        compression = compression.with_inner_diameter(d);
+    }
     no_rolling(&mut compression.common);
     Ok(BTreeMap::from([(
         "compression".to_string(),
@@ -311,7 +338,7 @@ pub fn run_design(
     design: &Design,
 ) -> Result<BenchReport> {
     let t0 = Instant::now();
-    let tests = tests(root)?;
+    let tests = tests_in(root, design.cell_diameter_m)?;
     let model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
     let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
     let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());

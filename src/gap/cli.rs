@@ -76,7 +76,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 2)]
     pub magnitudes: usize,
     /// The CI-scale bulk bench instead (native bulk solver: rolling_resistance,
-    /// wall_friction, one control; a few minutes in release on 2 cores).
+    /// wall_friction, bonds, one control; a few minutes in release on 2 cores).
     #[arg(long)]
     pub bulk: bool,
     /// With --bulk: the full bulk bench (every bulk effect that acts on the compression
@@ -87,6 +87,10 @@ pub struct BenchArgs {
     /// rolling_resistance@liggghts at μr 0.2 and 0.4, control@liggghts; a few minutes).
     #[arg(long, requires = "bulk", conflicts_with = "full")]
     pub engine_truth: bool,
+    /// With --bulk: the compression cell's full-size inner diameter [mm] (default: the
+    /// fixture's 80; same fill height and target stress; the bench scale applies).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub cell_diameter_mm: Option<f64>,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -129,11 +133,14 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                 if a.engine_truth {
                     super::bench_bulk_engine::run(root, a.seed, Some(&a.out))?
                 } else {
-                    let design = if a.full {
+                    let mut design = if a.full {
                         super::bench_bulk::Design::full()
                     } else {
                         super::bench_bulk::Design::ci()
                     };
+                    if let Some(d) = a.cell_diameter_mm {
+                        design.cell_diameter_m = Some(d * 1e-3);
+                    }
                     super::bench_bulk::run_design(root, a.seed, Some(&a.out), &design)?
                 }
             } else {

@@ -172,6 +172,18 @@ pub struct CompressionConfig {
     pub record_every_s: f64,
 }
 
+impl CompressionConfig {
+    /// The same test in a cylinder of inner diameter `d` [m] (full-size), at the
+    /// same fill height and the same target stress: the target force scales with
+    /// the cross-section, (d/D)². The Janssen arch and the wall layer change with
+    /// D/H and D/d; the bulk response does not.
+    pub fn with_inner_diameter(mut self, d: f64) -> Self {
+        self.target_force_n *= (d / self.inner_diameter_m).powi(2);
+        self.inner_diameter_m = d;
+        self
+    }
+}
+
 /// Which repose experiment.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum ReposeVariant {
