@@ -144,7 +144,7 @@ fn moisture_loosens_and_bonds_stiffen_the_bench_compression() {
     // 300 kPa lower the axial strain from 20.6 ± 0.6 % to 4.8 ± 0.6 %.
     use dem_xcheck::gap::bulk::BulkSimulator;
     use dem_xcheck::gap::effects::{Active, by_name};
-    use dem_xcheck::gap::measured::{Condition, Replicate};
+    use dem_xcheck::gap::measured::Condition;
     use dem_xcheck::gap::model::{Query, Simulator};
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sim = BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1, 2]);
@@ -162,15 +162,7 @@ fn moisture_loosens_and_bonds_stiffen_the_bench_compression() {
         };
         let s = sim.simulate(&q, effects).unwrap();
         assert!(s.applied.iter().all(|a| *a));
-        let v: Vec<f64> = s
-            .replicates
-            .iter()
-            .map(|r| match r {
-                Replicate::Scalar(x) => *x,
-                _ => unreachable!("scalar"),
-            })
-            .collect();
-        v.iter().sum::<f64>() / v.len() as f64
+        mean_over_seeds(&s)
     };
     let wet = [Active {
         effect: by_name("moisture").unwrap(),
@@ -204,7 +196,7 @@ fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
     // exponent halves, ln T_wide / ln T_narrow = 1/2. Measured over seeds 1–4 at
     // 32 mm/s (docs/gap.md): 0.742 ± 0.067 → 0.883 ± 0.017, a log ratio of 0.42.
     use dem_xcheck::gap::bulk::BulkSimulator;
-    use dem_xcheck::gap::measured::{Condition, Replicate};
+    use dem_xcheck::gap::measured::Condition;
     use dem_xcheck::gap::model::{Query, Simulator};
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sim = BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1, 2]);
@@ -220,17 +212,7 @@ fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
             condition: Some(&c),
             quantity: "load_transmission",
         };
-        let v: Vec<f64> = sim
-            .simulate(&q, &[])
-            .unwrap()
-            .replicates
-            .iter()
-            .map(|r| match r {
-                Replicate::Scalar(x) => *x,
-                _ => unreachable!("scalar"),
-            })
-            .collect();
-        v.iter().sum::<f64>() / v.len() as f64
+        mean_over_seeds(&sim.simulate(&q, &[]).unwrap())
     };
     let (narrow, wide) = (
         transmission(0.08),
@@ -243,4 +225,17 @@ fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
         (0.25..0.75).contains(&ratio),
         "log ratio {ratio} (Janssen: 0.5)"
     );
+}
+
+/// The mean of a scalar observation over its seeds.
+fn mean_over_seeds(s: &dem_xcheck::gap::model::Simulated) -> f64 {
+    let v: Vec<f64> = s
+        .replicates
+        .iter()
+        .map(|r| match r {
+            dem_xcheck::gap::measured::Replicate::Scalar(x) => *x,
+            _ => unreachable!("scalar"),
+        })
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
 }
