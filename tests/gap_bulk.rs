@@ -418,3 +418,22 @@ fn a_bench_cell_wider_than_the_cylinder_is_tall_is_an_error_naming_the_option() 
     let t = bench_bulk::tests_in(&root(), Some(bench_bulk::FULL_CELL_DIAMETER_M)).unwrap();
     assert_eq!(t.len(), 1);
 }
+
+#[test]
+fn only_bulk_models_keep_a_run_store() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut contact = model::load(&root().join("fixtures/gap/contact/model_thakur.toml")).unwrap();
+    let msg = contact
+        .simulator
+        .keep_runs(dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("--store") && msg.contains("keeps no run store"),
+        "{msg}"
+    );
+    let mut bulk = model::load(&root().join("fixtures/gap/seed-paper/model_bulk.toml")).unwrap();
+    let store = dir.path().join("runs");
+    bulk.simulator.keep_runs(&store).unwrap();
+    assert!(store.is_dir());
+}

@@ -239,3 +239,51 @@ fn mean_over_seeds(s: &dem_xcheck::gap::model::Simulated) -> f64 {
         .collect();
     v.iter().sum::<f64>() / v.len() as f64
 }
+
+#[test]
+#[ignore = "release-only: ≈ 10 s of native bulk DEM runs; .ci/run: cargo test --release --test gap_bulk_bench -- --ignored"]
+fn a_run_store_gives_back_the_same_bits_without_running_again() {
+    use dem_xcheck::gap::bulk::BulkSimulator;
+    use dem_xcheck::gap::effects::{Active, by_name};
+    use dem_xcheck::gap::model::{Query, Simulator};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let q = Query {
+        test: "compression",
+        condition: None,
+        quantity: "axial_strain",
+    };
+    let rolling = [Active {
+        effect: by_name("rolling_resistance").unwrap(),
+        params: vec![0.3],
+    }];
+    let fresh = || {
+        BulkSimulator::new(bench_bulk::tests(root).unwrap(), vec![1])
+            .with_store(dir.path())
+            .unwrap()
+    };
+    let first = fresh();
+    let a = first.simulate(&q, &rolling).unwrap();
+    assert_eq!((first.runs(), first.stored_runs()), (1, 0));
+    // A new process (here: a new simulator, empty memory cache) reads it back.
+    let second = fresh();
+    let b = second.simulate(&q, &rolling).unwrap();
+    assert_eq!((second.runs(), second.stored_runs()), (0, 1));
+    assert_eq!(a, b);
+    // Another quantity of the same run is in the same file; another effect is a new run.
+    let solid = Query {
+        quantity: "solid_fraction",
+        ..q
+    };
+    second.simulate(&solid, &rolling).unwrap();
+    assert_eq!(second.stored_runs(), 1, "memory cache first");
+    second.simulate(&q, &[]).unwrap();
+    assert_eq!(second.runs(), 1);
+    // A damaged file is run again, not trusted.
+    for f in std::fs::read_dir(dir.path()).unwrap() {
+        std::fs::write(f.unwrap().path(), "{").unwrap();
+    }
+    let third = fresh();
+    assert_eq!(third.simulate(&q, &rolling).unwrap(), a);
+    assert_eq!((third.runs(), third.stored_runs()), (1, 0));
+}

@@ -337,11 +337,27 @@ pub fn run_design(
     out: Option<&Path>,
     design: &Design,
 ) -> Result<BenchReport> {
+    run_design_with(root, seed, out, design, None)
+}
+
+/// [`run_design`], keeping the native runs in `store` and reading back those
+/// it holds ([`BulkSimulator::with_store`]).
+pub fn run_design_with(
+    root: &Path,
+    seed: u64,
+    out: Option<&Path>,
+    design: &Design,
+    store: Option<&Path>,
+) -> Result<BenchReport> {
     let t0 = Instant::now();
     let tests = tests_in(root, design.cell_diameter_m)?;
-    let model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
+    let mut model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
     let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
-    let truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());
+    let mut truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());
+    if let Some(dir) = store {
+        model = model.with_store(dir)?;
+        truth = truth.with_store(dir)?;
+    }
     let opts = Options {
         iterations: 0,
         ..Options::default()
@@ -363,10 +379,11 @@ pub fn run_design(
         let r = BenchResult::of(&id, t, magnitude, &d);
         // Progress on stderr: a full bench runs for tens of minutes.
         eprintln!(
-            "bulk bench: {id} → {} ({}; {} simulations so far, {:.0} s)",
+            "bulk bench: {id} → {} ({}; {} simulations so far, {} read from the store, {:.0} s)",
             r.answer,
             if r.correct { "right" } else { "wrong" },
             model.runs() + truth.runs(),
+            model.stored_runs() + truth.stored_runs(),
             t0.elapsed().as_secs_f64()
         );
         results.push(r);

@@ -23,10 +23,21 @@
 //! the soil after the effects), so a diagnosis re-uses runs. Seeds run in
 //! parallel (rayon); each run is bit-identical for any thread count
 //! (`bulk::forces`), so results do not depend on it.
+//!
+//! With a run store ([`BulkSimulator::with_store`]) every finished run is also
+//! written to a directory, one JSON file per run named by the sha256 of what
+//! determines it: the built configuration (condition and effects applied), the
+//! scale, the tool speed, the seed and the executable's own sha256. A later
+//! process with the same binary reads it back instead of running it again (bit
+//! for bit: `serde_json` round-trips f64), so a diagnosis or a bench can be
+//! repeated with another hold-out or catalogue at the cost of the new runs only
+//! (`xcheck gap diagnose … --store DIR`, `xcheck gap bench --bulk … --store DIR`).
+//! Another build never reads the runs of this one.
 
 use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use rayon::prelude::*;
 
@@ -69,6 +80,20 @@ pub struct BulkSimulator {
     runs: AtomicU64,
     cache: Mutex<HashMap<String, Arc<Vec<Outputs>>>>,
     beds: Mutex<HashMap<String, Arc<Bed>>>,
+    store: Option<PathBuf>,
+    stored: AtomicU64,
+}
+
+/// The sha256 of the running executable (hex), read once.
+fn executable_sha256() -> Result<&'static str> {
+    static ID: OnceLock<std::result::Result<String, String>> = OnceLock::new();
+    ID.get_or_init(|| {
+        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+        let bytes = std::fs::read(&exe).map_err(|e| format!("{}: {e}", exe.display()))?;
+        Ok(crate::case::sha256_hex(&bytes))
+    })
+    .as_deref()
+    .map_err(|e| Error::Invalid(format!("run store: cannot identify the executable: {e}")))
 }
 
 impl Protocol {
@@ -211,7 +236,78 @@ impl BulkSimulator {
             runs: AtomicU64::new(0),
             cache: Mutex::new(HashMap::new()),
             beds: Mutex::new(HashMap::new()),
+            store: None,
+            stored: AtomicU64::new(0),
         }
+    }
+
+    /// Keeps every finished run in `dir` (created if missing) and reads runs
+    /// back from it (module doc).
+    pub fn with_store(mut self, dir: &Path) -> Result<Self> {
+        self.keep_runs(dir)?;
+        Ok(self)
+    }
+
+    /// Runs read back from the store (not counted in [`Simulator::runs`]).
+    pub fn stored_runs(&self) -> u64 {
+        self.stored.load(Ordering::Relaxed)
+    }
+
+    /// The store file of one run: the sha256 of everything that determines it.
+    fn store_file(&self, b: &Built, q: &Query, seed: u64) -> Result<Option<PathBuf>> {
+        let Some(dir) = &self.store else {
+            return Ok(None);
+        };
+        let config = match &b.test.protocol {
+            Protocol::Repose(c) => serde_json::to_string(c),
+            Protocol::Compression(c) => serde_json::to_string(c),
+            Protocol::Tillage(c) => serde_json::to_string(c),
+        };
+        let text = serde_json::to_string(&(
+            "bulk-run-v1",
+            executable_sha256()?,
+            b.test.protocol.name(),
+            config.map_err(|e| Error::Invalid(format!("run store: {e}")))?,
+            &b.pass_soil,
+            b.test.scale.to_bits(),
+            b.test.protocol.speed_m_s(q.condition).to_bits(),
+            seed,
+        ))
+        .map_err(|e| Error::Invalid(format!("run store: {e}")))?;
+        let name = format!("{}.json", crate::case::sha256_hex(text.as_bytes()));
+        Ok(Some(dir.join(name)))
+    }
+
+    /// A stored run, if its file exists and holds every quantity of the protocol.
+    fn load_stored(file: &Path, protocol: &Protocol) -> Option<Outputs> {
+        let text = std::fs::read_to_string(file).ok()?;
+        let map: BTreeMap<String, f64> = serde_json::from_str(&text).ok()?;
+        let names = protocol.quantities();
+        let out: Outputs = names
+            .iter()
+            .filter_map(|n| map.get(*n).map(|v| (*n, *v)))
+            .collect();
+        (out.len() == names.len()).then_some(out)
+    }
+
+    /// One run, from the store when it holds it; a new run is stored.
+    fn run_or_load(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
+        let file = self.store_file(b, q, seed)?;
+        if let Some(f) = &file
+            && let Some(out) = Self::load_stored(f, &b.test.protocol)
+        {
+            self.stored.fetch_add(1, Ordering::Relaxed);
+            return Ok(out);
+        }
+        let out = self.run_one(b, q, seed)?;
+        if let Some(f) = &file
+            && out.values().all(|v| v.is_finite())
+        {
+            let json = serde_json::to_string(&out)
+                .map_err(|e| Error::Invalid(format!("run store: {e}")))?;
+            crate::io::write_atomic(f, json.as_bytes())?;
+        }
+        Ok(out)
     }
 
     fn test(&self, name: &str) -> Result<&BulkTest> {
@@ -371,7 +467,7 @@ impl Simulator for BulkSimulator {
                 let r: Vec<Outputs> = self
                     .seeds
                     .par_iter()
-                    .map(|&s| self.run_one(&b, q, s))
+                    .map(|&s| self.run_or_load(&b, q, s))
                     .collect::<Result<_>>()?;
                 let r = Arc::new(r);
                 self.cache.lock().expect("run cache").insert(key, r.clone());
@@ -394,5 +490,12 @@ impl Simulator for BulkSimulator {
     }
     fn scopes(&self) -> Vec<Scope> {
         vec![Scope::Contact, Scope::Bulk]
+    }
+    fn keep_runs(&mut self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::Invalid(format!("run store {}: {e}", dir.display())))?;
+        executable_sha256()?;
+        self.store = Some(dir.to_path_buf());
+        Ok(())
     }
 }

@@ -61,6 +61,10 @@ pub struct DiagnoseArgs {
     /// Nelder–Mead iterations per fit after the grid (0: the grid only; for costly bulk models).
     #[arg(long, default_value_t = Options::default().iterations)]
     pub iterations: usize,
+    /// Keep every simulation in DIR and read back those a previous run of the same
+    /// binary left there (bulk models; another hold-out costs only its new runs).
+    #[arg(long)]
+    pub store: Option<PathBuf>,
 }
 
 /// Arguments of `gap bench`.
@@ -91,6 +95,10 @@ pub struct BenchArgs {
     /// fixture's 80; same fill height and target stress; the bench scale applies).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub cell_diameter_mm: Option<f64>,
+    /// With --bulk: keep every native run in DIR and read back the runs a previous
+    /// bench of the same binary left there (the same bench again costs no run).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub store: Option<PathBuf>,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -98,7 +106,10 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
     match cmd {
         GapCommand::Diagnose(a) => {
             let set = measured::load(&a.measured)?;
-            let m = model::load(&a.model)?;
+            let mut m = model::load(&a.model)?;
+            if let Some(dir) = &a.store {
+                m.simulator.keep_runs(dir)?;
+            }
             let candidates = match &a.effects {
                 Some(p) => effects::load_catalogue(p)?,
                 None => effects::catalogue_of(&m.simulator.scopes()),
@@ -141,7 +152,13 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     if let Some(d) = a.cell_diameter_mm {
                         design.cell_diameter_m = Some(d * 1e-3);
                     }
-                    super::bench_bulk::run_design(root, a.seed, Some(&a.out), &design)?
+                    super::bench_bulk::run_design_with(
+                        root,
+                        a.seed,
+                        Some(&a.out),
+                        &design,
+                        a.store.as_deref(),
+                    )?
                 }
             } else {
                 bench::run(a.seed, a.magnitudes, Some(&a.out), &Options::default())?

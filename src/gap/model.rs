@@ -61,6 +61,15 @@ pub trait Simulator: Send + Sync {
     fn scopes(&self) -> Vec<Scope> {
         vec![Scope::Contact]
     }
+    /// Keeps finished runs in `dir` and reads them back in later processes
+    /// (`--store`); only simulators whose runs are costly keep them.
+    fn keep_runs(&mut self, dir: &std::path::Path) -> Result<()> {
+        Err(crate::error::Error::Invalid(format!(
+            "--store {}: the model ({}) keeps no run store; only bulk models do",
+            dir.display(),
+            self.describe()
+        )))
+    }
 }
 
 /// A borrowed simulator is a simulator (so a wrapper can share a model's run cache).
