@@ -81,6 +81,8 @@ pub struct Design {
     /// Full-size inner diameter of the cell [m] (the fixture's 0.08 when `None`),
     /// at the fixture's fill height and target stress; [`SCALE`] applies to it.
     pub cell_diameter_m: Option<f64>,
+    /// The hold-out of every case ([`holdout`] of the rates when `None`).
+    pub holdout: Option<Holdout>,
 }
 
 /// The quantities of the CI bench.
@@ -108,6 +110,7 @@ impl Design {
             model_seeds: 3,
             truth_seeds: 4,
             cell_diameter_m: None,
+            holdout: None,
         }
     }
 
@@ -158,6 +161,7 @@ impl Design {
             // The fixture's cell. Twice its diameter (`FULL_CELL_DIAMETER_M`) cuts the
             // seed spread 2–4× at 4× the cost; its bench is in docs/gap.md.
             cell_diameter_m: None,
+            holdout: None,
         }
     }
 }
@@ -363,6 +367,10 @@ pub fn run_design_with(
         ..Options::default()
     };
     let catalogue = &design.catalogue;
+    let split = design
+        .holdout
+        .clone()
+        .unwrap_or_else(|| holdout(&design.rates));
     let mut results = Vec::new();
     for (id, t, magnitude, hidden) in plan(seed, design) {
         let hidden: Vec<Active> = hidden.into_iter().collect();
@@ -374,7 +382,7 @@ pub fn run_design_with(
             measured::write(&set, &file)?;
             set = measured::load(&file)?;
         }
-        let d = diagnose::diagnose(&set, &model, catalogue, &holdout(&design.rates), &opts)
+        let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
             .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
         let r = BenchResult::of(&id, t, magnitude, &d);
         // Progress on stderr: a full bench runs for tens of minutes.

@@ -99,6 +99,10 @@ pub struct BenchArgs {
     /// bench of the same binary left there (the same bench again costs no run).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub store: Option<PathBuf>,
+    /// With --bulk: the hold-out of every case, as in `gap diagnose --holdout`
+    /// (default: the fastest platen rate, `loading_rate_mm_s=…`).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub holdout: Option<String>,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -151,6 +155,9 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     };
                     if let Some(d) = a.cell_diameter_mm {
                         design.cell_diameter_m = Some(d * 1e-3);
+                    }
+                    if let Some(h) = &a.holdout {
+                        design.holdout = Some(super::diagnose::Holdout::parse(h)?);
                     }
                     super::bench_bulk::run_design_with(
                         root,
