@@ -353,7 +353,7 @@ fn a_wider_cell_keeps_the_fill_height_and_the_target_stress() {
         &root().join("fixtures/bulk/compression.toml"),
     )
     .unwrap();
-    let wide = cfg.clone().with_inner_diameter(0.16);
+    let wide = cfg.clone().with_inner_diameter(0.16).unwrap();
     let stress = |c: &dem_xcheck::protocol::config::CompressionConfig| {
         c.target_force_n / (std::f64::consts::PI * (0.5 * c.inner_diameter_m).powi(2))
     };

@@ -195,15 +195,9 @@ pub fn tests_in(root: &Path, d: Option<f64>) -> Result<BTreeMap<String, BulkTest
     let mut compression =
         crate::protocol::config::load_compression(&root.join("fixtures/bulk/compression.toml"))?;
     if let Some(d) = d {
-        if !(d.is_finite() && d > 0.0 && d < compression.height_m) {
-            return Err(Error::Invalid(format!(
-                "--cell-diameter-mm {}: the cell diameter must be positive and below the \
-                 cylinder height ({} mm)",
-                d * 1e3,
-                compression.height_m * 1e3
-            )));
-        }
-        compression = compression.with_inner_diameter(d);
+        compression = compression
+            .with_inner_diameter(d)
+            .map_err(|m| Error::Invalid(format!("--cell-diameter-mm {}: {m}", d * 1e3)))?;
     }
     no_rolling(&mut compression.common);
     Ok(BTreeMap::from([(

@@ -148,8 +148,8 @@ impl Protocol {
             }
             ("loading_rate_m_s", Protocol::Compression(k)) => k.rate_m_s = c.value,
             // Full-size diameter, same fill height and target stress.
-            ("cell_diameter_m", Protocol::Compression(k)) if c.value < k.height_m => {
-                *k = k.clone().with_inner_diameter(c.value)
+            ("cell_diameter_m", Protocol::Compression(k)) => {
+                *k = k.clone().with_inner_diameter(c.value).map_err(bad)?
             }
             ("lift_speed_m_s", Protocol::Repose(r)) => match &mut r.variant {
                 ReposeVariant::LiftingCylinder { lift_speed_m_s, .. } => *lift_speed_m_s = c.value,
@@ -163,8 +163,7 @@ impl Protocol {
                     p.name(),
                     match p {
                         Protocol::Tillage(_) => "speed_m_s, depth_m (< the soil depth)",
-                        Protocol::Compression(_) =>
-                            "loading_rate_m_s, cell_diameter_m (< the cylinder height)",
+                        Protocol::Compression(_) => "loading_rate_m_s, cell_diameter_m",
                         Protocol::Repose(_) => "lift_speed_m_s",
                     }
                 )));

@@ -177,10 +177,18 @@ impl CompressionConfig {
     /// same fill height and the same target stress: the target force scales with
     /// the cross-section, (d/D)². The Janssen arch and the wall layer change with
     /// D/H and D/d; the bulk response does not.
-    pub fn with_inner_diameter(mut self, d: f64) -> Self {
+    /// The diameter must be positive and below the cylinder height; the error
+    /// says so (the caller names the input).
+    pub fn with_inner_diameter(mut self, d: f64) -> Result<Self, String> {
+        if !(d.is_finite() && d > 0.0 && d < self.height_m) {
+            return Err(format!(
+                "the cell diameter must be positive and below the cylinder height ({} mm)",
+                self.height_m * 1e3
+            ));
+        }
         self.target_force_n *= (d / self.inner_diameter_m).powi(2);
         self.inner_diameter_m = d;
-        self
+        Ok(self)
     }
 }
 
