@@ -415,7 +415,7 @@ fn a_bench_cell_wider_than_the_cylinder_is_tall_is_an_error_naming_the_option() 
             "{msg}"
         );
     }
-    let t = bench_bulk::tests_in(&root(), Some(bench_bulk::FULL_CELL_DIAMETER_M)).unwrap();
+    let t = bench_bulk::tests_in(&root(), Some(bench_bulk::WIDE_CELL_DIAMETER_M)).unwrap();
     assert_eq!(t.len(), 1);
 }
 

@@ -192,7 +192,7 @@ fn moisture_loosens_and_bonds_stiffen_the_bench_compression() {
 fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
     // Janssen (1895), load on top of a column of height H in a cylinder of diameter
     // D: floor / platen = exp(−4 μw K H/D). Same fill height and stress, twice the
-    // diameter (the full bench's cell, `bench_bulk::FULL_CELL_DIAMETER_M`): the
+    // diameter (the wide bench cell, `bench_bulk::WIDE_CELL_DIAMETER_M`): the
     // exponent halves, ln T_wide / ln T_narrow = 1/2. Measured over seeds 1–4 at
     // 32 mm/s (docs/gap.md): 0.742 ± 0.067 → 0.883 ± 0.017, a log ratio of 0.42.
     use dem_xcheck::gap::bulk::BulkSimulator;
@@ -216,7 +216,7 @@ fn a_wider_cell_transmits_more_of_the_platen_load_as_janssen_has_it() {
     };
     let (narrow, wide) = (
         transmission(0.08),
-        transmission(bench_bulk::FULL_CELL_DIAMETER_M),
+        transmission(bench_bulk::WIDE_CELL_DIAMETER_M),
     );
     let ratio = wide.ln() / narrow.ln();
     println!("load transmission {narrow:.3} (80 mm) → {wide:.3} (160 mm): log ratio {ratio:.3}");

@@ -158,7 +158,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
-            // The fixture's cell. Twice its diameter (`FULL_CELL_DIAMETER_M`) cuts the
+            // The fixture's cell. Twice its diameter (`WIDE_CELL_DIAMETER_M`) cuts the
             // seed spread 2–4× at 4× the cost; its bench is in docs/gap.md.
             cell_diameter_m: None,
             holdout: None,
@@ -167,7 +167,7 @@ impl Design {
 }
 
 /// Full-size diameter of the wide bench cell [m] (twice the paper's 80 mm).
-pub const FULL_CELL_DIAMETER_M: f64 = 0.16;
+pub const WIDE_CELL_DIAMETER_M: f64 = 0.16;
 
 /// The catalogue of the CI bulk bench.
 pub fn catalogue() -> Vec<Candidate> {
