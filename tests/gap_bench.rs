@@ -70,6 +70,22 @@ fn gap_cli_bench_and_diagnose() {
     ]);
     assert_eq!(dem_xcheck::gap::cli::run(&h.cmd).unwrap(), 0);
     assert!(out.join("bench.json").is_file() && out.join("bench.txt").is_file());
+    // Every case's folder holds its data set and its diagnosis, which gives the bench's answer.
+    let bench: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    for r in bench["results"].as_array().unwrap() {
+        let dir = out.join(r["id"].as_str().unwrap().replace(['#', '@'], "_"));
+        assert!(dir.join("measured.csv").is_file() && dir.join("diagnosis.md").is_file());
+        let d: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("diagnosis.json")).unwrap())
+                .unwrap();
+        let answer = match d["verdict"]["kind"].as_str().unwrap() {
+            "explained" => d["verdict"]["effects"][0].as_str().unwrap().to_string(),
+            "no_gap" => "no gap".into(),
+            _ => "unexplained".into(),
+        };
+        assert_eq!(answer, r["answer"].as_str().unwrap(), "{}", dir.display());
+    }
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/gap/seed-paper");
     let dout = d.path().join("paper");
     let h = Harness::parse_from([

@@ -147,3 +147,23 @@ fn bonferroni_bound() {
     // Φ⁻¹(1 − 0.05/10) for N = 5: 2.5758.
     assert!((max_z_threshold(5) - 2.575829).abs() < 1e-5);
 }
+
+#[test]
+fn variance_term_of_the_gaussian_likelihood() {
+    // measured 10, 12 (u = 1); simulated 13, 15 (u = 1): σ² = 2, ln(σ²/u_meas²) = ln 2.
+    let set = measured::parse(
+        "test,condition_name,condition_value,quantity,value,unit,seed\nt,,,q,10,N,1\nt,,,q,12,N,2\n",
+        Path::new("m.csv"),
+    )
+    .unwrap();
+    let sim = Simulated {
+        replicates: vec![Replicate::Scalar(13.0), Replicate::Scalar(15.0)],
+        applied: vec![],
+    };
+    let r = residuals::standardise(0, &set.observations[0], &sim, None).unwrap();
+    assert!((r.ln_var_ratio - 2f64.ln()).abs() < 1e-12, "{r:?}");
+    // A simulation without spread adds nothing; the dimer runs of the wide-cell bench
+    // (LT ± 0.107 against the model's ± 0.017) would add ln(1 + (0.107/0.017)²) = 3.704.
+    assert_eq!(residuals::ln_var_ratio(1.0, 0.0), 0.0);
+    assert!((residuals::ln_var_ratio(0.017, 0.107) - 3.70416).abs() < 1e-5);
+}

@@ -195,6 +195,35 @@ pub struct BenchResult {
     pub simulations: u64,
 }
 
+/// A bench case's folder under `out`: its data set is written there in the data
+/// format (`measured.csv`) and read back, so the diagnosis sees what a user would
+/// hand it; [`CaseDir::keep`] then writes the case's `diagnosis.json` and
+/// `diagnosis.md` beside it (no plots: they would cost runs).
+pub(crate) struct CaseDir(Option<std::path::PathBuf>);
+
+impl CaseDir {
+    /// `out/name`, or nothing without `out`.
+    pub(crate) fn new(out: Option<&Path>, name: &str) -> Self {
+        Self(out.map(|d| d.join(name)))
+    }
+
+    /// The data set as the diagnosis will read it.
+    pub(crate) fn stage(&self, set: MeasuredSet) -> Result<MeasuredSet> {
+        let Some(dir) = &self.0 else { return Ok(set) };
+        let file = dir.join("measured.csv");
+        measured::write(&set, &file)?;
+        measured::load(&file)
+    }
+
+    /// Writes the diagnosis of the case.
+    pub(crate) fn keep(&self, d: &Diagnosis) -> Result<()> {
+        match &self.0 {
+            Some(dir) => super::report::write(d, &[], dir),
+            None => Ok(()),
+        }
+    }
+}
+
 impl BenchResult {
     /// A wrong answer that names an effect with weight ≥ [`CONFIDENT_WEIGHT`].
     pub fn confidently_wrong(&self) -> bool {
@@ -457,14 +486,11 @@ pub fn run(
     let mut results = Vec::new();
     let mut simulations = 0u64;
     for p in plan(seed, magnitudes) {
-        let mut set = twin(&p, &mut rng, &mut simulations)?;
-        if let Some(dir) = out {
-            let file = dir.join(p.id.replace('#', "_")).join("measured.csv");
-            measured::write(&set, &file)?;
-            set = measured::load(&file)?;
-        }
+        let case_dir = CaseDir::new(out, &p.id.replace('#', "_"));
+        let set = case_dir.stage(twin(&p, &mut rng, &mut simulations)?)?;
         let sim = PairSimulator::new(p.tests.clone());
         let d = diagnose::diagnose(&set, &sim, &catalogue, &bench_holdout(), opts)?;
+        case_dir.keep(&d)?;
         simulations += d.simulations;
         results.push(BenchResult::of(&p.id, p.truth, p.magnitude, &d));
     }

@@ -34,11 +34,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
-use super::bench::{BenchReport, BenchResult, Truth, observation, summarise};
+use super::bench::{BenchReport, BenchResult, CaseDir, Truth, observation, summarise};
 use super::bulk::{BulkSimulator, BulkTest, Protocol};
 use super::diagnose::{self, Holdout, Options};
 use super::effects::{Active, Candidate, by_name};
-use super::measured::{self, Condition, MeasuredSet};
+use super::measured::{Condition, MeasuredSet};
 use super::model::{Query, Simulator};
 use super::rng::SplitMix64;
 use crate::contact::RollingModel;
@@ -368,16 +368,11 @@ pub fn run_design_with(
     let mut results = Vec::new();
     for (id, t, magnitude, hidden) in plan(seed, design) {
         let hidden: Vec<Active> = hidden.into_iter().collect();
-        let mut set = twin(&truth, &hidden, design)?;
-        if let Some(dir) = out {
-            let file = dir
-                .join(format!("bulk_{}", id.replace('#', "_")))
-                .join("measured.csv");
-            measured::write(&set, &file)?;
-            set = measured::load(&file)?;
-        }
+        let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace('#', "_")));
+        let set = case_dir.stage(twin(&truth, &hidden, design)?)?;
         let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
             .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
+        case_dir.keep(&d)?;
         let r = BenchResult::of(&id, t, magnitude, &d);
         // Progress on stderr: a full bench runs for tens of minutes.
         eprintln!(

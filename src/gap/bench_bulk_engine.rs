@@ -38,7 +38,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::bench::{BenchReport, BenchResult, Truth, observation, summarise};
+use super::bench::{BenchReport, BenchResult, CaseDir, Truth, observation, summarise};
 use super::bench_bulk::{RATES_M_S, SCALE, catalogue, holdout, rate};
 use super::bench_engine::{WithBaseline, offset_key};
 use super::bulk::{BulkSimulator, Protocol};
@@ -446,16 +446,11 @@ pub fn run_cases(
     ];
     let mut results = Vec::new();
     for (id, set_name, mu) in cases {
-        let mut set = data[set_name].clone();
-        if let Some(dir) = out {
-            let file = dir
-                .join(format!("bulk_{}", id.replace(['@', '#'], "_")))
-                .join("measured.csv");
-            measured::write(&set, &file)?;
-            set = measured::load(&file)?;
-        }
+        let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace(['@', '#'], "_")));
+        let set = case_dir.stage(data[set_name].clone())?;
         let d = diagnose::diagnose(&set, &sim, &catalogue(), &holdout(&RATES_M_S), &opts)
             .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
+        case_dir.keep(&d)?;
         let (truth, magnitude) = if set_name == "control" {
             (Truth::Control, ("none".to_string(), 0.0))
         } else {

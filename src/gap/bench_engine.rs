@@ -413,12 +413,8 @@ pub fn run_cases(
         .collect();
     for x in hidden {
         let id = format!("{}@liggghts", x.unwrap_or("control"));
-        let mut set = measured(curves, rng);
-        if let Some(dir) = out {
-            let file = dir.join(id.replace('@', "_")).join("measured.csv");
-            super::measured::write(&set, &file)?;
-            set = super::measured::load(&file)?;
-        }
+        let case_dir = super::bench::CaseDir::new(out, &id.replace('@', "_"));
+        let set = case_dir.stage(measured(curves, rng))?;
         let sim = WithBaseline::effects(
             PairSimulator::new(bench_tests()),
             options
@@ -428,6 +424,7 @@ pub fn run_cases(
                 .collect(),
         );
         let d = diagnose::diagnose(&set, &sim, &catalogue, &bench_holdout(), opts)?;
+        case_dir.keep(&d)?;
         simulations += d.simulations;
         let (truth, mag) = match x {
             Some(n) => (Truth::Effect(n.into()), magnitude(n)),

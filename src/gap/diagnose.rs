@@ -6,9 +6,11 @@
 //! 2. For each candidate effect and each hold-out fold: parameters fitted on the
 //!    training observations by direct search (a grid, then Nelder–Mead from the
 //!    best grid point, `doe::desirability::nelder_mead_max`, in coordinates scaled
-//!    to [0, 1]) minimising the training χ² = Σz²; scored on the held-out ones.
-//! 3. Ranking by the penalised held-out χ², A = χ²_held-out + 2k (the Akaike
-//!    penalty, Akaike 1974, IEEE TAC 19:716, with one χ² term per observation),
+//!    to [0, 1]) minimising the training −2 ln L (below); scored on the held-out ones.
+//! 3. Ranking by the penalised held-out Gaussian −2 ln L,
+//!    A = Σ_held-out (z² + ln(σ²/u_meas²)) + 2k (the Akaike penalty, Akaike 1974,
+//!    IEEE TAC 19:716, one term per observation; the ln term charges a candidate
+//!    whose own seed spread, not its mean, makes z small),
 //!    with Akaike weights w_i = exp(−ΔA_i/2)/Σ exp(−ΔA_j/2) over the candidates and
 //!    "no effect" (Burnham & Anderson 2002, *Model Selection and Multimodel
 //!    Inference* §2.9) as "how sure".
@@ -235,7 +237,10 @@ pub struct CandidateScore {
     pub heldout_rms: [f64; 2],
     /// Relative shrink 1 − after/before.
     pub shrink: f64,
-    /// Penalised held-out χ² + 2k.
+    /// Held-out Gaussian −2 ln L before / after, up to a constant:
+    /// Σ (z² + ln(σ²/u_meas²)) ([`residuals::ln_var_ratio`]).
+    pub heldout_nll: [f64; 2],
+    /// Penalised held-out −2 ln L + 2k (Akaike 1974).
     pub aic: f64,
     /// Akaike weight among the candidates and "no effect".
     pub weight: f64,
@@ -250,7 +255,7 @@ pub struct CandidateScore {
 pub struct Stage {
     /// Effects already selected before this stage.
     pub base: Vec<String>,
-    /// Candidates ranked (best first) by penalised held-out χ².
+    /// Candidates ranked (best first) by penalised held-out −2 ln L.
     pub ranking: Vec<CandidateScore>,
     /// Akaike weight of "no further effect".
     pub none_weight: f64,
@@ -398,6 +403,17 @@ impl Ctx<'_> {
         }
         Ok(c)
     }
+
+    /// Gaussian −2 ln L up to a constant, Σ (z² + ln(σ²/u_meas²)): the fit's
+    /// objective and the ranking's score.
+    fn nll(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
+        let mut c = 0.0;
+        for &i in idx {
+            let r = self.eval(i, effects)?.0;
+            c += r.z2 + r.ln_var_ratio;
+        }
+        Ok(c)
+    }
 }
 
 fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
@@ -409,7 +425,8 @@ fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
     v
 }
 
-/// Fits the candidate's parameters on `train` (grid, then Nelder–Mead).
+/// Fits the candidate's parameters on `train` by maximum likelihood (grid, then
+/// Nelder–Mead on Σ (z² + ln(σ²/u_meas²))).
 fn fit(
     ctx: &Ctx,
     train: &[usize],
@@ -445,7 +462,7 @@ fn fit(
     let mut best = (f64::INFINITY, vec![0.5; k]);
     let mut err = None;
     for u in grid {
-        match ctx.chi2(train, &with(base, c, to_p(&u))) {
+        match ctx.nll(train, &with(base, c, to_p(&u))) {
             Ok(v) if v < best.0 => best = (v, u),
             Ok(_) => {}
             Err(e) => err = Some(e),
@@ -459,7 +476,7 @@ fn fit(
         return Ok(to_p(&best.1));
     }
     let f = |u: &[f64]| -> f64 {
-        -ctx.chi2(train, &with(base, c, to_p(u)))
+        -ctx.nll(train, &with(base, c, to_p(u)))
             .unwrap_or(f64::INFINITY)
     };
     let (u, _) = crate::doe::desirability::nelder_mead_max(&f, &best.1, 0.1, iters);
@@ -484,6 +501,8 @@ fn score(
     let mut fold_params = Vec::new();
     let mut applicable = false;
     let mut zero_param_cache: Option<Vec<(ObsResidual, bool)>> = None;
+    let mut nll = 0.0;
+    let mut nll_before = 0.0;
     for (f, held) in folds.iter().enumerate() {
         let train: Vec<usize> = if held.len() == n {
             held.clone()
@@ -517,7 +536,9 @@ fn score(
         };
         let eff = with(&base[f], c, p.clone());
         for &i in held {
-            let before = ctx.eval(i, &base[f])?.0.z;
+            let before = ctx.eval(i, &base[f])?.0;
+            nll_before += before.z2 + before.ln_var_ratio;
+            let before = before.z;
             let (after, applied) = if c.params.is_empty() && base[f].is_empty() {
                 if zero_param_cache.is_none() {
                     zero_param_cache = Some(
@@ -531,6 +552,7 @@ fn score(
                 ctx.eval(i, &eff)?
             };
             let _ = applied;
+            nll += after.z2 + after.ln_var_ratio;
             per.push((i, before, after.z));
         }
         if !c.params.is_empty() {
@@ -587,14 +609,15 @@ fn score(
         heldout_chi2: [cb, ca],
         heldout_rms: [rb, ra],
         shrink: if rb > 0.0 { 1.0 - ra / rb } else { 0.0 },
-        aic: ca + 2.0 * c.params.len() as f64,
+        heldout_nll: [nll_before, nll],
+        aic: nll + 2.0 * c.params.len() as f64,
         weight: 0.0,
         per_observation: per,
         fold_params,
     })
 }
 
-/// Akaike weights of the scores and of "no effect" (A = χ²_before); returns the latter.
+/// Akaike weights of the scores and of "no effect" (A = −2 ln L before); returns the latter.
 fn akaike_weights(ranking: &mut [CandidateScore], none_aic: f64) -> f64 {
     let min = ranking.iter().map(|c| c.aic).fold(none_aic, f64::min);
     let w = |a: f64| (-(a - min) / 2.0).exp();
@@ -670,7 +693,10 @@ pub fn diagnose(
     let mut base: Vec<Vec<Active>> = vec![Vec::new(); folds.len()];
     let mut selected_names: Vec<String> = Vec::new();
     let mut selected_scores: Vec<CandidateScore> = Vec::new();
-    let mut current_aic = before_rms * before_rms * held_all.len() as f64;
+    let mut current_aic: f64 = held_all
+        .iter()
+        .map(|&i| ctx.baseline[i].z2 + ctx.baseline[i].ln_var_ratio)
+        .sum();
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let gap = has_gap(
@@ -879,4 +905,94 @@ pub fn selected_effects(d: &Diagnosis) -> Vec<Active> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::gap::effects::by_name;
+    use crate::gap::measured::{self, Replicate};
+    use crate::gap::model::Simulated;
+
+    /// Truth y(x) = 10 + x. The model reads 10. `wall_friction` gives 10 + x + 0.05
+    /// with u_sim = 0.01; `moisture` gives 10 + x + 0.5 (5 measured u off) with a seed
+    /// spread u_sim = 5 that makes its z small.
+    struct AccurateOrNoisy;
+
+    impl Simulator for AccurateOrNoisy {
+        fn describe(&self) -> String {
+            "accurate or noisy".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            let x = q.condition.map_or(0.0, |c| c.value);
+            let on = |n: &str| effects.iter().any(|a| a.effect.name() == n);
+            let (mean, half) = if on("wall_friction") {
+                (10.0 + x + 0.05, 0.01)
+            } else if on("moisture") {
+                (10.0 + x + 0.5, 5.0)
+            } else {
+                (10.0, 0.0)
+            };
+            // Two seeds mean ± h: s = h√2, u = s/√2 = h.
+            Ok(Simulated {
+                replicates: vec![
+                    Replicate::Scalar(mean - half),
+                    Replicate::Scalar(mean + half),
+                ],
+                applied: vec![true; effects.len()],
+            })
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+    }
+
+    #[test]
+    fn a_noisy_candidate_pays_for_its_spread() {
+        // Measured 10 + x ± 0.1 (u_meas = 0.1) at x = 1, 2, 3; x = 3 held out.
+        let mut csv =
+            String::from("test,condition_name,condition_value,quantity,value,unit,seed\n");
+        for x in [1.0, 2.0, 3.0] {
+            for (seed, d) in [(1, -0.1), (2, 0.1)] {
+                csv.push_str(&format!("t,x,{x},q,{},1,{seed}\n", 10.0 + x + d));
+            }
+        }
+        let set = measured::parse(&csv, Path::new("m.csv")).unwrap();
+        let switch = |n: &str| Candidate {
+            effect: by_name(n).unwrap(),
+            params: Vec::new(),
+        };
+        let holdout = Holdout::Condition {
+            name: "x".into(),
+            values: vec![3.0],
+        };
+        let cands = [switch("moisture"), switch("wall_friction")];
+        let d = diagnose(
+            &set,
+            &AccurateOrNoisy,
+            &cands,
+            &holdout,
+            &Options::default(),
+        )
+        .unwrap();
+        let rank = &d.stages[0].ranking;
+        let get = |n: &str| rank.iter().find(|c| c.effect == n).unwrap();
+        let (noisy, accurate) = (get("moisture"), get("wall_friction"));
+        // z = 0.5/√(0.1² + 5²) = 0.09998 against 0.05/√(0.1² + 0.01²) = 0.4975:
+        // χ² alone would pick the noisy candidate.
+        assert!((noisy.heldout_chi2[1] - 0.25 / 25.01).abs() < 1e-9);
+        assert!((accurate.heldout_chi2[1] - 0.0025 / 0.0101).abs() < 1e-9);
+        // −2 ln L adds ln(1 + 5²/0.1²) = 7.824 and ln(1 + 0.01²/0.1²) = 0.00995.
+        assert!((noisy.aic - (0.25 / 25.01 + 2501f64.ln())).abs() < 1e-9);
+        assert!((accurate.aic - (0.0025 / 0.0101 + 1.01f64.ln())).abs() < 1e-9);
+        assert_eq!(d.verdict.answer(), "wall_friction");
+        // Akaike weight against the noisy one (and "no effect", A = 900): 1/(1 + e^(−ΔA/2)).
+        let w = 1.0 / (1.0 + (-(noisy.aic - accurate.aic) / 2.0).exp());
+        assert!((accurate.weight - w).abs() < 1e-9, "{}", accurate.weight);
+    }
 }

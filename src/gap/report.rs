@@ -277,7 +277,7 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     for (k, st) in d.stages.iter().enumerate() {
         let _ = writeln!(
             s,
-            "### Stage {} (on top of: {})\n\nRanked by held-out χ² + 2k; weight = Akaike weight (\"no further effect\": {:.3}). Selected: **{}**.\n\n| effect | k | applies | held-out RMS z before → after | shrink | χ²+2k | weight | fitted (first fold) |\n|---|---|---|---|---|---|---|---|",
+            "### Stage {} (on top of: {})\n\nRanked by held-out A = Σ (z² + ln(σ²/u_meas²)) + 2k (Gaussian −2 ln L, Akaike); weight = Akaike weight (\"no further effect\": {:.3}). Selected: **{}**.\n\n| effect | k | applies | held-out RMS z before → after | shrink | A | weight | fitted (first fold) |\n|---|---|---|---|---|---|---|---|",
             k + 1,
             if st.base.is_empty() {
                 "nothing".into()

@@ -105,6 +105,10 @@ pub struct ObsResidual {
     pub z: f64,
     /// z² (curves: mean of the squared point residuals); the χ² contribution.
     pub z2: f64,
+    /// ln(σ²/u_meas²) ≥ 0: the normalisation term of the Gaussian −2 ln L relative
+    /// to the measurement alone (0 when the simulation has no spread). It charges a
+    /// simulation whose seed spread, not its mean, brings z down.
+    pub ln_var_ratio: f64,
     /// Curve segments, ranked by `rms_z` (largest first).
     pub segments: Vec<SegmentResidual>,
 }
@@ -176,6 +180,7 @@ pub fn standardise(
         sigma_source: String::new(),
         z: 0.0,
         z2: 0.0,
+        ln_var_ratio: 0.0,
         segments: Vec::new(),
     };
     if !o.is_curve() {
@@ -225,6 +230,7 @@ pub fn standardise(
             },
             z,
             z2: z * z,
+            ln_var_ratio: ln_var_ratio(um, us),
             ..base
         });
     }
@@ -359,9 +365,22 @@ pub fn standardise(
         },
         z: mean_z.signum() * z2.sqrt(),
         z2,
+        ln_var_ratio: ln_var_ratio(um, us),
         segments,
         ..base
     })
+}
+
+/// ln(σ²/u_meas²) = ln(1 + u_sim²/u_meas²), σ² = u_meas² + u_sim² (the GUM sum
+/// above). The Gaussian −2 ln L of an observation is z² + ln σ² + ln 2π; u_meas
+/// does not depend on the model, so z² + this term ranks models as −2 ln L does.
+/// 0 when u_meas = 0 (no scale to compare u_sim with).
+pub fn ln_var_ratio(u_meas: f64, u_sim: f64) -> f64 {
+    if u_meas > 0.0 {
+        (u_sim / u_meas).powi(2).ln_1p()
+    } else {
+        0.0
+    }
 }
 
 /// RMS of standardised residuals, √(Σz²/N) over the given residuals (0 if none).
