@@ -14,8 +14,9 @@
 //!    with Akaike weights w_i = exp(−ΔA_i/2)/Σ exp(−ΔA_j/2) over the candidates and
 //!    "no effect" (Burnham & Anderson 2002, *Model Selection and Multimodel
 //!    Inference* §2.9) as "how sure".
-//! 4. Forward selection: the best effect is kept if it lowers A and shrinks the
-//!    held-out RMS by at least 20 %; the remaining candidates are tried on top of
+//! 4. Forward selection: the best effect is kept if it lowers A and removes at
+//!    least 20 % of the held-out discrepancy above noise ([`discrepancy_shrink`]);
+//!    the remaining candidates are tried on top of
 //!    it, until the held-out RMS is at most τ or nothing helps.
 //! 5. Verdict: "no gap"; "explained by …" when the selected effects bring the
 //!    held-out RMS to at most τ; otherwise "no candidate explains the gap".
@@ -172,7 +173,8 @@ pub struct Options {
     pub threshold: f64,
     /// Largest number of effects combined by forward selection.
     pub max_effects: usize,
-    /// Least relative shrink of the held-out RMS for an effect to be kept.
+    /// Least relative shrink of the held-out discrepancy above noise,
+    /// 1 − δ_after/δ_before with δ = √max(0, RMS² − 1), for an effect to be kept.
     pub min_shrink: f64,
     /// Nelder–Mead iterations per fit (0: the grid only).
     pub iterations: usize,
@@ -441,8 +443,11 @@ fn fit(
             .map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo))
             .collect()
     };
+    // One parameter: 9 levels (steps of 1/8 of the range; a bulk fit is the grid
+    // alone, and 5 levels put μw = 0.1 and 0.325 around a truth of 0.18). More
+    // parameters: 3 levels each. Grid runs are shared by every case of a bench.
     let levels: Vec<f64> = if k == 1 {
-        vec![0.0, 0.25, 0.5, 0.75, 1.0]
+        (0..=8).map(|i| i as f64 / 8.0).collect()
     } else {
         vec![0.0, 0.5, 1.0]
     };
@@ -723,9 +728,12 @@ pub fn diagnose(
             ranking.sort_by(|a, b| a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect)));
             let none_weight = akaike_weights(&mut ranking, current_aic);
             let best = ranking.iter().find(|c| c.applicable).cloned();
-            let accept = best
-                .as_ref()
-                .filter(|b| b.aic < current_aic && b.shrink >= opts.min_shrink);
+            // Kept if it lowers A and removes at least `min_shrink` of the held-out
+            // discrepancy above noise: a held-out split without a gap cannot confirm it.
+            let accept = best.as_ref().filter(|b| {
+                b.aic < current_aic
+                    && discrepancy_shrink(current_rms, b.heldout_rms[1]) >= 100.0 * opts.min_shrink
+            });
             if stages.is_empty() {
                 first_weight = accept.map_or(0.0, |b| b.weight);
             }
