@@ -924,29 +924,20 @@ mod tests {
     use crate::gap::measured::{self, Replicate};
     use crate::gap::model::Simulated;
 
-    /// Truth y(x) = 10 + x. The model reads 10. `wall_friction` gives 10 + x + 0.05
-    /// with u_sim = 0.01; `moisture` gives 10 + x + 0.5 (5 measured u off) with a seed
-    /// spread u_sim = 5 that makes its z small.
-    struct AccurateOrNoisy;
+    /// A scalar simulator: `law(x, effect names)` gives the mean and the half-spread
+    /// h of two seeds (mean ± h: s = h√2, u_sim = h).
+    struct Mock(fn(f64, &dyn Fn(&str) -> bool) -> (f64, f64));
 
-    impl Simulator for AccurateOrNoisy {
+    impl Simulator for Mock {
         fn describe(&self) -> String {
-            "accurate or noisy".into()
+            "mock".into()
         }
         fn supports_effects(&self) -> bool {
             true
         }
         fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
             let x = q.condition.map_or(0.0, |c| c.value);
-            let on = |n: &str| effects.iter().any(|a| a.effect.name() == n);
-            let (mean, half) = if on("wall_friction") {
-                (10.0 + x + 0.05, 0.01)
-            } else if on("moisture") {
-                (10.0 + x + 0.5, 5.0)
-            } else {
-                (10.0, 0.0)
-            };
-            // Two seeds mean ± h: s = h√2, u = s/√2 = h.
+            let (mean, half) = (self.0)(x, &|n| effects.iter().any(|a| a.effect.name() == n));
             Ok(Simulated {
                 replicates: vec![
                     Replicate::Scalar(mean - half),
@@ -960,9 +951,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_noisy_candidate_pays_for_its_spread() {
-        // Measured 10 + x ± 0.1 (u_meas = 0.1) at x = 1, 2, 3; x = 3 held out.
+    /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
+    fn measured_line() -> MeasuredSet {
         let mut csv =
             String::from("test,condition_name,condition_value,quantity,value,unit,seed\n");
         for x in [1.0, 2.0, 3.0] {
@@ -970,21 +960,42 @@ mod tests {
                 csv.push_str(&format!("t,x,{x},q,{},1,{seed}\n", 10.0 + x + d));
             }
         }
-        let set = measured::parse(&csv, Path::new("m.csv")).unwrap();
-        let switch = |n: &str| Candidate {
+        measured::parse(&csv, Path::new("m.csv")).unwrap()
+    }
+
+    fn switch(n: &str) -> Candidate {
+        Candidate {
             effect: by_name(n).unwrap(),
             params: Vec::new(),
-        };
-        let holdout = Holdout::Condition {
+        }
+    }
+
+    fn held_out_x3() -> Holdout {
+        Holdout::Condition {
             name: "x".into(),
             values: vec![3.0],
-        };
+        }
+    }
+
+    #[test]
+    fn a_noisy_candidate_pays_for_its_spread() {
+        // The model reads 10; `wall_friction` gives 10 + x + 0.05 with u_sim = 0.01;
+        // `moisture` gives 10 + x + 0.5 (5 u_meas off) with u_sim = 5.
+        let sim = Mock(|x, on| {
+            if on("wall_friction") {
+                (10.0 + x + 0.05, 0.01)
+            } else if on("moisture") {
+                (10.0 + x + 0.5, 5.0)
+            } else {
+                (10.0, 0.0)
+            }
+        });
         let cands = [switch("moisture"), switch("wall_friction")];
         let d = diagnose(
-            &set,
-            &AccurateOrNoisy,
+            &measured_line(),
+            &sim,
             &cands,
-            &holdout,
+            &held_out_x3(),
             &Options::default(),
         )
         .unwrap();
@@ -1002,5 +1013,34 @@ mod tests {
         // Akaike weight against the noisy one (and "no effect", A = 900): 1/(1 + e^(−ΔA/2)).
         let w = 1.0 / (1.0 + (-(noisy.aic - accurate.aic) / 2.0).exp());
         assert!((accurate.weight - w).abs() < 1e-9, "{}", accurate.weight);
+    }
+
+    #[test]
+    fn a_held_out_split_without_a_gap_confirms_no_effect() {
+        // The model is 1 below the data at x = 1, 2 (z = −10: a gap) and 0.09 below at
+        // x = 3 (z = −0.9, held out: no gap). `wall_friction` fits all three exactly.
+        let sim = Mock(|x, on| {
+            let off = if on("wall_friction") {
+                0.0
+            } else if x < 2.5 {
+                1.0
+            } else {
+                0.09
+            };
+            (10.0 + x - off, 0.0)
+        });
+        let d = diagnose(
+            &measured_line(),
+            &sim,
+            &[switch("wall_friction")],
+            &held_out_x3(),
+            &Options::default(),
+        )
+        .unwrap();
+        let c = &d.stages[0].ranking[0];
+        // RMS z 0.9 → 0: a 100 % shrink of noise, but δ = √max(0, 0.81 − 1) = 0 before.
+        assert!((c.heldout_rms[0] - 0.9).abs() < 1e-9 && c.heldout_rms[1].abs() < 1e-9);
+        assert_eq!(discrepancy_shrink(0.9, 0.0), 0.0);
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
     }
 }
