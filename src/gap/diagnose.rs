@@ -924,9 +924,11 @@ mod tests {
     use crate::gap::measured::{self, Replicate};
     use crate::gap::model::Simulated;
 
-    /// A scalar simulator: `law(x, effect names)` gives the mean and the half-spread
-    /// h of two seeds (mean ± h: s = h√2, u_sim = h).
-    struct Mock(fn(f64, &dyn Fn(&str) -> bool) -> (f64, f64));
+    /// `law(x, is_on)`: the mean and the half-spread h of two seeds at condition x.
+    type Law = fn(f64, &dyn Fn(&str) -> bool) -> (f64, f64);
+
+    /// A scalar simulator of two seeds, mean ± h (s = h√2, u_sim = h).
+    struct Mock(Law);
 
     impl Simulator for Mock {
         fn describe(&self) -> String {
