@@ -398,23 +398,24 @@ impl Ctx<'_> {
         ))
     }
 
-    fn chi2(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
+    /// Σ over `idx` of `term` of each residual with the effects on.
+    fn sum(&self, idx: &[usize], effects: &[Active], term: fn(&ObsResidual) -> f64) -> Result<f64> {
         let mut c = 0.0;
         for &i in idx {
-            c += self.eval(i, effects)?.0.z2;
+            c += term(&self.eval(i, effects)?.0);
         }
         Ok(c)
+    }
+
+    /// χ² = Σ z² (the training RMS of the report).
+    fn chi2(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
+        self.sum(idx, effects, |r| r.z2)
     }
 
     /// Gaussian −2 ln L up to a constant, Σ (z² + ln(σ²/u_meas²)): the fit's
     /// objective and the ranking's score.
     fn nll(&self, idx: &[usize], effects: &[Active]) -> Result<f64> {
-        let mut c = 0.0;
-        for &i in idx {
-            let r = self.eval(i, effects)?.0;
-            c += r.z2 + r.ln_var_ratio;
-        }
-        Ok(c)
+        self.sum(idx, effects, |r| r.z2 + r.ln_var_ratio)
     }
 }
 
