@@ -164,6 +164,14 @@ fn bad_bulk_model_files_name_the_field_and_line() {
     ));
     assert!(msg.contains("model.seeds"), "{msg}");
     let msg = model_error(&format!(
+        "{}beds = \"fresh\"\n[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/compression.toml\"\n",
+        head
+    ));
+    assert!(
+        msg.contains("model.beds") && msg.contains(":5") && msg.contains("shared | per-condition"),
+        "{msg}"
+    );
+    let msg = model_error(&format!(
         "{head}[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/nope.toml\"\n"
     ));
     assert!(msg.contains("nope.toml"), "{msg}");
@@ -436,4 +444,62 @@ fn only_bulk_models_keep_a_run_store() {
     let store = dir.path().join("runs");
     bulk.simulator.keep_runs(&store).unwrap();
     assert!(store.is_dir());
+}
+
+#[test]
+fn beds_per_condition_give_each_condition_its_own_seeds() {
+    use dem_xcheck::gap::bench_bulk::{self, rate};
+    use dem_xcheck::gap::bulk::BulkSimulator;
+    let tests = bench_bulk::tests(&root()).unwrap();
+    let shared = BulkSimulator::new(tests.clone(), vec![1, 2, 3]);
+    let own = BulkSimulator::new(tests, vec![1, 2, 3]).with_beds_per_condition();
+    let (slow, fast) = (rate(0.02), rate(0.05));
+    for s in [1, 2, 3] {
+        // Shared beds: a seed is its own run seed at every condition.
+        assert_eq!(shared.run_seed(s, Some(&slow)), s);
+        assert_eq!(shared.run_seed(s, Some(&fast)), s);
+        // Own beds: a run seed per (seed, condition), the same on every call.
+        assert_eq!(own.run_seed(s, Some(&slow)), own.run_seed(s, Some(&slow)));
+        assert_ne!(own.run_seed(s, Some(&slow)), own.run_seed(s, Some(&fast)));
+        assert_eq!(own.run_seed(s, None), s);
+    }
+    let all: std::collections::BTreeSet<u64> = [1, 2, 3]
+        .iter()
+        .flat_map(|&s| [slow.clone(), fast.clone()].map(|c| own.run_seed(s, Some(&c))))
+        .collect();
+    assert_eq!(all.len(), 6, "{all:?}");
+    // The same from a model file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("model.toml");
+    let text = "[model]\nname = \"m\"\nsimulator = \"bulk\"\nscale = 0.2\nbeds = \"per-condition\"\n[tests.t]\nprotocol = \"compression\"\nconfig = \"ROOT/fixtures/bulk/compression.toml\"\n";
+    std::fs::write(&path, text.replace("ROOT", root().to_str().unwrap())).unwrap();
+    let m = model::load(&path).unwrap();
+    assert!(
+        m.simulator.describe().contains("own beds per condition"),
+        "{}",
+        m.simulator.describe()
+    );
+}
+
+#[test]
+fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
+    use dem_xcheck::gap::bench_bulk::{self, Beds, Design};
+    assert_eq!(Beds::parse("shared").unwrap(), Beds::Shared);
+    assert_eq!(
+        Beds::parse("truth-per-condition").unwrap(),
+        Beds::TruthPerCondition
+    );
+    let msg = Beds::parse("fresh").unwrap_err().to_string();
+    assert!(msg.contains("--beds `fresh`"), "{msg}");
+    for (model, truth, who) in [(1, 4, "model seeds 1"), (3, 0, "truth seeds 0")] {
+        let design = Design {
+            model_seeds: model,
+            truth_seeds: truth,
+            ..Design::ci()
+        };
+        let msg = bench_bulk::run_design(&root(), 1, None, &design)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
+    }
 }

@@ -83,6 +83,35 @@ pub struct Design {
     pub cell_diameter_m: Option<f64>,
     /// The hold-out of every case ([`holdout`] of the rates when `None`).
     pub holdout: Option<Holdout>,
+    /// Which simulators fill a new bed at every rate.
+    pub beds: Beds,
+}
+
+/// Which side of a twin experiment fills a new bed at every condition
+/// ([`BulkSimulator::with_beds_per_condition`]) instead of one bed per seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Beds {
+    /// One bed per seed at every condition, model and truth (common random numbers).
+    Shared,
+    /// The truth fills a new bed per condition, as a laboratory a new sample per
+    /// test; the model keeps one bed per seed.
+    TruthPerCondition,
+    /// Model and truth both fill a new bed per condition.
+    PerCondition,
+}
+
+impl Beds {
+    /// From the CLI spelling (`shared`, `truth-per-condition`, `per-condition`).
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "shared" => Ok(Beds::Shared),
+            "truth-per-condition" => Ok(Beds::TruthPerCondition),
+            "per-condition" => Ok(Beds::PerCondition),
+            _ => Err(Error::Invalid(format!(
+                "--beds `{s}`: expected shared, truth-per-condition or per-condition"
+            ))),
+        }
+    }
 }
 
 /// The quantities of the CI bench.
@@ -111,6 +140,7 @@ impl Design {
             truth_seeds: 4,
             cell_diameter_m: None,
             holdout: None,
+            beds: Beds::Shared,
         }
     }
 
@@ -120,7 +150,8 @@ impl Design {
     /// scan of docs/gap.md puts the signal above the seed spread; the rate
     /// coefficient's bounds are widened to ±0.3 so that 100–200 mm/s show it
     /// (λp × 1.1–1.4). Drawn in [0.5, 0.8] with bounds ±1 it was no better
-    /// (docs/gap.md, 2026-12-18).
+    /// (docs/gap.md, 2026-12-18). Model and truth fill a new bed at every rate
+    /// ([`Beds::PerCondition`]).
     pub fn full() -> Self {
         let truths: Vec<(&'static str, Vec<(f64, f64)>)> = vec![
             ("rolling_resistance", vec![(0.2, 0.45)]),
@@ -163,6 +194,10 @@ impl Design {
             // seed spread 2–4× at 4× the cost; its bench is in docs/gap.md.
             cell_diameter_m: None,
             holdout: None,
+            // Independent beds per rate, as independent samples would be: with shared
+            // beds the held-out rate repeats the training rates' bed error (docs/gap.md,
+            // "Tried: beds per condition").
+            beds: Beds::PerCondition,
         }
     }
 }
@@ -349,10 +384,23 @@ pub fn run_design_with(
     store: Option<&Path>,
 ) -> Result<BenchReport> {
     let t0 = Instant::now();
+    for (what, n) in [("model", design.model_seeds), ("truth", design.truth_seeds)] {
+        if n < 2 {
+            return Err(Error::Invalid(format!(
+                "bulk bench: {what} seeds {n}: at least 2 are needed for a seed spread"
+            )));
+        }
+    }
     let tests = tests_in(root, design.cell_diameter_m)?;
     let mut model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
     let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
     let mut truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());
+    if design.beds == Beds::PerCondition {
+        model = model.with_beds_per_condition();
+    }
+    if design.beds != Beds::Shared {
+        truth = truth.with_beds_per_condition();
+    }
     if let Some(dir) = store {
         model = model.with_store(dir)?;
         truth = truth.with_store(dir)?;

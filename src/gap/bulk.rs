@@ -33,6 +33,15 @@
 //! repeated with another hold-out or catalogue at the cost of the new runs only
 //! (`xcheck gap diagnose … --store DIR`, `xcheck gap bench --bulk … --store DIR`).
 //! Another build never reads the runs of this one.
+//!
+//! Beds per condition ([`BulkSimulator::with_beds_per_condition`]): by default a
+//! seed gives the same insertion, hence the same bed, at every condition (common
+//! random numbers, as the tillage test wants: runs differ only in what is
+//! varied). Then the error of a seed set's mean is shared by all conditions,
+//! while the diagnosis scores residuals as independent. With beds per
+//! condition, each condition runs at its own seed drawn from (seed, condition),
+//! as a laboratory fills a new sample for every test, and the errors are
+//! independent across conditions.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -82,6 +91,7 @@ pub struct BulkSimulator {
     beds: Mutex<HashMap<String, Arc<Bed>>>,
     store: Option<PathBuf>,
     stored: AtomicU64,
+    beds_per_condition: bool,
 }
 
 /// The sha256 of the running executable (hex), read once.
@@ -237,6 +247,28 @@ impl BulkSimulator {
             beds: Mutex::new(HashMap::new()),
             store: None,
             stored: AtomicU64::new(0),
+            beds_per_condition: false,
+        }
+    }
+
+    /// Runs each condition on its own beds (module doc).
+    pub fn with_beds_per_condition(mut self) -> Self {
+        self.beds_per_condition = true;
+        self
+    }
+
+    /// The seed a replicate `seed` runs at under condition `c`: `seed` itself,
+    /// or with beds per condition one drawn from (seed, condition name, value).
+    pub fn run_seed(&self, seed: u64, c: Option<&Condition>) -> u64 {
+        match c.filter(|_| self.beds_per_condition) {
+            None => seed,
+            Some(c) => {
+                let name = c.name.bytes().fold(0xCBF2_9CE4_8422_2325_u64, |h, b| {
+                    (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3) // FNV-1a
+                });
+                super::rng::SplitMix64::new(seed ^ name ^ c.value.to_bits().rotate_left(17))
+                    .next_u64()
+            }
         }
     }
 
@@ -444,8 +476,13 @@ impl BulkSimulator {
 impl Simulator for BulkSimulator {
     fn describe(&self) -> String {
         format!(
-            "native bulk solver, {} seeds, tests: {}",
+            "native bulk solver, {} seeds{}, tests: {}",
             self.seeds.len(),
+            if self.beds_per_condition {
+                " (own beds per condition)"
+            } else {
+                ""
+            },
             self.tests
                 .iter()
                 .map(|(t, b)| format!("{t} = {} at scale {}", b.protocol.name(), b.scale))
@@ -466,7 +503,7 @@ impl Simulator for BulkSimulator {
                 let r: Vec<Outputs> = self
                     .seeds
                     .par_iter()
-                    .map(|&s| self.run_or_load(&b, q, s))
+                    .map(|&s| self.run_or_load(&b, q, self.run_seed(s, q.condition)))
                     .collect::<Result<_>>()?;
                 let r = Arc::new(r);
                 self.cache.lock().expect("run cache").insert(key, r.clone());

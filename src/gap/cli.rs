@@ -103,6 +103,17 @@ pub struct BenchArgs {
     /// (default: the fastest platen rate, `loading_rate_mm_s=…`).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub holdout: Option<String>,
+    /// With --bulk: seeds of the diagnosed model (default: 3).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub model_seeds: Option<u64>,
+    /// With --bulk: seeds of the hidden truth (default: 4).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub truth_seeds: Option<u64>,
+    /// With --bulk: `shared` (one bed per seed at every rate; the CI bench's
+    /// default), `truth-per-condition` (the hidden truth fills a new bed at every
+    /// rate) or `per-condition` (model and truth do; the --full default).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = ["shared", "truth-per-condition", "per-condition"])]
+    pub beds: Option<String>,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -158,6 +169,11 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     }
                     if let Some(h) = &a.holdout {
                         design.holdout = Some(super::diagnose::Holdout::parse(h)?);
+                    }
+                    design.model_seeds = a.model_seeds.unwrap_or(design.model_seeds);
+                    design.truth_seeds = a.truth_seeds.unwrap_or(design.truth_seeds);
+                    if let Some(b) = &a.beds {
+                        design.beds = super::bench_bulk::Beds::parse(b)?;
                     }
                     super::bench_bulk::run_design_with(
                         root,

@@ -294,6 +294,7 @@ struct RawModelHead {
     scale: Option<f64>,
     seeds: Option<u64>,
     first_seed: Option<u64>,
+    beds: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -317,7 +318,9 @@ struct RawTest {
 ///
 /// A bulk model (`simulator = "bulk"`, [`super::bulk::BulkSimulator`]) has
 /// `scale` (geometry scale in (0, 1]), `seeds` (replicates per query, default 2)
-/// and `first_seed` (default 1) in `[model]`, and per test `protocol = "repose" |
+/// `first_seed` (default 1) and `beds = "shared" | "per-condition"` (default
+/// shared: one bed per seed at every condition; per-condition: a new bed at
+/// each, [`super::bulk::BulkSimulator::with_beds_per_condition`]) in `[model]`, and per test `protocol = "repose" |
 /// "compression" | "tillage"`, `config = "…toml"` and an optional `scale`.
 pub fn load(path: &Path) -> Result<Model> {
     let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
@@ -458,5 +461,15 @@ fn bulk_simulator(
         return Err(field("model.seeds", "0".into(), ">= 1").into());
     }
     let first = head.first_seed.unwrap_or(1);
-    Ok(BulkSimulator::new(tests, (first..first + n).collect()))
+    let sim = BulkSimulator::new(tests, (first..first + n).collect());
+    match head.beds.as_deref() {
+        None | Some("shared") => Ok(sim),
+        Some("per-condition") => Ok(sim.with_beds_per_condition()),
+        Some(other) => Err(field(
+            "model.beds",
+            format!("\"{other}\" is not a bed policy"),
+            "shared | per-condition",
+        )
+        .into()),
+    }
 }
