@@ -112,7 +112,7 @@ pub struct BenchArgs {
     /// With --bulk: `shared` (one bed per seed at every rate; the CI bench's
     /// default), `truth-per-condition` (the hidden truth fills a new bed at every
     /// rate) or `per-condition` (model and truth do; the --full default).
-    #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = ["shared", "truth-per-condition", "per-condition"])]
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub beds: Option<String>,
 }
 

@@ -317,11 +317,12 @@ struct RawTest {
 /// ```
 ///
 /// A bulk model (`simulator = "bulk"`, [`super::bulk::BulkSimulator`]) has
-/// `scale` (geometry scale in (0, 1]), `seeds` (replicates per query, default 2)
+/// `scale` (geometry scale in (0, 1]), `seeds` (replicates per query, default 2),
 /// `first_seed` (default 1) and `beds = "shared" | "per-condition"` (default
-/// shared: one bed per seed at every condition; per-condition: a new bed at
-/// each, [`super::bulk::BulkSimulator::with_beds_per_condition`]) in `[model]`, and per test `protocol = "repose" |
-/// "compression" | "tillage"`, `config = "…toml"` and an optional `scale`.
+/// shared: one bed per seed at every condition; per-condition: a new bed at each,
+/// [`super::bulk::BulkSimulator::with_beds_per_condition`]) in `[model]`, and per
+/// test `protocol = "repose" | "compression" | "tillage"`, `config = "…toml"` and
+/// an optional `scale`.
 pub fn load(path: &Path) -> Result<Model> {
     let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
         file: path.to_path_buf(),
