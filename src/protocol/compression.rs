@@ -1,6 +1,7 @@
 //! Sealed uniaxial compression (the paper's Fig. 3 and Eq. 1): a steel cylinder is
 //! filled, the bed settles, a platen descends at a constant rate; h0 is the platen
-//! height when the axial stress first reaches the seating stress; loading continues
+//! height when the axial stress first reaches the seating stress (or, with
+//! `seating = "sustained"`, last rises through it before the target); loading continues
 //! until the platen force reaches the target (300 N), then the platen rises at the
 //! same rate until it leaves the sample (force back to zero); h1 is that height.
 //! Axial strain ε = (h0 − h1)/h0 (paper Eq. 1).
@@ -10,7 +11,7 @@ use std::f64::consts::PI;
 use glam::DVec3;
 use serde::Serialize;
 
-use super::config::CompressionConfig;
+use super::config::{CompressionConfig, Seating};
 use super::{fill, new_system, set_time_step, settle};
 use crate::bulk::insert::{Region, Xoshiro256StarStar};
 use crate::bulk::vtk::VtkSeries;
@@ -191,6 +192,8 @@ pub fn run_with(
     let mut h_peak = f64::NAN;
     let mut phase = 0u8;
     let t_start = s.system.time_s;
+    let sustained = cfg.seating == Seating::Sustained;
+    let (mut f_prev, mut t_h0) = (0.0f64, f64::NAN);
     // Longest plausible run: the full stroke down and up, twice over.
     let max_steps = (4.0 * height / cfg.rate_m_s / dt) as u64 + 1000;
     let mut k = 0u64;
@@ -209,13 +212,13 @@ pub fn run_with(
             transmission = (-s.system.walls[FLOOR].force.z - weight) / f;
         }
         let z = platen_z(&s);
-        match phase {
-            0 | 1 if f >= seating && h0.is_nan() => {
-                h0 = z;
-                phase = 1;
-            }
-            _ => {}
+        // h0: the first step at the seating force, or with `Seating::Sustained` the
+        // last upward crossing before the target (docs/bulk.md, "Observables").
+        let crossing = f >= seating && (h0.is_nan() || (sustained && f_prev < seating));
+        if phase < 2 && crossing {
+            (h0, t_h0, phase) = (z, s.system.time_s - t_start, 1);
         }
+        f_prev = f;
         if phase == 1 && f >= target {
             phase = 2;
             h_peak = z;
@@ -249,6 +252,9 @@ pub fn run_with(
     if let Some(e) = err {
         return Err(Error::Invalid(format!("{}: {e}", c.name)));
     }
+    if sustained {
+        reread_strains(&mut curve, h0, t_h0);
+    }
     if h0.is_nan() || h1.is_nan() {
         return Err(Error::Invalid(format!(
             "{}: the platen never {} (peak force {peak:.3} N, target {target:.3} N)",
@@ -281,6 +287,18 @@ pub fn run_with(
         wall_time_s: clock.elapsed().as_secs_f64(),
         curve,
     })
+}
+
+/// With a sustained seating, h0 is known only at the turning point: samples
+/// before it are the approach (phase 0, strain NaN), the rest get (h0 − z)/h0.
+fn reread_strains(curve: &mut [CurvePoint], h0: f64, t_h0: f64) {
+    for p in curve {
+        if p.time_s < t_h0 {
+            (p.phase, p.strain) = (0, f64::NAN);
+        } else {
+            p.strain = (h0 - p.platen_z_m) / h0;
+        }
+    }
 }
 
 impl CompressionResult {

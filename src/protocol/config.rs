@@ -67,6 +67,7 @@ struct RawCompression {
     rate_m_s: f64,
     target_force_n: f64,
     record_every_s: Option<f64>,
+    seating: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -170,6 +171,40 @@ pub struct CompressionConfig {
     pub target_force_n: f64,
     /// Curve sampling interval [s].
     pub record_every_s: f64,
+    /// Which crossing of the seating force gives h0 (left out of the serialised
+    /// form at its default, so existing run keys stay).
+    #[serde(skip_serializing_if = "Seating::is_first")]
+    pub seating: Seating,
+}
+
+/// Which crossing of the seating force gives h0 (docs/bulk.md, "Observables").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Seating {
+    /// The first moment the platen force reaches the seating force (the paper's
+    /// reading of h0 as the platen's first contact with the sample).
+    #[default]
+    First,
+    /// The last upward crossing before the target force: from h0 to the turning
+    /// point the force stays at or above the seating force. A fast platen that
+    /// strikes one top sphere (a force spike that falls back below the seating
+    /// force) does not set h0 at the spike.
+    Sustained,
+}
+
+impl Seating {
+    /// `first` or `sustained` (the TOML spelling).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "first" => Some(Self::First),
+            "sustained" => Some(Self::Sustained),
+            _ => None,
+        }
+    }
+
+    fn is_first(&self) -> bool {
+        *self == Self::First
+    }
 }
 
 impl CompressionConfig {
@@ -463,6 +498,16 @@ pub fn parse_compression(text: &str, file: &Path) -> Result<CompressionConfig, C
             .map(|x| c.positive("compression.record_every_s", x))
             .transpose()?
             .unwrap_or(1e-3),
+        seating: match r.seating.as_deref() {
+            None => Seating::First,
+            Some(v) => Seating::parse(v).ok_or_else(|| {
+                c.err(
+                    "compression.seating",
+                    format!("`{v}` is not a seating rule"),
+                    "\"first\" or \"sustained\"",
+                )
+            })?,
+        },
     };
     if cfg.sample_height_m >= cfg.height_m {
         return Err(c.err(

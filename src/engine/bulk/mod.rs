@@ -509,6 +509,8 @@ pub struct CompressionGeometry {
     pub seating_n: f64,
     /// Target force [N] (scale²).
     pub target_n: f64,
+    /// Which crossing of the seating force gives h0.
+    pub seating: crate::protocol::config::Seating,
 }
 
 impl CompressionGeometry {
@@ -522,6 +524,7 @@ impl CompressionGeometry {
             area_m2: area,
             seating_n: cfg.seating_stress_pa * area,
             target_n: cfg.target_force_n * scale * scale,
+            seating: cfg.seating,
         }
     }
 }

@@ -28,6 +28,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::protocol::config::Seating;
+
 /// Metrics and the loading curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parsed {
@@ -272,6 +274,18 @@ pub fn repose_metrics(
     Ok(m)
 }
 
+/// The last sample at which the force rises through `seating` before it first
+/// reaches `target` (the sustained seating of `CompressionConfig::seating`).
+fn last_rise(c: &[Sample], seating: f64, target: f64) -> Option<usize> {
+    let end = c
+        .iter()
+        .position(|p| p.force_n >= target)
+        .unwrap_or(c.len());
+    (1..=end.min(c.len().saturating_sub(1)))
+        .rev()
+        .find(|&k| c[k - 1].force_n < seating && c[k].force_n >= seating)
+}
+
 /// Metrics of a compression output.
 pub fn compression_metrics(
     text: &str,
@@ -299,6 +313,10 @@ pub fn compression_metrics(
                 c.len()
             )
         })?;
+    let k0 = match g.seating {
+        Seating::First => k0,
+        Seating::Sustained => last_rise(c, g.seating_n, g.target_n).unwrap_or(k0),
+    };
     let h0 = if k0 == 0 {
         c[0].z_m
     } else {
@@ -356,6 +374,7 @@ mod tests {
             area_m2: 1e-4,
             seating_n: 0.05,
             target_n: 1.0,
+            seating: Seating::First,
         }
     }
 
@@ -383,6 +402,37 @@ XCHECK DONE left
         assert!((p.metrics["solid_fraction"] - 1e-6 / (1e-4 * h0)).abs() < 1e-12);
         assert_eq!(p.metrics["coordination"], 4.5);
         assert_eq!(p.curve.len(), 2);
+    }
+
+    /// A spike at the platen's first touch (0.08 N at z = 0.021, back to 0.01 N):
+    /// the first crossing sits on the spike, the sustained one on the final rise.
+    #[test]
+    fn sustained_seating_skips_the_impact_spike() {
+        let spiked = GOOD.replace(
+            "XCHECK CURVE 0.1 0.020 0.0 1",
+            "XCHECK CURVE 0.05 0.021 0.08 1\nXCHECK CURVE 0.1 0.020 0.01 1",
+        );
+        let (h1, strain) = (0.0185 + 0.0005 * 0.4 / 0.6, |h0: f64, h1: f64| {
+            (h0 - h1) / h0
+        });
+        let first = compression_metrics(&spiked, &geom(), 1e-6).unwrap();
+        // First: 0.05 N between (0.022, 0.0) and (0.021, 0.08): z = 0.022 − 0.05/0.08 mm.
+        let h0 = 0.022 - 0.001 * 0.05 / 0.08;
+        assert!((first.metrics["axial_strain"] - strain(h0, h1)).abs() < 1e-12);
+        let g = super::super::CompressionGeometry {
+            seating: Seating::Sustained,
+            ..geom()
+        };
+        let sustained = compression_metrics(&spiked, &g, 1e-6).unwrap();
+        // Sustained: between (0.020, 0.01) and (0.019, 0.1): z = 0.020 − 0.04/0.09 mm.
+        let h0 = 0.020 - 0.001 * 0.04 / 0.09;
+        assert!((sustained.metrics["axial_strain"] - strain(h0, h1)).abs() < 1e-12);
+        // Without a spike both rules read the same h0.
+        let plain = compression_metrics(GOOD, &g, 1e-6).unwrap();
+        assert_eq!(
+            plain.metrics,
+            compression_metrics(GOOD, &geom(), 1e-6).unwrap().metrics
+        );
     }
 
     #[test]
