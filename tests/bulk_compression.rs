@@ -170,3 +170,68 @@ fn bad_config_names_file_field_and_line() {
         "{e}"
     );
 }
+
+/// A fast platen (200 mm/s) strikes the top spheres before the bed carries it: the
+/// force spikes through the seating force and falls back. `seating = "sustained"`
+/// reads h0 at the last upward crossing before the target, so every loading-phase
+/// sample carries at least the seating force; the first-crossing rule keeps the
+/// dip. The rule only reads the run: h1 and the peak force are bit-identical.
+#[test]
+fn sustained_seating_reads_h0_after_the_impact_spike() {
+    let mut cfg = config::load_compression(Path::new("fixtures/bulk/compression.toml")).unwrap();
+    cfg.rate_m_s = 0.2;
+    cfg.common.solver.settle_velocity_m_s = 0.02;
+    let first = compression::run(&cfg, 3, 0.2).unwrap();
+    cfg.seating = config::Seating::Sustained;
+    let sustained = compression::run(&cfg, 3, 0.2).unwrap();
+    assert_eq!(first.h1_m.to_bits(), sustained.h1_m.to_bits());
+    assert_eq!(
+        first.peak_force_n.to_bits(),
+        sustained.peak_force_n.to_bits()
+    );
+    assert!(
+        sustained.h0_m < first.h0_m,
+        "{} vs {}",
+        sustained.h0_m,
+        first.h0_m
+    );
+    let seating_n = cfg.seating_stress_pa * std::f64::consts::PI * (0.2 * 0.04f64).powi(2);
+    let loading = |r: &compression::CompressionResult| -> Vec<f64> {
+        r.curve
+            .iter()
+            .filter(|p| p.phase == 1)
+            .map(|p| p.force_n)
+            .collect()
+    };
+    assert!(loading(&first).iter().any(|&f| f < seating_n));
+    assert!(loading(&sustained).iter().all(|&f| f >= seating_n));
+    // The approach before h0 has no strain; the rest is Eq. 1's (h0 − z)/h0.
+    for p in &sustained.curve {
+        if p.phase == 0 {
+            assert!(p.strain.is_nan());
+        } else {
+            assert_eq!(p.strain, (sustained.h0_m - p.platen_z_m) / sustained.h0_m);
+        }
+    }
+    assert_eq!(
+        sustained.axial_strain,
+        (sustained.h0_m - sustained.h1_m) / sustained.h0_m
+    );
+}
+
+#[test]
+fn an_unknown_seating_rule_is_an_error_naming_the_field() {
+    let text = std::fs::read_to_string("fixtures/bulk/compression.toml")
+        .unwrap()
+        .replace(
+            "record_every_s = 0.0005",
+            "record_every_s = 0.0005\nseating = \"last\"",
+        );
+    let e = config::parse_compression(&text, Path::new("c.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("compression.seating") && e.contains("\"sustained\""),
+        "{e}"
+    );
+}
