@@ -10,6 +10,7 @@ use dem_xcheck::gap::bulk::apply_effects;
 use dem_xcheck::gap::effects::{self, Active, BulkSetup};
 use dem_xcheck::gap::measured::Condition;
 use dem_xcheck::gap::model::{self, Query};
+use dem_xcheck::protocol::config::Seating;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -415,7 +416,7 @@ fn a_cell_diameter_beyond_the_cylinder_height_is_an_error() {
 fn a_bench_cell_wider_than_the_cylinder_is_tall_is_an_error_naming_the_option() {
     use dem_xcheck::gap::bench_bulk;
     for d in [0.25, -0.08, f64::NAN] {
-        let msg = bench_bulk::tests_in(&root(), Some(d))
+        let msg = bench_bulk::tests_in(&root(), Some(d), Seating::First)
             .unwrap_err()
             .to_string();
         assert!(
@@ -423,7 +424,12 @@ fn a_bench_cell_wider_than_the_cylinder_is_tall_is_an_error_naming_the_option() 
             "{msg}"
         );
     }
-    let t = bench_bulk::tests_in(&root(), Some(bench_bulk::WIDE_CELL_DIAMETER_M)).unwrap();
+    let t = bench_bulk::tests_in(
+        &root(),
+        Some(bench_bulk::WIDE_CELL_DIAMETER_M),
+        Seating::First,
+    )
+    .unwrap();
     assert_eq!(t.len(), 1);
 }
 

@@ -43,7 +43,7 @@ use super::model::{Query, Simulator};
 use super::rng::SplitMix64;
 use crate::contact::RollingModel;
 use crate::error::{Error, Result};
-use crate::protocol::config::BulkCommon;
+use crate::protocol::config::{BulkCommon, Seating};
 
 /// Geometry scale of the bench compression cell (16 mm × 40 mm, ≈ 60–90 particles).
 pub const SCALE: f64 = 0.2;
@@ -85,6 +85,8 @@ pub struct Design {
     pub holdout: Option<Holdout>,
     /// Which simulators fill a new bed at every rate.
     pub beds: Beds,
+    /// Which crossing of the seating force gives h0 in both model and truth.
+    pub seating: Seating,
 }
 
 /// Which side of a twin experiment fills a new bed at every condition
@@ -141,6 +143,7 @@ impl Design {
             cell_diameter_m: None,
             holdout: None,
             beds: Beds::Shared,
+            seating: Seating::First,
         }
     }
 
@@ -198,6 +201,10 @@ impl Design {
             // beds the held-out rate repeats the training rates' bed error (docs/gap.md,
             // "Tried: beds per condition").
             beds: Beds::PerCondition,
+            // At 100–200 mm/s the first crossing often sits on the impact spike of the
+            // platen's first touch; the sustained rise cuts the seed spread of ε
+            // (docs/gap.md, "Tried: sustained seating").
+            seating: Seating::Sustained,
         }
     }
 }
@@ -222,12 +229,16 @@ fn no_rolling(c: &mut BulkCommon) {
 
 /// The bench model's tests (`root`: the repository, for the fixture files).
 pub fn tests(root: &Path) -> Result<BTreeMap<String, BulkTest>> {
-    tests_in(root, None)
+    tests_in(root, None, Seating::First)
 }
 
 /// [`tests`] in a cell of full-size inner diameter `d` [m] (same fill height
-/// and target stress).
-pub fn tests_in(root: &Path, d: Option<f64>) -> Result<BTreeMap<String, BulkTest>> {
+/// and target stress), h0 read by `seating`.
+pub fn tests_in(
+    root: &Path,
+    d: Option<f64>,
+    seating: Seating,
+) -> Result<BTreeMap<String, BulkTest>> {
     let mut compression =
         crate::protocol::config::load_compression(&root.join("fixtures/bulk/compression.toml"))?;
     if let Some(d) = d {
@@ -236,6 +247,7 @@ pub fn tests_in(root: &Path, d: Option<f64>) -> Result<BTreeMap<String, BulkTest
             .map_err(|m| Error::Invalid(format!("--cell-diameter-mm {}: {m}", d * 1e3)))?;
     }
     no_rolling(&mut compression.common);
+    compression.seating = seating;
     Ok(BTreeMap::from([(
         "compression".to_string(),
         BulkTest {
@@ -391,7 +403,7 @@ pub fn run_design_with(
             )));
         }
     }
-    let tests = tests_in(root, design.cell_diameter_m)?;
+    let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
     let mut model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
     let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
     let mut truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());

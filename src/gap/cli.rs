@@ -8,6 +8,7 @@ use clap::{Args, Subcommand};
 use super::diagnose::{self, Holdout, Options};
 use super::{bench, effects, measured, model, report};
 use crate::error::Result;
+use crate::protocol::config::Seating;
 
 /// The gap subcommands.
 #[derive(Debug, Subcommand)]
@@ -114,6 +115,11 @@ pub struct BenchArgs {
     /// rate) or `per-condition` (model and truth do; the --full default).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub beds: Option<String>,
+    /// With --bulk: `first` (h0 where the platen force first reaches the seating
+    /// force; the CI bench's default) or `sustained` (its last rise before the
+    /// target; the --full default).
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub seating: Option<String>,
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -174,6 +180,13 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     design.truth_seeds = a.truth_seeds.unwrap_or(design.truth_seeds);
                     if let Some(b) = &a.beds {
                         design.beds = super::bench_bulk::Beds::parse(b)?;
+                    }
+                    if let Some(v) = &a.seating {
+                        design.seating = Seating::parse(v).ok_or_else(|| {
+                            crate::error::Error::Invalid(format!(
+                                "--seating {v}: expected `first` or `sustained`"
+                            ))
+                        })?;
                     }
                     super::bench_bulk::run_design_with(
                         root,
