@@ -87,6 +87,8 @@ pub struct Design {
     pub beds: Beds,
     /// Which crossing of the seating force gives h0 in both model and truth.
     pub seating: Seating,
+    /// The diagnosis's training gate ([`Options::train_alpha`]).
+    pub train_alpha: Option<f64>,
 }
 
 /// Which side of a twin experiment fills a new bed at every condition
@@ -144,6 +146,7 @@ impl Design {
             holdout: None,
             beds: Beds::Shared,
             seating: Seating::First,
+            train_alpha: None,
         }
     }
 
@@ -205,6 +208,7 @@ impl Design {
             // platen's first touch; the sustained rise cuts the seed spread of ε
             // (docs/gap.md, "Tried: sustained seating").
             seating: Seating::Sustained,
+            train_alpha: None,
         }
     }
 }
@@ -419,6 +423,7 @@ pub fn run_design_with(
     }
     let opts = Options {
         iterations: 0,
+        train_alpha: design.train_alpha,
         ..Options::default()
     };
     let catalogue = &design.catalogue;

@@ -66,6 +66,11 @@ pub struct DiagnoseArgs {
     /// binary left there (bulk models; another hold-out costs only its new runs).
     #[arg(long)]
     pub store: Option<PathBuf>,
+    /// Training gate: select a fitted effect only if its fit lowers the training
+    /// −2 ln L by at least χ²_{k,1−α} in every fold (a likelihood-ratio test at
+    /// level α, e.g. 0.05; off by default).
+    #[arg(long, value_parser = alpha)]
+    pub train_alpha: Option<f64>,
 }
 
 /// Arguments of `gap bench`.
@@ -120,6 +125,17 @@ pub struct BenchArgs {
     /// target; the --full default).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub seating: Option<String>,
+    /// With --bulk: the diagnosis's training gate, as in `gap diagnose --train-alpha`.
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = alpha)]
+    pub train_alpha: Option<f64>,
+}
+
+/// A significance level in (0, 1).
+fn alpha(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if a > 0.0 && a < 1.0 => Ok(a),
+        _ => Err(format!("`{s}` is not a significance level in (0, 1)")),
+    }
 }
 
 /// Runs a gap subcommand; returns the exit code.
@@ -139,6 +155,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             let opts = Options {
                 threshold: a.threshold,
                 iterations: a.iterations,
+                train_alpha: a.train_alpha,
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
@@ -181,6 +198,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     if let Some(b) = &a.beds {
                         design.beds = super::bench_bulk::Beds::parse(b)?;
                     }
+                    design.train_alpha = a.train_alpha;
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
                             crate::error::Error::Invalid(format!(

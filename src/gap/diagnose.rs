@@ -178,6 +178,12 @@ pub struct Options {
     pub min_shrink: f64,
     /// Nelder–Mead iterations per fit (0: the grid only).
     pub iterations: usize,
+    /// Training gate: with `Some(α)`, a fitted candidate may be selected only if
+    /// its fit lowers the training −2 ln L by at least χ²_{k,1−α} in every fold
+    /// (the likelihood-ratio test, Wilks 1938, Ann. Math. Stat. 9:60). A fit that
+    /// only re-draws the noise of a chaotic bulk model then cannot win on the
+    /// held-out split by luck. `None`: no gate.
+    pub train_alpha: Option<f64>,
 }
 
 impl Default for Options {
@@ -187,6 +193,7 @@ impl Default for Options {
             max_effects: 5,
             min_shrink: 0.2,
             iterations: 30,
+            train_alpha: None,
         }
     }
 }
@@ -213,6 +220,8 @@ pub struct FoldFit {
     pub params: Vec<Fitted>,
     /// Training RMS of z before and after.
     pub train_rms: [f64; 2],
+    /// Training −2 ln L before and after (up to a constant).
+    pub train_nll: [f64; 2],
     /// Whether the effect changes any training observation (if not, its
     /// parameters cannot be fitted and are left at the middle of their bounds).
     pub identifiable: bool,
@@ -231,6 +240,9 @@ pub struct CandidateScore {
     pub n_params: usize,
     /// Whether it changed the model for at least one observation.
     pub applicable: bool,
+    /// Whether its fit passed the training gate of [`Options::train_alpha`] in
+    /// every fold (always true without a gate).
+    pub train_supported: bool,
     /// Per-fold fits (empty for a switch).
     pub folds: Vec<FoldFit>,
     /// Held-out χ² = Σz² before / after.
@@ -509,6 +521,8 @@ fn score(
     let mut zero_param_cache: Option<Vec<(ObsResidual, bool)>> = None;
     let mut nll = 0.0;
     let mut nll_before = 0.0;
+    let gate = train_gate(opts.train_alpha, c.params.len());
+    let mut train_supported = true;
     for (f, held) in folds.iter().enumerate() {
         let train: Vec<usize> = if held.len() == n {
             held.clone()
@@ -565,6 +579,8 @@ fn score(
             let tb = ctx.chi2(&train, &base[f])?;
             let ta = ctx.chi2(&train, &eff)?;
             let nt = train.len() as f64;
+            let train_nll = [ctx.nll(&train, &base[f])?, ctx.nll(&train, &eff)?];
+            train_supported &= train_nll[0] - train_nll[1] >= gate;
             fold_fits.push(FoldFit {
                 held_out: held.clone(),
                 params: p
@@ -579,6 +595,7 @@ fn score(
                     })
                     .collect(),
                 train_rms: [(tb / nt).sqrt(), (ta / nt).sqrt()],
+                train_nll,
                 identifiable,
             });
         }
@@ -611,6 +628,7 @@ fn score(
         source: c.effect.source().into(),
         n_params: c.params.len(),
         applicable,
+        train_supported,
         folds: fold_fits,
         heldout_chi2: [cb, ca],
         heldout_rms: [rb, ra],
@@ -621,6 +639,16 @@ fn score(
         per_observation: per,
         fold_params,
     })
+}
+
+/// Least training −2 ln L gain of a k-parameter fit under the gate α:
+/// χ²_{k,1−α} (Wilks 1938); −∞ (no gate) without α. Switches have no fit to test.
+fn train_gate(alpha: Option<f64>, k: usize) -> f64 {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    match alpha {
+        Some(a) if k > 0 => ChiSquared::new(k as f64).map_or(0.0, |d| d.inverse_cdf(1.0 - a)),
+        _ => f64::NEG_INFINITY,
+    }
 }
 
 /// Akaike weights of the scores and of "no effect" (A = −2 ln L before); returns the latter.
@@ -728,7 +756,10 @@ pub fn diagnose(
             }
             ranking.sort_by(|a, b| a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect)));
             let none_weight = akaike_weights(&mut ranking, current_aic);
-            let best = ranking.iter().find(|c| c.applicable).cloned();
+            let best = ranking
+                .iter()
+                .find(|c| c.applicable && c.train_supported)
+                .cloned();
             // Kept if it lowers A and removes at least `min_shrink` of the held-out
             // discrepancy above noise: a held-out split without a gap cannot confirm it.
             let accept = best.as_ref().filter(|b| {
