@@ -952,12 +952,13 @@ mod tests {
     use std::path::Path;
 
     use super::*;
-    use crate::gap::effects::by_name;
+    use crate::gap::effects::{ParamSpec, by_name};
     use crate::gap::measured::{self, Replicate};
     use crate::gap::model::Simulated;
 
-    /// `law(x, is_on)`: the mean and the half-spread h of two seeds at condition x.
-    type Law = fn(f64, &dyn Fn(&str) -> bool) -> (f64, f64);
+    /// `law(x, param)`: the mean and the half-spread h of two seeds at condition x;
+    /// `param(name)` is the effect's first parameter (1 for a switch) or `None` when off.
+    type Law = fn(f64, &dyn Fn(&str) -> Option<f64>) -> (f64, f64);
 
     /// A scalar simulator of two seeds, mean ± h (s = h√2, u_sim = h).
     struct Mock(Law);
@@ -971,7 +972,11 @@ mod tests {
         }
         fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
             let x = q.condition.map_or(0.0, |c| c.value);
-            let (mean, half) = (self.0)(x, &|n| effects.iter().any(|a| a.effect.name() == n));
+            let param = |n: &str| {
+                let a = effects.iter().find(|a| a.effect.name() == n)?;
+                Some(a.params.first().copied().unwrap_or(1.0))
+            };
+            let (mean, half) = (self.0)(x, &param);
             Ok(Simulated {
                 replicates: vec![
                     Replicate::Scalar(mean - half),
@@ -1016,9 +1021,9 @@ mod tests {
         // The model reads 10; `wall_friction` gives 10 + x + 0.05 with u_sim = 0.01;
         // `moisture` gives 10 + x + 0.5 (5 u_meas off) with u_sim = 5.
         let sim = Mock(|x, on| {
-            if on("wall_friction") {
+            if on("wall_friction").is_some() {
                 (10.0 + x + 0.05, 0.01)
-            } else if on("moisture") {
+            } else if on("moisture").is_some() {
                 (10.0 + x + 0.5, 5.0)
             } else {
                 (10.0, 0.0)
@@ -1054,7 +1059,7 @@ mod tests {
         // The model is 1 below the data at x = 1, 2 (z = −10: a gap) and 0.09 below at
         // x = 3 (z = −0.9, held out: no gap). `wall_friction` fits all three exactly.
         let sim = Mock(|x, on| {
-            let off = if on("wall_friction") {
+            let off = if on("wall_friction").is_some() {
                 0.0
             } else if x < 2.5 {
                 1.0
@@ -1076,5 +1081,73 @@ mod tests {
         assert!((c.heldout_rms[0] - 0.9).abs() < 1e-9 && c.heldout_rms[1].abs() < 1e-9);
         assert_eq!(discrepancy_shrink(0.9, 0.0), 0.0);
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+    }
+
+    /// `wall_friction` with one parameter p in [0, 2]: the model is `gap` below the
+    /// data at x = 1, 2 (training) and 1.0 below at x = 3 (held out); p shifts it up
+    /// by p·gap and p·1.0, so p = 1 fits every observation exactly.
+    fn fitted(law: Law, alpha: Option<f64>) -> Diagnosis {
+        let cand = Candidate {
+            effect: by_name("wall_friction").unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let opts = Options {
+            train_alpha: alpha,
+            ..Options::default()
+        };
+        diagnose(&measured_line(), &Mock(law), &[cand], &held_out_x3(), &opts).unwrap()
+    }
+
+    fn small_training_gap(x: f64, on: &dyn Fn(&str) -> Option<f64>) -> (f64, f64) {
+        let g = if x < 2.5 { 0.1 } else { 1.0 };
+        (
+            10.0 + x - g * (1.0 - on("wall_friction").unwrap_or(0.0)),
+            0.0,
+        )
+    }
+
+    fn large_training_gap(x: f64, on: &dyn Fn(&str) -> Option<f64>) -> (f64, f64) {
+        let g = if x < 2.5 { 0.3 } else { 1.0 };
+        (
+            10.0 + x - g * (1.0 - on("wall_friction").unwrap_or(0.0)),
+            0.0,
+        )
+    }
+
+    #[test]
+    fn the_training_gate_rejects_a_fit_the_training_data_do_not_support() {
+        // Training z = −1, −1 → 0: the fit lowers −2 ln L by 2 < χ²_{1,0.95} = 3.841.
+        assert!((train_gate(Some(0.05), 1) - 3.841_458_820_694_124).abs() < 1e-9);
+        let open = fitted(small_training_gap, None);
+        assert_eq!(
+            open.verdict.answer(),
+            "wall_friction",
+            "{}",
+            open.verdict_line
+        );
+        let c = &open.stages[0].ranking[0];
+        assert!(
+            (c.folds[0].train_nll[0] - 2.0).abs() < 1e-9,
+            "{:?}",
+            c.folds[0]
+        );
+        assert!(c.folds[0].train_nll[1] < 1e-6, "{:?}", c.folds[0]);
+        let gated = fitted(small_training_gap, Some(0.05));
+        assert!(!gated.stages[0].ranking[0].train_supported);
+        assert_eq!(
+            gated.verdict.answer(),
+            "unexplained",
+            "{}",
+            gated.verdict_line
+        );
+        // Training z = −3, −3: a gain of 18 passes the same gate.
+        let strong = fitted(large_training_gap, Some(0.05));
+        assert!(strong.stages[0].ranking[0].train_supported);
+        assert_eq!(
+            strong.verdict.answer(),
+            "wall_friction",
+            "{}",
+            strong.verdict_line
+        );
     }
 }
