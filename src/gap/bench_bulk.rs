@@ -36,7 +36,7 @@ use std::time::Instant;
 
 use super::bench::{BenchReport, BenchResult, CaseDir, Truth, observation, summarise};
 use super::bulk::{BulkSimulator, BulkTest, Protocol};
-use super::diagnose::{self, Holdout, Options};
+use super::diagnose::{self, Holdout, Options, Score};
 use super::effects::{Active, Candidate, by_name};
 use super::measured::{Condition, MeasuredSet};
 use super::model::{Query, Simulator};
@@ -89,6 +89,10 @@ pub struct Design {
     pub seating: Seating,
     /// The diagnosis's training gate ([`Options::train_alpha`]).
     pub train_alpha: Option<f64>,
+    /// The diagnosis's ranking score ([`Options::score`]).
+    pub score: Score,
+    /// The diagnosis's gap threshold τ ([`Options::threshold`]).
+    pub threshold: f64,
 }
 
 /// Which side of a twin experiment fills a new bed at every condition
@@ -147,6 +151,8 @@ impl Design {
             beds: Beds::Shared,
             seating: Seating::First,
             train_alpha: None,
+            score: Score::HeldOut,
+            threshold: crate::gap::GAP_THRESHOLD,
         }
     }
 
@@ -209,6 +215,8 @@ impl Design {
             // (docs/gap.md, "Tried: sustained seating").
             seating: Seating::Sustained,
             train_alpha: None,
+            score: Score::HeldOut,
+            threshold: crate::gap::GAP_THRESHOLD,
         }
     }
 }
@@ -424,6 +432,8 @@ pub fn run_design_with(
     let opts = Options {
         iterations: 0,
         train_alpha: design.train_alpha,
+        score: design.score,
+        threshold: design.threshold,
         ..Options::default()
     };
     let catalogue = &design.catalogue;

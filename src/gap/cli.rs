@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use super::diagnose::{self, Holdout, Options};
+use super::diagnose::{self, Holdout, Options, Score};
 use super::{bench, effects, measured, model, report};
 use crate::error::Result;
 use crate::protocol::config::Seating;
@@ -57,7 +57,7 @@ pub struct DiagnoseArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Threshold τ on the RMS of standardised residuals.
-    #[arg(long, default_value_t = super::GAP_THRESHOLD)]
+    #[arg(long, default_value_t = super::GAP_THRESHOLD, value_parser = positive)]
     pub threshold: f64,
     /// Nelder–Mead iterations per fit after the grid (0: the grid only; for costly bulk models).
     #[arg(long, default_value_t = Options::default().iterations)]
@@ -71,6 +71,10 @@ pub struct DiagnoseArgs {
     /// level α, e.g. 0.05; off by default).
     #[arg(long, value_parser = alpha)]
     pub train_alpha: Option<f64>,
+    /// Ranking score: `heldout` (penalised held-out −2 ln L, the default) or
+    /// `pooled` (plus the training −2 ln L of the fit: every observation counts).
+    #[arg(long, value_parser = score, default_value = "heldout")]
+    pub score: Score,
 }
 
 /// Arguments of `gap bench`.
@@ -128,6 +132,25 @@ pub struct BenchArgs {
     /// With --bulk: the diagnosis's training gate, as in `gap diagnose --train-alpha`.
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = alpha)]
     pub train_alpha: Option<f64>,
+    /// With --bulk: the gap threshold τ, as in `gap diagnose --threshold`.
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = positive)]
+    pub threshold: Option<f64>,
+    /// With --bulk: the diagnosis's ranking score, as in `gap diagnose --score`.
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = score)]
+    pub score: Option<Score>,
+}
+
+/// A finite positive number.
+fn positive(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
+/// A ranking score by name.
+fn score(s: &str) -> std::result::Result<Score, String> {
+    Score::parse(s).ok_or_else(|| format!("`{s}` is not a score (heldout or pooled)"))
 }
 
 /// A significance level in (0, 1).
@@ -156,6 +179,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                 threshold: a.threshold,
                 iterations: a.iterations,
                 train_alpha: a.train_alpha,
+                score: a.score,
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
@@ -199,6 +223,12 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                         design.beds = super::bench_bulk::Beds::parse(b)?;
                     }
                     design.train_alpha = a.train_alpha;
+                    if let Some(s) = a.score {
+                        design.score = s;
+                    }
+                    if let Some(t) = a.threshold {
+                        design.threshold = t;
+                    }
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
                             crate::error::Error::Invalid(format!(

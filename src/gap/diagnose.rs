@@ -184,6 +184,32 @@ pub struct Options {
     /// only re-draws the noise of a chaotic bulk model then cannot win on the
     /// held-out split by luck. `None`: no gate.
     pub train_alpha: Option<f64>,
+    /// What the candidates are ranked by.
+    pub score: Score,
+}
+
+/// The score that ranks the candidates (lower is better).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Score {
+    /// Penalised held-out −2 ln L: the prediction of the held-out split only.
+    HeldOut,
+    /// Held-out −2 ln L plus the training −2 ln L of the fit, every observation
+    /// counted once, + 2k (Akaike 1974 on all the data, the held-out part
+    /// predicted). A near-null candidate then pays for the training gap it leaves,
+    /// and three held-out observations no longer decide alone.
+    Pooled,
+}
+
+impl Score {
+    /// `heldout` or `pooled`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "heldout" => Some(Self::HeldOut),
+            "pooled" => Some(Self::Pooled),
+            _ => None,
+        }
+    }
 }
 
 impl Default for Options {
@@ -194,6 +220,7 @@ impl Default for Options {
             min_shrink: 0.2,
             iterations: 30,
             train_alpha: None,
+            score: Score::HeldOut,
         }
     }
 }
@@ -254,7 +281,11 @@ pub struct CandidateScore {
     /// Held-out Gaussian −2 ln L before / after, up to a constant:
     /// Σ (z² + ln(σ²/u_meas²)) ([`residuals::ln_var_ratio`]).
     pub heldout_nll: [f64; 2],
-    /// Penalised held-out −2 ln L + 2k (Akaike 1974).
+    /// Training −2 ln L after the fit, each observation counted once
+    /// ([`training_nll`]; in `aic` with [`Score::Pooled`] only).
+    pub train_nll: f64,
+    /// The ranking's score: penalised held-out −2 ln L + 2k (Akaike 1974), with
+    /// [`Score::Pooled`] plus `train_nll`.
     pub aic: f64,
     /// Akaike weight among the candidates and "no effect".
     pub weight: f64,
@@ -269,7 +300,7 @@ pub struct CandidateScore {
 pub struct Stage {
     /// Effects already selected before this stage.
     pub base: Vec<String>,
-    /// Candidates ranked (best first) by penalised held-out −2 ln L.
+    /// Candidates ranked (best first) by [`Options::score`].
     pub ranking: Vec<CandidateScore>,
     /// Akaike weight of "no further effect".
     pub none_weight: f64,
@@ -431,6 +462,30 @@ impl Ctx<'_> {
     }
 }
 
+/// The training observations of a fold: all but the held-out ones, or all of
+/// them when the fold holds out everything (`Holdout::None`).
+fn train_of(held: &[usize], n: usize) -> Vec<usize> {
+    if held.len() == n {
+        held.to_vec()
+    } else {
+        (0..n).filter(|i| !held.contains(i)).collect()
+    }
+}
+
+/// Training −2 ln L of the folds' effects, each observation counted once: the
+/// sum over folds over F − 1 (every observation trains F − 1 of F folds); 0 when
+/// nothing is held out.
+fn training_nll(ctx: &Ctx, folds: &[Vec<usize>], effects: &[Vec<Active>]) -> Result<f64> {
+    let n = ctx.set.observations.len();
+    let mut sum = 0.0;
+    for (held, eff) in folds.iter().zip(effects) {
+        if held.len() < n {
+            sum += ctx.nll(&train_of(held, n), eff)?;
+        }
+    }
+    Ok(sum / folds.len().saturating_sub(1).max(1) as f64)
+}
+
 fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
     let mut v = base.to_vec();
     v.push(Active {
@@ -523,12 +578,9 @@ fn score(
     let mut nll_before = 0.0;
     let gate = train_gate(opts.train_alpha, c.params.len());
     let mut train_supported = true;
+    let mut fold_effects = Vec::new();
     for (f, held) in folds.iter().enumerate() {
-        let train: Vec<usize> = if held.len() == n {
-            held.clone()
-        } else {
-            (0..n).filter(|i| !held.contains(i)).collect()
-        };
+        let train = train_of(held, n);
         let probe = with(
             &base[f],
             c,
@@ -615,7 +667,14 @@ fn score(
             }
         }
         fold_params.push(p);
+        fold_effects.push(eff);
     }
+    let train_nll = training_nll(ctx, folds, &fold_effects)?;
+    let pooled = if opts.score == Score::Pooled {
+        train_nll
+    } else {
+        0.0
+    };
     per.sort_by_key(|x| x.0);
     let cb: f64 = per.iter().map(|x| x.1 * x.1).sum();
     let ca: f64 = per.iter().map(|x| x.2 * x.2).sum();
@@ -634,7 +693,8 @@ fn score(
         heldout_rms: [rb, ra],
         shrink: if rb > 0.0 { 1.0 - ra / rb } else { 0.0 },
         heldout_nll: [nll_before, nll],
-        aic: nll + 2.0 * c.params.len() as f64,
+        train_nll,
+        aic: nll + pooled + 2.0 * c.params.len() as f64,
         weight: 0.0,
         per_observation: per,
         fold_params,
@@ -731,6 +791,9 @@ pub fn diagnose(
         .iter()
         .map(|&i| ctx.baseline[i].z2 + ctx.baseline[i].ln_var_ratio)
         .sum();
+    if opts.score == Score::Pooled {
+        current_aic += training_nll(&ctx, &folds, &base)?;
+    }
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let gap = has_gap(
@@ -1148,6 +1211,59 @@ mod tests {
             "wall_friction",
             "{}",
             strong.verdict_line
+        );
+    }
+
+    #[test]
+    fn the_pooled_score_charges_a_re_draw_for_the_training_gap_it_leaves() {
+        // The model is 0.3 below the data at x = 1, 2 (z = −3) and 0.25 below at the
+        // held-out x = 3. `wall_friction` (p = 1) closes the training gap and leaves
+        // z = +1.2 held out; `moisture` only re-draws the held-out point (z = 0).
+        fn law(x: f64, on: &dyn Fn(&str) -> Option<f64>) -> (f64, f64) {
+            let held = x > 2.5;
+            let g = if held { 0.25 } else { 0.3 };
+            if on("moisture").is_some() {
+                return (10.0 + x - if held { 0.0 } else { g }, 0.0);
+            }
+            let p = on("wall_friction").unwrap_or(0.0);
+            (
+                10.0 + x - g * (1.0 - p) + if held && p > 0.0 { 0.12 } else { 0.0 },
+                0.0,
+            )
+        }
+        let cands = [
+            switch("moisture"),
+            Candidate {
+                effect: by_name("wall_friction").unwrap(),
+                params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+            },
+        ];
+        let run = |score| {
+            let opts = Options {
+                score,
+                ..Options::default()
+            };
+            diagnose(&measured_line(), &Mock(law), &cands, &held_out_x3(), &opts).unwrap()
+        };
+        // Held out only: A = 0 (moisture) against 1.2² + 2 = 3.44.
+        let held = run(Score::HeldOut);
+        assert_eq!(held.verdict.answer(), "moisture", "{}", held.verdict_line);
+        // Pooled: moisture adds its training 3² + 3² = 18; wall friction adds 0.
+        let pooled = run(Score::Pooled);
+        let get = |n: &str| {
+            pooled.stages[0]
+                .ranking
+                .iter()
+                .find(|c| c.effect == n)
+                .unwrap()
+        };
+        assert!((get("moisture").aic - 18.0).abs() < 1e-9);
+        assert!((get("wall_friction").aic - 3.44).abs() < 1e-6);
+        assert_eq!(
+            pooled.verdict.answer(),
+            "wall_friction",
+            "{}",
+            pooled.verdict_line
         );
     }
 }
