@@ -100,3 +100,35 @@ fn repose_deck_with_a_bad_scale_or_field_exits_2_naming_it() {
         assert!(!out.exists(), "output written on bad input");
     }
 }
+
+#[test]
+fn gap_bench_diagnosis_options_out_of_range_exit_2_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (flag, value, expect) in [
+        (
+            "--score",
+            "best",
+            "`best` is not a score (heldout or pooled)",
+        ),
+        (
+            "--train-alpha",
+            "1.5",
+            "`1.5` is not a significance level in (0, 1)",
+        ),
+        ("--threshold", "0", "`0` is not a positive number"),
+    ] {
+        let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
+            .args(["gap", "bench", "--bulk", flag, value, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(flag) && stderr.contains(expect),
+            "expected `{flag}` and `{expect}` in `{stderr}`"
+        );
+        assert!(!out.exists(), "output written on bad input");
+    }
+}
