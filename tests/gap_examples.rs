@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use dem_xcheck::gap::diagnose::{self, Holdout, Options, Verdict};
+use dem_xcheck::gap::diagnose::{self, Holdout, Options, Score, Verdict};
 use dem_xcheck::gap::{effects, measured, model, report};
 
 fn root() -> &'static Path {
@@ -15,38 +15,48 @@ fn liggghts_vs_thakur_recovers_the_variant_options() {
     let set = measured::load(&dir.join("measured_liggghts.csv")).unwrap();
     let m = model::load(&dir.join("model_thakur.toml")).unwrap();
     let cat = effects::load_catalogue(&dir.join("effects.toml")).unwrap();
-    let d = diagnose::diagnose(
-        &set,
-        m.simulator.as_ref(),
-        &cat,
-        &Holdout::LeaveOneTestOut,
-        &Options::default(),
-    )
-    .unwrap();
-    let out = tempfile::tempdir().unwrap();
-    let charts = report::charts(&d, &set, m.simulator.as_ref()).unwrap();
-    report::write(&d, &charts, out.path()).unwrap();
-    println!(
-        "{}",
-        std::fs::read_to_string(out.path().join("diagnosis.md")).unwrap()
-    );
-    let Verdict::Explained { effects, .. } = &d.verdict else {
-        panic!("{}", d.verdict_line)
+    // The default score, and the pooled score with the training gate: the twins'
+    // five option switches are exact, so both must recover all five.
+    let pooled_gated = Options {
+        score: Score::Pooled,
+        train_alpha: Some(0.05),
+        ..Options::default()
     };
-    let mut got = effects.clone();
-    got.sort();
-    assert_eq!(
-        got,
-        [
-            "contact_radius",
-            "damping_form",
-            "f0_additive",
-            "pull_off_cap",
-            "wall_adhesion"
-        ],
-        "{}",
-        d.verdict_line
-    );
+    for opts in [Options::default(), pooled_gated] {
+        let d = diagnose::diagnose(
+            &set,
+            m.simulator.as_ref(),
+            &cat,
+            &Holdout::LeaveOneTestOut,
+            &opts,
+        )
+        .unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let charts = report::charts(&d, &set, m.simulator.as_ref()).unwrap();
+        report::write(&d, &charts, out.path()).unwrap();
+        println!(
+            "{}",
+            std::fs::read_to_string(out.path().join("diagnosis.md")).unwrap()
+        );
+        let Verdict::Explained { effects, .. } = &d.verdict else {
+            panic!("{}", d.verdict_line)
+        };
+        let mut got = effects.clone();
+        got.sort();
+        assert_eq!(
+            got,
+            [
+                "contact_radius",
+                "damping_form",
+                "f0_additive",
+                "pull_off_cap",
+                "wall_adhesion"
+            ],
+            "{:?}: {}",
+            opts.score,
+            d.verdict_line
+        );
+    }
 }
 
 #[test]
