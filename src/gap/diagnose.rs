@@ -483,7 +483,12 @@ fn training_nll(ctx: &Ctx, folds: &[Vec<usize>], effects: &[Vec<Active>]) -> Res
             sum += ctx.nll(&train_of(held, n), eff)?;
         }
     }
-    Ok(sum / folds.len().saturating_sub(1).max(1) as f64)
+    Ok(sum / trainings_per_observation(folds.len()))
+}
+
+/// F − 1: every observation trains F − 1 of F folds (1 for a single fold).
+fn trainings_per_observation(n_folds: usize) -> f64 {
+    n_folds.saturating_sub(1).max(1) as f64
 }
 
 fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
@@ -578,7 +583,7 @@ fn score(
     let mut nll_before = 0.0;
     let gate = train_gate(opts.train_alpha, c.params.len());
     let mut train_supported = true;
-    let mut fold_effects = Vec::new();
+    let mut train_sum = 0.0;
     for (f, held) in folds.iter().enumerate() {
         let train = train_of(held, n);
         let probe = with(
@@ -627,11 +632,15 @@ fn score(
             nll += after.z2 + after.ln_var_ratio;
             per.push((i, before, after.z));
         }
+        let train_after = ctx.nll(&train, &eff)?;
+        if held.len() < n {
+            train_sum += train_after;
+        }
         if !c.params.is_empty() {
             let tb = ctx.chi2(&train, &base[f])?;
             let ta = ctx.chi2(&train, &eff)?;
             let nt = train.len() as f64;
-            let train_nll = [ctx.nll(&train, &base[f])?, ctx.nll(&train, &eff)?];
+            let train_nll = [ctx.nll(&train, &base[f])?, train_after];
             train_supported &= train_nll[0] - train_nll[1] >= gate;
             fold_fits.push(FoldFit {
                 held_out: held.clone(),
@@ -667,9 +676,8 @@ fn score(
             }
         }
         fold_params.push(p);
-        fold_effects.push(eff);
     }
-    let train_nll = training_nll(ctx, folds, &fold_effects)?;
+    let train_nll = train_sum / trainings_per_observation(folds.len());
     let pooled = if opts.score == Score::Pooled {
         train_nll
     } else {
