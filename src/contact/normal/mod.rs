@@ -89,8 +89,18 @@ pub fn pow_n(x: f64, n: f64) -> f64 {
     } else if n == 0.0 {
         1.0
     } else {
-        x.powf(n)
+        powf_general(x, n)
     }
+}
+
+/// `x.powf(y)` behind a call LLVM cannot speculate. Inlined, `llvm.pow` counts as
+/// cheap and speculatable: the optimiser evaluated it ahead of the shortcut tests
+/// above on every contact and kept the shortcut's value (18 % of the EEPA
+/// `bench compression` profile was libm `pow` whose results were thrown away).
+#[cold]
+#[inline(never)]
+fn powf_general(x: f64, y: f64) -> f64 {
+    x.powf(y)
 }
 
 /// x^(1/n), with the cube-root shortcut for n = 1.5.
@@ -102,7 +112,7 @@ pub fn pow_inv_n(x: f64, n: f64) -> f64 {
     } else if n == 1.0 {
         x
     } else {
-        x.powf(1.0 / n)
+        powf_general(x, 1.0 / n)
     }
 }
 
