@@ -6,7 +6,7 @@
 
 use super::state::System;
 use crate::case::{TIME_STEP_SAFETY, stable_time_step};
-use crate::contact::{Body, ContactLaw, PairParams};
+use crate::contact::{Body, ContactLaw, PairParams, Tangential};
 
 /// Default safety factor on the contact limit (bulk: many simultaneous contacts).
 pub const BULK_SAFETY: f64 = 0.2;
@@ -62,9 +62,11 @@ pub fn rotational_limit(law: &ContactLaw, pair: &PairParams, max_overlap: f64, m
     let overlap = max_overlap.max(1e-12);
     // Loading tangent n k1 δ^(n−1), the stiffness the linear tangential law scales.
     let s_n = k.n * k.k1 * overlap.powf(k.n - 1.0);
-    let k_t = law
-        .tangential
-        .stiffness(pair.g_star, pair.r_star, overlap, s_n);
+    let k_t = law.tangential.stiffness(
+        Tangential::mindlin_prefactor(pair.g_star, pair.r_star),
+        overlap,
+        s_n,
+    );
     if k_t <= 0.0 {
         return f64::INFINITY;
     }

@@ -91,6 +91,8 @@ pub struct LawConstants {
     pub damping_normal: DampingConstants,
     /// Tangential damping of the pair.
     pub damping_tangential: DampingConstants,
+    /// 8G*√R* of Mindlin's k_t [N/m^1.5] ([`Tangential::mindlin_prefactor`]).
+    pub mindlin_prefactor: f64,
 }
 
 impl ContactLaw {
@@ -152,6 +154,7 @@ impl ContactLaw {
             normal,
             damping_normal: d.normal.constants(d, pair.m_star, normal.k1),
             damping_tangential: d.tangential.constants(d, pair.m_star, normal.k1),
+            mindlin_prefactor: Tangential::mindlin_prefactor(pair.g_star, pair.r_star),
         }
     }
 }
@@ -207,12 +210,7 @@ pub fn evaluate(
     let mut sliding = false;
     // One k_t for the tangential and rolling slots.
     let k_t = if t.model != TangentialModel::None || law.rolling.model != RollingModel::None {
-        t.stiffness(
-            k.pair.g_star,
-            k.pair.r_star,
-            kin.overlap,
-            r.tangent_stiffness,
-        )
+        t.stiffness(k.mindlin_prefactor, kin.overlap, r.tangent_stiffness)
     } else {
         0.0
     };

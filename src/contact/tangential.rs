@@ -77,13 +77,20 @@ impl Default for Tangential {
 }
 
 impl Tangential {
-    /// Tangential stiffness [N/m] at overlap δ for shear modulus G*, radius R* and
-    /// the normal loading tangent stiffness `s_n`.
+    /// The pair's part of Mindlin's k_t = 8G*√(R*δ) = (8G*√R*)·√δ [N/m^1.5], for
+    /// shear modulus G* and radius R*: computed once per pair, so that a contact
+    /// takes one root, √δ, which the Hertz and EEPA normal laws take too.
+    pub fn mindlin_prefactor(g_star: f64, r_star: f64) -> f64 {
+        8.0 * g_star * r_star.sqrt()
+    }
+
+    /// Tangential stiffness [N/m] at overlap δ, given the pair's
+    /// [`Self::mindlin_prefactor`] and the normal loading tangent stiffness `s_n`.
     #[inline]
-    pub fn stiffness(&self, g_star: f64, r_star: f64, overlap: f64, s_n: f64) -> f64 {
+    pub fn stiffness(&self, mindlin_prefactor: f64, overlap: f64, s_n: f64) -> f64 {
         match self.model {
             TangentialModel::None => 0.0,
-            TangentialModel::Mindlin => 8.0 * g_star * (r_star * overlap).sqrt(),
+            TangentialModel::Mindlin => mindlin_prefactor * overlap.sqrt(),
             TangentialModel::Linear => self.stiffness_factor * s_n,
         }
     }
