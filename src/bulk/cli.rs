@@ -280,8 +280,10 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
 }
 
 fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
+    // The LIGGGHTS twin: its `tangential history` keeps the total displacement (B8).
     let c = settle::SettleCase {
         steps: a.steps,
+        spring: crate::contact::TangentialSpring::TotalDisplacement,
         ..Default::default()
     };
     let dir = match &a.out {

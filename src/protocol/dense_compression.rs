@@ -10,7 +10,8 @@
 //!   the initial state of both engines;
 //! * compression (timed): EEPA λp = 0.5, Δγ = 5 J/m², f0 = 0, n = X = 1.5, k1 from
 //!   E*, linear-k1 damping with e = 0.5 in both directions, Mindlin tangential
-//!   spring with μ = 0.5 on the total normal force, no rolling resistance
+//!   spring with μ = 0.5 on the total normal force, kept as the total tangential
+//!   displacement as LIGGGHTS does, no rolling resistance
 //!   (`pair_style gran model edinburgh tangential history`); a plane lid starts
 //!   `lid_gap_m` above the highest sphere and descends at `lid_speed_m_s`;
 //!   dt = 5e-6 s, skin 1.5 mm.
@@ -109,7 +110,8 @@ pub fn law() -> ContactLaw {
             friction: 0.5,
             stiffness_factor: 0.0,
             friction_limit: FrictionLimit::TotalNormal,
-            spring: TangentialSpring::Incremental,
+            // `tangential history` keeps the total displacement (docs/engines.md, B8).
+            spring: TangentialSpring::TotalDisplacement,
         },
         rolling: Rolling::default(),
         capillary: None,
@@ -128,7 +130,7 @@ fn system_with(c: &DenseCompressionCase, law: ContactLaw, dt: f64, skin: f64) ->
 /// Settles the lattice with the Hertz law of the settle case (deterministic,
 /// whatever the thread count); returns the sphere centres.
 pub fn settled_bed(c: &DenseCompressionCase) -> Result<Vec<DVec3>, Error> {
-    let mut sys = system_with(c, settle::law(), 5e-5, 1e-3);
+    let mut sys = system_with(c, settle::law(TangentialSpring::Incremental), 5e-5, 1e-3);
     let mut rng = Xoshiro256StarStar::seed(c.seed);
     let mut j = || (2.0 * rng.uniform() - 1.0) * c.jitter_m;
     for k in 0..c.layers {

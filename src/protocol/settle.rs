@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::bulk::insert::Xoshiro256StarStar;
 use crate::bulk::{Setup, Solver, Species, System, Wall, diagnostics};
-use crate::contact::{ContactLaw, Material, Rolling};
+use crate::contact::{ContactLaw, Material, Rolling, TangentialSpring};
 use crate::error::Error;
 
 /// Parameters of the case (defaults: CASE.md).
@@ -35,6 +35,10 @@ pub struct SettleCase {
     pub time_step_s: f64,
     /// Skin [m].
     pub skin_m: f64,
+    /// Tangential spring of the native law: incremental (CASE.md, YADE's Mindlin)
+    /// or total displacement (LIGGGHTS `tangential history`, finding B8 of
+    /// docs/engines.md), which `xcheck bench settle` runs beside LIGGGHTS.
+    pub spring: TangentialSpring,
 }
 
 impl Default for SettleCase {
@@ -48,6 +52,7 @@ impl Default for SettleCase {
             steps: 10_000,
             time_step_s: 5e-5,
             skin_m: 1e-3,
+            spring: TangentialSpring::Incremental,
         }
     }
 }
@@ -61,10 +66,13 @@ pub fn material() -> Material {
     }
 }
 
-/// LIGGGHTS `hertz tangential history`: Hertz, Mindlin no-slip k_t, Tsuji damping in
-/// both directions from e = 0.4, Coulomb μ = 0.55 on the total normal force.
-pub fn law() -> ContactLaw {
-    ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default())
+/// Hertz, Mindlin no-slip k_t with the given spring, Tsuji damping in both directions
+/// from e = 0.4, Coulomb μ = 0.55 on the total normal force (LIGGGHTS `hertz
+/// tangential history` with `TotalDisplacement`, YADE Mindlin with `Incremental`).
+pub fn law(spring: TangentialSpring) -> ContactLaw {
+    let mut law = ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default());
+    law.tangential.spring = spring;
+    law
 }
 
 /// A box of one species of `radius_m`: an open-top square container of side
@@ -103,7 +111,8 @@ pub fn open_box(
 /// The initial state: lattice, jitter, five walls.
 pub fn system(c: &SettleCase) -> System {
     let side = c.n_side as f64 * c.spacing_m;
-    let mut sys = open_box(c.radius_m, material(), law(), c.time_step_s, c.skin_m, side);
+    let law = law(c.spring);
+    let mut sys = open_box(c.radius_m, material(), law, c.time_step_s, c.skin_m, side);
     let mut rng = Xoshiro256StarStar::seed(c.seed);
     let mut j = || (2.0 * rng.uniform() - 1.0) * c.jitter_m;
     for k in 0..c.n_side {

@@ -465,6 +465,7 @@ pub fn load_settle(
         steps: r.steps.unwrap_or(d.steps),
         time_step_s: r.time_step_s.unwrap_or(d.time_step_s),
         skin_m: r.skin_m.unwrap_or(d.skin_m),
+        spring: d.spring,
     };
     let bad = |field: &str, msg: String| {
         Error::Case(crate::error::CaseError::Field {
