@@ -157,6 +157,22 @@ impl EepaVariant {
     }
 }
 
+/// The contact radius of an evaluation: at the δp it was fixed for, computed at
+/// most once and only when asked.
+struct ContactRadiusAt {
+    plastic_overlap: f64,
+    radius: Option<f64>,
+}
+
+impl ContactRadiusAt {
+    fn radius(&mut self, e: &Eepa, pair: &PairParams) -> f64 {
+        let dp = self.plastic_overlap;
+        *self
+            .radius
+            .get_or_insert_with(|| e.variant.contact_radius(e.contact_radius, pair, dp))
+    }
+}
+
 /// Radius of the intersection circle of two spheres whose centres are
 /// d = ri + rj − δ apart: a² = ri² − [(d² − rj² + ri²)/(2d)]².
 pub fn sphere_intersection_radius(ri: f64, rj: f64, overlap: f64) -> f64 {
@@ -223,23 +239,25 @@ impl Eepa {
     ) -> (f64, Branch, f64) {
         // Step 1 (note §1.4): δp ← max(δp, λp^(1/n) δ).
         h.plastic_overlap = h.plastic_overlap.max(k.plastic_ratio * d);
-        let mut a = self
-            .variant
-            .contact_radius(self.contact_radius, pair, h.plastic_overlap);
+        // The contact radius at this δp, taken only if the k2 branch needs k_adh
+        // (not on the loading branch).
+        let mut a = ContactRadiusAt {
+            plastic_overlap: h.plastic_overlap,
+            radius: None,
+        };
         let mut result = (0.0, Branch::Loading, 0.0);
         for _ in 0..MAX_RELOAD_ITERATIONS {
-            match self.select_branch(k, d, h, a) {
+            match self.select_branch(k, pair, d, h, &mut a) {
                 Pass::Done(f, b, kadh) => {
                     result = (f, b, kadh);
                     break;
                 }
                 Pass::Lowered => {
                     if self.variant.radius_follows_lowered_plastic_overlap() {
-                        a = self.variant.contact_radius(
-                            self.contact_radius,
-                            pair,
-                            h.plastic_overlap,
-                        );
+                        a = ContactRadiusAt {
+                            plastic_overlap: h.plastic_overlap,
+                            radius: None,
+                        };
                     }
                     result = self.unloading_value(k, d, h);
                 }
@@ -292,7 +310,14 @@ impl Eepa {
     }
 
     /// One pass of steps 3–5 of note §1.4.
-    fn select_branch(&self, k: &NormalConstants, d: f64, h: &mut NormalHistory, a: f64) -> Pass {
+    fn select_branch(
+        &self,
+        k: &NormalConstants,
+        pair: &PairParams,
+        d: f64,
+        h: &mut NormalHistory,
+        a: &mut ContactRadiusAt,
+    ) -> Pass {
         let dn = pow_n(d, k.n);
         let f_unload = k.k2 * (dn - pow_n(h.plastic_overlap, k.n));
         let f_load = k.k1 * dn;
@@ -302,6 +327,7 @@ impl Eepa {
         let k_adh = match self.adhesion {
             Adhesion::Fixed(k_adh) => Some(k_adh),
             Adhesion::SurfaceEnergy(dg) => {
+                let a = a.radius(self, pair);
                 self.variant
                     .k_adh_from_surface_energy(self, k, a, h.plastic_overlap, dg)
             }
