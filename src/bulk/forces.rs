@@ -157,7 +157,8 @@ fn kinematics(
     wj: DVec3,
     rj: f64,
 ) -> Kinematics {
-    let vc = (vi + wi.cross(n * ri)) - (vj + wj.cross(-n * rj));
+    // v_i + ω_i × (R_i n) − v_j − ω_j × (−R_j n), with the two cross products as one.
+    let vc = (vi - vj) + (wi * ri + wj * rj).cross(n);
     let rate = vc.dot(n);
     Kinematics {
         overlap,
