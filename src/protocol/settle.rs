@@ -111,8 +111,15 @@ pub fn open_box(
 /// The initial state: lattice, jitter, five walls.
 pub fn system(c: &SettleCase) -> System {
     let side = c.n_side as f64 * c.spacing_m;
-    let law = law(c.spring);
-    let mut sys = open_box(c.radius_m, material(), law, c.time_step_s, c.skin_m, side);
+    let contact_law = law(c.spring);
+    let mut sys = open_box(
+        c.radius_m,
+        material(),
+        contact_law,
+        c.time_step_s,
+        c.skin_m,
+        side,
+    );
     let mut rng = Xoshiro256StarStar::seed(c.seed);
     let mut j = || (2.0 * rng.uniform() - 1.0) * c.jitter_m;
     for k in 0..c.n_side {
