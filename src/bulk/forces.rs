@@ -326,8 +326,10 @@ fn pair_rows(
     touching: &mut [bool],
     dt: f64,
 ) {
-    let rows = pairs.iter().zip(states).zip(outs).zip(touching).enumerate();
-    for (k, (((&(i, j), st), out), t)) in rows {
+    for k in 0..pairs.len() {
+        prefetch_row(packed, pairs, states, k + PREFETCH_AHEAD);
+        let (i, j) = pairs[k];
+        let (st, out, t) = (&mut states[k], &mut outs[k], &mut touching[k]);
         let mut h = cohesion.as_deref_mut().and_then(|c| c.get_mut(k));
         let (a, b) = (&packed[i as usize], &packed[j as usize]);
         *t = match pair_load(law, inter, a, b, st, h.as_deref_mut(), dt) {
@@ -344,6 +346,32 @@ fn pair_rows(
             }
         };
     }
+}
+
+/// Pairs ahead whose history and partner record are prefetched.
+const PREFETCH_AHEAD: usize = 8;
+
+/// Asks for the cache lines pair `k` will read (its history, the partner's record):
+/// the history array is read with gaps (apart pairs are skipped), which the
+/// hardware prefetcher follows poorly.
+#[inline(always)]
+fn prefetch_row(packed: &[Packed], pairs: &[(u32, u32)], states: &[ContactState], k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let (Some(st), Some(&(_, j))) = (states.get(k), pairs.get(k)) {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let s = (st as *const ContactState).cast::<i8>();
+        let b = packed.as_ptr().wrapping_add(j as usize).cast::<i8>();
+        // SAFETY: a prefetch is a hint; it never faults and reads nothing
+        // architecturally (SSE is part of the x86_64 baseline).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(s);
+            _mm_prefetch::<_MM_HINT_T0>(s.wrapping_add(63));
+            _mm_prefetch::<_MM_HINT_T0>(b);
+            _mm_prefetch::<_MM_HINT_T0>(b.wrapping_add(63));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (packed, pairs, states, k);
 }
 
 /// Forgets the whole history of a contact nothing holds any more.
