@@ -146,9 +146,10 @@ impl Tangential {
         let force = -k_t * *displacement;
         let f2 = force.length_squared();
         if f2 > limit * limit {
-            let capped = force * (limit / f2.sqrt());
-            *displacement = -capped / k_t;
-            (capped, true)
+            // s = −F_t/k_t with F_t scaled to the limit is s scaled by the same ratio.
+            let ratio = limit / f2.sqrt();
+            *displacement *= ratio;
+            (force * ratio, true)
         } else {
             (force, false)
         }
