@@ -11,7 +11,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::state::{System, WallKey, fit_cohesion};
-use crate::contact::CohesionHistory;
+use crate::contact::{CohesionHistory, ContactState};
 
 /// Per-particle adjacency of the contact lists (compressed rows), rebuilt with the
 /// neighbour list. The pairs are sorted by (i, j), so the contacts where a particle
@@ -28,6 +28,10 @@ pub struct Adjacency {
     pub pair_start: Vec<u32>,
     /// Row starts of the wall contacts of each particle (keys are sorted by particle).
     pub wall_start: Vec<u32>,
+    /// The pair list and histories of the build before the last, kept as the next
+    /// build's output buffers: a rebuild then writes into memory it already owns
+    /// instead of faulting in fresh pages (several MB per build on a dense bed).
+    recycled: (Vec<(u32, u32)>, Vec<ContactState>),
 }
 
 /// True when the neighbour lists must be rebuilt.
@@ -76,13 +80,22 @@ pub fn needs_rebuild_after(sys: &System, max_displacement2: f64) -> bool {
 pub fn rebuild(sys: &mut System, adj: &mut Adjacency) {
     let skin = sys.setup.skin_m;
     let pair_cut = skin + sys.setup.particle_law.reach();
-    let mut new_pairs = pairs(&sys.particles.position, &sys.particles.radius, pair_cut);
+    let (mut new_pairs, mut new_states) = std::mem::take(&mut adj.recycled);
+    pairs_into(
+        &sys.particles.position,
+        &sys.particles.radius,
+        pair_cut,
+        &mut new_pairs,
+    );
     sys.clumps.drop_internal_pairs(&mut new_pairs);
     let pc = &mut sys.pair_contacts;
-    pc.states = carry_over(&pc.pairs, &pc.states, &new_pairs);
+    carry_over_into(&pc.pairs, &pc.states, &new_pairs, &mut new_states);
     let on = sys.setup.particle_law.is_cohesive();
     pc.cohesion = carry_cohesion(&pc.pairs, &mut pc.cohesion, &new_pairs, on);
-    pc.pairs = new_pairs;
+    adj.recycled = (
+        std::mem::replace(&mut pc.pairs, new_pairs),
+        std::mem::replace(&mut pc.states, new_states),
+    );
 
     let new_keys = wall_candidates(sys, skin + sys.setup.wall_law.reach());
     let wc = &mut sys.wall_contacts;
@@ -122,7 +135,20 @@ fn carry_over<K: Ord + Copy + Send + Sync, S: Copy + Default + Send + Sync>(
     old_states: &[S],
     new: &[K],
 ) -> Vec<S> {
-    let mut out = vec![S::default(); new.len()];
+    let mut out = Vec::new();
+    carry_over_into(old, old_states, new, &mut out);
+    out
+}
+
+/// [`carry_over`] into `out` (its old contents are dropped, its memory reused).
+fn carry_over_into<K: Ord + Copy + Send + Sync, S: Copy + Default + Send + Sync>(
+    old: &[K],
+    old_states: &[S],
+    new: &[K],
+    out: &mut Vec<S>,
+) {
+    out.clear();
+    out.resize(new.len(), S::default());
     out.par_chunks_mut(4096)
         .zip(new.par_chunks(4096))
         .for_each(|(out, new)| {
@@ -139,99 +165,157 @@ fn carry_over<K: Ord + Copy + Send + Sync, S: Copy + Default + Send + Sync>(
                 }
             }
         });
-    out
 }
 
 /// Sorted pairs (i < j) with surface gap < skin, by a cell list.
 pub fn pairs(x: &[DVec3], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    pairs_into(x, r, skin, &mut out);
+    out
+}
+
+/// The cell grid of a build: cubic cells of side `cell` from `lo`, `dims` of them.
+struct Grid {
+    lo: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    /// Cells of side ≥ 2 r_max + skin over the particles' bounding box, at most ~8
+    /// per particle (a particle far away must not blow the grid up).
+    fn new(x: &[DVec3], r_max: f64, skin: f64) -> Self {
+        let (lo, hi) = x.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(l, h), p| (l.min(*p), h.max(*p)),
+        );
+        let extent = hi - lo;
+        let mut cell = 2.0 * r_max + skin;
+        let count = |c: f64| (extent / c).floor() + DVec3::ONE;
+        let max_cells = (8 * x.len() + 1000) as f64;
+        while count(cell).element_product() > max_cells {
+            cell *= 1.5;
+        }
+        let d = count(cell);
+        Self {
+            lo,
+            cell,
+            dims: [d.x as usize, d.y as usize, d.z as usize],
+        }
+    }
+
+    fn coord(&self, p: DVec3) -> [usize; 3] {
+        let q = (p - self.lo) / self.cell;
+        [
+            (q.x as usize).min(self.dims[0] - 1),
+            (q.y as usize).min(self.dims[1] - 1),
+            (q.z as usize).min(self.dims[2] - 1),
+        ]
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    fn len(&self) -> usize {
+        self.dims.iter().product()
+    }
+}
+
+/// The particles in cell order (a counting sort, ids ascending inside a cell), with
+/// copies of their centres and radii in the same order so that the search reads
+/// its candidates contiguously.
+struct Binned {
+    start: Vec<u32>,
+    id: Vec<u32>,
+    x: Vec<DVec3>,
+    r: Vec<f64>,
+}
+
+impl Binned {
+    fn new(grid: &Grid, x: &[DVec3], r: &[f64]) -> Self {
+        let cells: Vec<usize> = x.iter().map(|p| grid.index(grid.coord(*p))).collect();
+        let ncell = grid.len();
+        let mut start = vec![0u32; ncell + 1];
+        for &c in &cells {
+            start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let n = x.len();
+        let (mut id, mut xs, mut rs) = (vec![0u32; n], vec![DVec3::ZERO; n], vec![0.0; n]);
+        for (i, &c) in cells.iter().enumerate() {
+            let k = fill[c] as usize;
+            (id[k], xs[k], rs[k]) = (i as u32, x[i], r[i]);
+            fill[c] += 1;
+        }
+        Self {
+            start,
+            id,
+            x: xs,
+            r: rs,
+        }
+    }
+}
+
+/// [`pairs`] into `out` (its old contents are dropped, its memory reused).
+pub fn pairs_into(x: &[DVec3], r: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
+    out.clear();
     let n = x.len();
     if n < 2 {
-        return Vec::new();
+        return;
     }
-    let r_max = r.iter().cloned().fold(0.0, f64::max);
-    let (lo, hi) = x.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(l, h), p| (l.min(*p), h.max(*p)),
-    );
-    let extent = hi - lo;
-    let mut cell = 2.0 * r_max + skin;
-    // Cap the grid at ~8 cells per particle (a particle far away must not blow it up).
-    let max_cells = (8 * n + 1000) as f64;
-    while ((extent.x / cell).floor() + 1.0)
-        * ((extent.y / cell).floor() + 1.0)
-        * ((extent.z / cell).floor() + 1.0)
-        > max_cells
-    {
-        cell *= 1.5;
-    }
-    let dims = [
-        (extent.x / cell) as usize + 1,
-        (extent.y / cell) as usize + 1,
-        (extent.z / cell) as usize + 1,
-    ];
-    let coord = |p: DVec3| {
-        let q = (p - lo) / cell;
-        [
-            (q.x as usize).min(dims[0] - 1),
-            (q.y as usize).min(dims[1] - 1),
-            (q.z as usize).min(dims[2] - 1),
-        ]
-    };
-    let index = |c: [usize; 3]| (c[2] * dims[1] + c[1]) * dims[0] + c[0];
-    let ncell = dims[0] * dims[1] * dims[2];
-    // Counting sort of particles by cell (ids ascending inside a cell).
-    let cells: Vec<usize> = x.iter().map(|p| index(coord(*p))).collect();
-    let mut start = vec![0u32; ncell + 1];
-    for &c in &cells {
-        start[c + 1] += 1;
-    }
-    for c in 0..ncell {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; n];
-    for (i, &c) in cells.iter().enumerate() {
-        members[fill[c] as usize] = i as u32;
-        fill[c] += 1;
-    }
+    let grid = Grid::new(x, r.iter().cloned().fold(0.0, f64::max), skin);
+    let bins = Binned::new(&grid, x, r);
     // Chunks of consecutive i; concatenating the chunks in order keeps the list sorted
     // whatever the split.
     let ids: Vec<u32> = (0..n as u32).collect();
     let chunks: Vec<Vec<(u32, u32)>> = ids
         .par_chunks(512)
         .map(|chunk| {
-            let mut out = Vec::with_capacity(chunk.len() * 8);
-            let mut js: Vec<u32> = Vec::with_capacity(64);
-            for &iu in chunk {
-                let i = iu as usize;
-                let (xi, ri) = (x[i], r[i]);
-                let c = coord(xi);
-                js.clear();
-                let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(dims[2] - 1));
-                let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(dims[1] - 1));
-                let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims[0] - 1));
-                for cz in z0..=z1 {
-                    for cy in y0..=y1 {
-                        // Cells (x0..=x1, cy, cz) are contiguous in the cell index.
-                        let (k0, k1) = (index([x0, cy, cz]), index([x1, cy, cz]));
-                        for &j in &members[start[k0] as usize..start[k1 + 1] as usize] {
-                            if j > iu {
-                                let ju = j as usize;
-                                let cut = ri + r[ju] + skin;
-                                if (x[ju] - xi).length_squared() < cut * cut {
-                                    js.push(j);
-                                }
-                            }
-                        }
-                    }
-                }
-                js.sort_unstable();
-                out.extend(js.iter().map(|&j| (iu, j)));
+            let mut found = Vec::with_capacity(chunk.len() * 8);
+            let mut js: Vec<u32> = Vec::new();
+            for &i in chunk {
+                partners(&grid, &bins, i, x[i as usize], r[i as usize], skin, &mut js);
+                found.extend(js.iter().map(|&j| (i, j)));
             }
-            out
+            found
         })
         .collect();
-    chunks.concat()
+    for c in &chunks {
+        out.extend_from_slice(c);
+    }
+}
+
+/// The partners j > i of particle i (centre `xi`, radius `ri`) with surface gap
+/// below `skin`, ascending, into `js`.
+fn partners(grid: &Grid, bins: &Binned, i: u32, xi: DVec3, ri: f64, skin: f64, js: &mut Vec<u32>) {
+    let c = grid.coord(xi);
+    let dims = grid.dims;
+    let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(dims[2] - 1));
+    let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(dims[1] - 1));
+    let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims[0] - 1));
+    js.clear();
+    let mut len = 0;
+    for cz in z0..=z1 {
+        for cy in y0..=y1 {
+            // Cells (x0..=x1, cy, cz) are contiguous in the cell index.
+            let k0 = bins.start[grid.index([x0, cy, cz])] as usize;
+            let k1 = bins.start[grid.index([x1, cy, cz]) + 1] as usize;
+            js.resize(len + (k1 - k0), 0);
+            // Branch-free: every candidate is written, the count advances on a hit.
+            for k in k0..k1 {
+                let cut = ri + bins.r[k] + skin;
+                let hit = (bins.id[k] > i) & ((bins.x[k] - xi).length_squared() < cut * cut);
+                js[len] = bins.id[k];
+                len += usize::from(hit);
+            }
+        }
+    }
+    js.truncate(len);
+    js.sort_unstable();
 }
 
 /// Sorted (particle, wall, primitive) keys of active walls within the skin.
