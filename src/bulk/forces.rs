@@ -10,7 +10,8 @@ use super::neighbour::Adjacency;
 use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, add_on_table};
 use super::wall::{Feature, Shape, Wall, WallHit};
 use crate::contact::{
-    Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams, evaluate,
+    Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams,
+    RollingModel, evaluate,
 };
 
 /// Law constants per species pair and per (wall, species), computed once
@@ -80,13 +81,16 @@ impl Interactions {
     }
 }
 
-/// Loads of one sphere–sphere contact.
+/// Loads of one sphere–sphere contact (48 bytes: the gather reads one per contact
+/// of each particle). The rolling torque, when the law has one, is kept apart
+/// ([`ForceBuffers::rolling`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PairLoad {
     /// Force on i [N] (j gets −f).
     pub force: DVec3,
-    /// Torque on i (`[0]`) and on j (`[1]`) [N·m], indexed by the adjacency role bit.
-    pub torque: [DVec3; 2],
+    /// n × F_t [N]: the friction torque on either sphere is its radius (the lever
+    /// arm) times this, the same for i and j since both levers point at the contact.
+    pub lever: DVec3,
 }
 
 /// What a contact reads of one particle, packed per step (by the first half of the
@@ -130,6 +134,9 @@ pub struct WallLoad {
 pub struct ForceBuffers {
     /// One load per pair contact.
     pub pair: Vec<PairLoad>,
+    /// Rolling torque on i per pair contact [N·m] (j gets −M): empty unless the
+    /// particle law has rolling resistance.
+    pub rolling: Vec<DVec3>,
     /// One load per wall contact.
     pub wall: Vec<WallLoad>,
     hits: Vec<WallHit>,
@@ -240,6 +247,7 @@ pub fn contact_forces(
 struct PairBuffers<'a> {
     packed: &'a [Packed],
     loads: &'a mut Vec<PairLoad>,
+    rolling: &'a mut Vec<DVec3>,
     touching: &'a mut Vec<bool>,
     touching_build: &'a mut Option<u64>,
 }
@@ -258,6 +266,7 @@ impl ForceBuffers {
             PairBuffers {
                 packed: &self.packed,
                 loads: &mut self.pair,
+                rolling: &mut self.rolling,
                 touching: &mut self.touching,
                 touching_build: &mut self.touching_build,
             },
@@ -284,63 +293,98 @@ fn pair_stage(
     let PairBuffers {
         packed,
         loads,
+        rolling,
         touching,
         touching_build,
     } = buf;
+    let n = pc.pairs.len();
+    let rolling_on = law.rolling.model != RollingModel::None;
+    rolling.resize(if rolling_on { n } else { 0 }, DVec3::ZERO);
+    if rolling_on && *touching_build != Some(builds) {
+        rolling.fill(DVec3::ZERO);
+    }
     refresh_touching(pc, builds, loads, touching, touching_build);
-    loads.resize(pc.pairs.len(), PairLoad::default());
+    loads.resize(n, PairLoad::default());
+    // The rolling table, chunk by chunk, or no chunk at all (`None`) without rolling.
+    let mut roll: Vec<Option<&mut [DVec3]>> = rolling.chunks_mut(PAIR_CHUNK).map(Some).collect();
+    roll.resize_with(n.div_ceil(PAIR_CHUNK), || None);
     let chunks = pc
         .pairs
         .par_chunks(PAIR_CHUNK)
         .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
         .zip(loads.par_chunks_mut(PAIR_CHUNK))
-        .zip(touching.par_chunks_mut(PAIR_CHUNK));
+        .zip(touching.par_chunks_mut(PAIR_CHUNK))
+        .zip(roll.into_par_iter());
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
     if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
             #[inline(always)]
-            |((((pairs, st), out), t), h)| {
-                pair_rows(law, inter, packed, pairs, st, Some(h), out, t, dt)
+            |(((((pairs, st), out), t), m), h)| {
+                let rows = PairRows { pairs, states: st, outs: out, touching: t, rolling: m };
+                pair_rows(law, inter, packed, rows, Some(h), dt)
             },
         );
     } else {
         chunks.for_each(
             #[inline(always)]
-            |(((pairs, st), out), t)| pair_rows(law, inter, packed, pairs, st, None, out, t, dt),
+            |((((pairs, st), out), t), m)| {
+                let rows = PairRows { pairs, states: st, outs: out, touching: t, rolling: m };
+                pair_rows(law, inter, packed, rows, None, dt)
+            },
         );
     }
+}
+
+/// One chunk of the pair tables.
+struct PairRows<'a> {
+    pairs: &'a [(u32, u32)],
+    states: &'a mut [ContactState],
+    outs: &'a mut [PairLoad],
+    touching: &'a mut [bool],
+    /// The chunk of the rolling-torque table, `None` without rolling resistance.
+    rolling: Option<&'a mut [DVec3]>,
 }
 
 /// One chunk of [`pair_forces`]; `cohesion` is the chunk of the side table, `None`
 /// without add-ons.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pair_rows(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
-    pairs: &[(u32, u32)],
-    states: &mut [ContactState],
+    rows: PairRows<'_>,
     mut cohesion: Option<&mut [CohesionHistory]>,
-    outs: &mut [PairLoad],
-    touching: &mut [bool],
     dt: f64,
 ) {
+    let PairRows {
+        pairs,
+        states,
+        outs,
+        touching,
+        mut rolling,
+    } = rows;
     for k in 0..pairs.len() {
         prefetch_row(packed, pairs, states, k + PREFETCH_AHEAD);
         let (i, j) = pairs[k];
         let (st, out, t) = (&mut states[k], &mut outs[k], &mut touching[k]);
         let mut h = cohesion.as_deref_mut().and_then(|c| c.get_mut(k));
+        let m = rolling.as_deref_mut().and_then(|r| r.get_mut(k));
         let (a, b) = (&packed[i as usize], &packed[j as usize]);
         *t = match pair_load(law, inter, a, b, st, h.as_deref_mut(), dt) {
-            Some(l) => {
+            Some((l, torque)) => {
                 *out = l;
+                if let Some(m) = m {
+                    *m = torque;
+                }
                 true
             }
             None => {
                 if *t {
                     forget(st, h);
                     *out = PairLoad::default();
+                    if let Some(m) = m {
+                        *m = DVec3::ZERO;
+                    }
                 }
                 false
             }
@@ -437,9 +481,9 @@ const PAIR_CHUNK: usize = 512;
 /// Particles per parallel work item.
 pub(crate) const PARTICLE_CHUNK: usize = 512;
 
-/// The law at one sphere–sphere contact; `None` while apart (surface gap ≥ 0),
-/// unless a bridge or bond in its add-on history (`cohesion`, present when the
-/// law has an add-on) still holds the pair.
+/// The law at one sphere–sphere contact, its load and rolling torque on i; `None`
+/// while apart (surface gap ≥ 0), unless a bridge or bond in its add-on history
+/// (`cohesion`, present when the law has an add-on) still holds the pair.
 #[inline(always)]
 fn pair_load(
     law: &ContactLaw,
@@ -449,7 +493,7 @@ fn pair_load(
     st: &mut ContactState,
     cohesion: Option<&mut CohesionHistory>,
     dt: f64,
-) -> Option<PairLoad> {
+) -> Option<(PairLoad, DVec3)> {
     let d = b.x - a.x;
     let (ri, rj) = (a.r, b.r);
     let dist2 = d.length_squared();
@@ -462,11 +506,11 @@ fn pair_load(
     let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
     let k = inter.pair(a.species, b.species);
     let f = evaluate(law, k, &kin, st, cohesion, dt);
-    let cross = n.cross(f.tangential);
-    Some(PairLoad {
+    let load = PairLoad {
         force: f.tangential - n * f.normal,
-        torque: [cross * ri + f.rolling_torque, cross * rj - f.rolling_torque],
-    })
+        lever: n.cross(f.tangential),
+    };
+    Some((load, f.rolling_torque))
 }
 
 /// Evaluates every sphere–wall contact into `buf.wall`. Mesh contacts of one
@@ -712,27 +756,42 @@ pub fn gather_kick(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, dt: f6
     gather_impl(sys, adj, buf, Some(0.5 * dt));
 }
 
-/// Sum of the loads of particle `i`: gravity, then its pair contacts in increasing
-/// contact index (those where it is j, then the contiguous range where it is i),
-/// then its wall contacts by key.
+/// Sum of the loads of particle `i` (radius `r`): gravity, then its pair contacts
+/// in increasing contact index (those where it is j, then the contiguous range
+/// where it is i), then its wall contacts by key. `rolling` is the rolling-torque
+/// table, empty without rolling resistance.
 #[inline]
 fn loads_of(
     i: usize,
-    weight: DVec3,
+    (weight, r): (DVec3, f64),
     adj: &Adjacency,
-    pair: &[PairLoad],
+    (pair, rolling): (&[PairLoad], &[DVec3]),
     wall: &[WallLoad],
 ) -> (DVec3, DVec3) {
     let mut fs = weight;
     let mut ts = DVec3::ZERO;
-    for &k in &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize] {
-        let l = &pair[k as usize];
-        fs -= l.force;
-        ts += l.torque[1];
-    }
-    for l in &pair[adj.pair_start[i] as usize..adj.pair_start[i + 1] as usize] {
-        fs += l.force;
-        ts += l.torque[0];
+    let as_j = &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize];
+    let as_i = adj.pair_start[i] as usize..adj.pair_start[i + 1] as usize;
+    if rolling.is_empty() {
+        for &k in as_j {
+            let l = &pair[k as usize];
+            fs -= l.force;
+            ts += l.lever * r;
+        }
+        for l in &pair[as_i] {
+            fs += l.force;
+            ts += l.lever * r;
+        }
+    } else {
+        for &k in as_j {
+            let l = &pair[k as usize];
+            fs -= l.force;
+            ts += l.lever * r - rolling[k as usize];
+        }
+        for (l, m) in pair[as_i.clone()].iter().zip(&rolling[as_i]) {
+            fs += l.force;
+            ts += l.lever * r + *m;
+        }
     }
     for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
         fs += l.force;
@@ -752,7 +811,7 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         mass,
         ..
     } = &mut sys.particles;
-    let (pair, wall) = (&buf.pair, &buf.wall);
+    let (pair, wall) = ((&buf.pair[..], &buf.rolling[..]), &buf.wall);
     let (mass, radius) = (&*mass, &*radius);
     const C: usize = PARTICLE_CHUNK;
     force
@@ -765,7 +824,7 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         .for_each(|(c, ((((f, t), v), w), (m, r)))| {
             let rows = f.iter_mut().zip(t).zip(v).zip(w).zip(m).zip(r);
             for (k, (((((f, t), v), w), &m), &r)) in rows.enumerate() {
-                let (fs, ts) = loads_of(c * C + k, g * m, adj, pair, wall);
+                let (fs, ts) = loads_of(c * C + k, (g * m, r), adj, pair, wall);
                 *f = fs;
                 *t = ts;
                 if let Some(h) = half_dt {
