@@ -11,7 +11,7 @@ use super::state::{PairContacts, Particles, Species, System, WallContacts, WallK
 use super::wall::{Feature, Shape, Wall, WallHit};
 use crate::contact::{
     Body, CohesionHistory, ContactLaw, ContactState, Kinematics, LawConstants, PairParams,
-    RollingModel, evaluate,
+    RollingModel, batch, evaluate,
 };
 
 /// Law constants per species pair and per (wall, species), computed once
@@ -316,11 +316,31 @@ fn pair_stage(
         .zip(touching.par_chunks_mut(PAIR_CHUNK))
         .zip(roll.into_par_iter());
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
-    if cohesive {
+    if batch::batchable(law) {
+        chunks.for_each(
+            #[inline(always)]
+            |((((pairs, st), out), t), _)| {
+                let rows = PairRows {
+                    pairs,
+                    states: st,
+                    outs: out,
+                    touching: t,
+                    rolling: None,
+                };
+                pair_rows_batched(law, inter, packed, rows, dt)
+            },
+        );
+    } else if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
             #[inline(always)]
             |(((((pairs, st), out), t), m), h)| {
-                let rows = PairRows { pairs, states: st, outs: out, touching: t, rolling: m };
+                let rows = PairRows {
+                    pairs,
+                    states: st,
+                    outs: out,
+                    touching: t,
+                    rolling: m,
+                };
                 pair_rows(law, inter, packed, rows, Some(h), dt)
             },
         );
@@ -328,7 +348,13 @@ fn pair_stage(
         chunks.for_each(
             #[inline(always)]
             |((((pairs, st), out), t), m)| {
-                let rows = PairRows { pairs, states: st, outs: out, touching: t, rolling: m };
+                let rows = PairRows {
+                    pairs,
+                    states: st,
+                    outs: out,
+                    touching: t,
+                    rolling: m,
+                };
                 pair_rows(law, inter, packed, rows, None, dt)
             },
         );
@@ -390,6 +416,112 @@ fn pair_rows(
             }
         };
     }
+}
+
+/// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling): the
+/// touching contacts go through the law [`batch::LANES`] at a time.
+fn pair_rows_batched(
+    law: &ContactLaw,
+    inter: &Interactions,
+    packed: &[Packed],
+    rows: PairRows<'_>,
+    dt: f64,
+) {
+    let PairRows {
+        pairs,
+        states,
+        outs,
+        touching,
+        ..
+    } = rows;
+    let mut lanes = batch::Batch::default();
+    let mut index = [0usize; batch::LANES];
+    for k in 0..pairs.len() {
+        prefetch_row(packed, pairs, states, k + PREFETCH_AHEAD);
+        let (a, b) = (&packed[pairs[k].0 as usize], &packed[pairs[k].1 as usize]);
+        match pair_kinematics(a, b, &states[k], None) {
+            Some(kin) if kin.overlap > 0.0 => {
+                let c = lanes.push(&kin, &states[k], inter.pair(a.species, b.species));
+                index[c] = k;
+                if lanes.is_full() {
+                    finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
+                }
+            }
+            // Touching by the squared distance, not by the overlap (round-off at
+            // δ = 0): the general law separates it.
+            Some(kin) => {
+                let f = evaluate(
+                    law,
+                    inter.pair(a.species, b.species),
+                    &kin,
+                    &mut states[k],
+                    None,
+                    dt,
+                );
+                outs[k] = load_of(kin.normal, f.normal, f.tangential);
+                touching[k] = true;
+            }
+            None => {
+                if touching[k] {
+                    forget(&mut states[k], None);
+                    outs[k] = PairLoad::default();
+                }
+                touching[k] = false;
+            }
+        }
+    }
+    finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
+}
+
+/// Evaluates the batch and writes its contacts' histories and loads.
+fn finish_batch(
+    lanes: &mut batch::Batch,
+    law: &ContactLaw,
+    index: &[usize; batch::LANES],
+    states: &mut [ContactState],
+    outs: &mut [PairLoad],
+    touching: &mut [bool],
+    dt: f64,
+) {
+    lanes.evaluate(law, dt);
+    for (c, &k) in index.iter().enumerate().take(lanes.len) {
+        let (normal, tangential) = lanes.finish(c, &mut states[k]);
+        outs[k] = load_of(lanes.normal(c), normal, tangential);
+        touching[k] = true;
+    }
+    lanes.len = 0;
+}
+
+/// The load on i of a contact with unit normal `n` (i to j), total normal force
+/// `normal` (> 0 repulsive) and tangential force `tangential`.
+#[inline(always)]
+fn load_of(n: DVec3, normal: f64, tangential: DVec3) -> PairLoad {
+    PairLoad {
+        force: tangential - n * normal,
+        lever: n.cross(tangential),
+    }
+}
+
+/// Kinematics of one sphere–sphere contact; `None` while apart (surface gap ≥ 0),
+/// unless a bridge or bond in its add-on history (`cohesion`, present when the
+/// law has an add-on) still holds the pair.
+#[inline(always)]
+fn pair_kinematics(
+    a: &Packed,
+    b: &Packed,
+    st: &ContactState,
+    cohesion: Option<&CohesionHistory>,
+) -> Option<Kinematics> {
+    let d = b.x - a.x;
+    let (ri, rj) = (a.r, b.r);
+    let dist2 = d.length_squared();
+    let sum = ri + rj;
+    if dist2 >= sum * sum && !cohesion.is_some_and(|h| is_loaded(st, Some(h))) {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    Some(kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj))
 }
 
 /// Pairs ahead whose history and partner record are prefetched.
@@ -494,23 +626,13 @@ fn pair_load(
     cohesion: Option<&mut CohesionHistory>,
     dt: f64,
 ) -> Option<(PairLoad, DVec3)> {
-    let d = b.x - a.x;
-    let (ri, rj) = (a.r, b.r);
-    let dist2 = d.length_squared();
-    let sum = ri + rj;
-    if dist2 >= sum * sum && !cohesion.as_deref().is_some_and(|h| is_loaded(st, Some(h))) {
-        return None;
-    }
-    let dist = dist2.sqrt();
-    let n = d / dist;
-    let kin = kinematics(sum - dist, n, a.v, a.w, ri, b.v, b.w, rj);
+    let kin = pair_kinematics(a, b, st, cohesion.as_deref())?;
     let k = inter.pair(a.species, b.species);
     let f = evaluate(law, k, &kin, st, cohesion, dt);
-    let load = PairLoad {
-        force: f.tangential - n * f.normal,
-        lever: n.cross(f.tangential),
-    };
-    Some((load, f.rolling_torque))
+    Some((
+        load_of(kin.normal, f.normal, f.tangential),
+        f.rolling_torque,
+    ))
 }
 
 /// Evaluates every sphere–wall contact into `buf.wall`. Mesh contacts of one

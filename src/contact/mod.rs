@@ -3,6 +3,7 @@
 //! style. [`evaluate`] is the only force law of the
 //! crate: the two-particle drivers and the bulk solver both call it.
 
+pub mod batch;
 pub mod bond;
 pub mod capillary;
 pub mod damping;

@@ -1,0 +1,260 @@
+//! Hertz–Mindlin with the total-displacement spring (the law LIGGGHTS runs as
+//! `model hertz tangential history`), evaluated for a batch of contacts at once.
+//!
+//! [`super::evaluate`] takes one contact through a chain of roots and divisions
+//! (√δ, the damping roots, the Coulomb ratio) that the processor must wait on. Here
+//! each step of the law is one short loop over [`LANES`] contacts held as a
+//! structure of arrays, so the chains of different contacts overlap (and the
+//! compiler may vectorise the loops). It performs the same floating-point
+//! operations in the same order as [`super::evaluate`], so the results are the
+//! same bits (tested below against `evaluate` itself).
+
+use glam::DVec3;
+
+use super::{
+    ContactLaw, ContactState, DampingConstants, FrictionLimit, Kinematics, LawConstants, NormalLaw,
+    RollingModel, TangentialModel, TangentialSpring,
+};
+
+/// Contacts per batch.
+pub const LANES: usize = 16;
+
+/// True when `law` is the one this module evaluates: Hertz normal force, Mindlin
+/// k_t with the total-displacement spring, Coulomb on the total normal force, no
+/// rolling resistance, no add-ons (damping may be any stiffness-root or constant law).
+pub fn batchable(law: &ContactLaw) -> bool {
+    let t = &law.tangential;
+    matches!(law.normal, NormalLaw::Hertz(_))
+        && t.model == TangentialModel::Mindlin
+        && t.spring == TangentialSpring::TotalDisplacement
+        && t.friction_limit == FrictionLimit::TotalNormal
+        && law.rolling.model == RollingModel::None
+        && !law.is_cohesive()
+}
+
+/// Up to [`LANES`] touching contacts (overlap > 0), one lane each. Unused lanes hold
+/// harmless values and are ignored.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    /// Contacts in the batch.
+    pub len: usize,
+    overlap: [f64; LANES],
+    rate: [f64; LANES],
+    normal: [[f64; LANES]; 3],
+    v_t: [[f64; LANES]; 3],
+    /// History: δmax and the spring displacement.
+    max_overlap: [f64; LANES],
+    spring: [[f64; LANES]; 3],
+    /// Pair constants: k1, m* and the two damping laws, 8G*√R*.
+    k1: [f64; LANES],
+    damp_n: [DampingConstants; LANES],
+    damp_t: [DampingConstants; LANES],
+    prefactor: [f64; LANES],
+    /// Outputs: total normal force (> 0 repulsive) and tangential force on i [N].
+    force_n: [f64; LANES],
+    force_t: [[f64; LANES]; 3],
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        let one = [1.0; LANES];
+        let d = DampingConstants {
+            constant: 0.0,
+            factor: 1.0,
+            m_star: 1.0,
+        };
+        Self {
+            len: 0,
+            overlap: one,
+            rate: [0.0; LANES],
+            normal: [one, [0.0; LANES], [0.0; LANES]],
+            v_t: [[0.0; LANES]; 3],
+            max_overlap: one,
+            spring: [[0.0; LANES]; 3],
+            k1: one,
+            damp_n: [d; LANES],
+            damp_t: [d; LANES],
+            prefactor: one,
+            force_n: [0.0; LANES],
+            force_t: [[0.0; LANES]; 3],
+        }
+    }
+}
+
+fn get(a: &[[f64; LANES]; 3], c: usize) -> DVec3 {
+    DVec3::new(a[0][c], a[1][c], a[2][c])
+}
+
+fn set(a: &mut [[f64; LANES]; 3], c: usize, v: DVec3) {
+    (a[0][c], a[1][c], a[2][c]) = (v.x, v.y, v.z);
+}
+
+impl Batch {
+    /// True when no lane is free.
+    pub fn is_full(&self) -> bool {
+        self.len == LANES
+    }
+
+    /// Adds a contact (`kin.overlap` > 0) with its history and pair constants;
+    /// returns its lane.
+    pub fn push(&mut self, kin: &Kinematics, state: &ContactState, k: &LawConstants) -> usize {
+        let c = self.len;
+        debug_assert!(c < LANES && kin.overlap > 0.0);
+        self.overlap[c] = kin.overlap;
+        self.rate[c] = kin.overlap_rate;
+        set(&mut self.normal, c, kin.normal);
+        set(&mut self.v_t, c, kin.tangential_velocity);
+        self.max_overlap[c] = state.normal.max_overlap;
+        set(&mut self.spring, c, state.shear_spring);
+        self.k1[c] = k.normal.k1;
+        self.damp_n[c] = k.damping_normal;
+        self.damp_t[c] = k.damping_tangential;
+        self.prefactor[c] = k.mindlin_prefactor;
+        self.len += 1;
+        c
+    }
+
+    /// Evaluates every lane: the steps of [`super::evaluate`] for this law.
+    pub fn evaluate(&mut self, law: &ContactLaw, dt: f64) {
+        let (mu, clip) = (law.tangential.friction, law.damping.limit_force);
+        let mut k_t = [0.0; LANES];
+        for c in 0..LANES {
+            // Hertz (normal/hertz.rs): f = k1 δ·√δ, S_n = 1.5 k1 √δ; Mindlin k_t.
+            let d = self.overlap[c];
+            self.max_overlap[c] = self.max_overlap[c].max(d);
+            let sd = d.sqrt();
+            let s_n = 1.5 * self.k1[c] * sd;
+            let damping = self.damp_n[c].coefficient(s_n) * self.rate[c];
+            let normal = self.k1[c] * (d * sd) + damping;
+            self.force_n[c] = if clip && normal < 0.0 { 0.0 } else { normal };
+            k_t[c] = self.prefactor[c] * d.sqrt();
+        }
+        for c in 0..LANES {
+            // Total-displacement spring (tangential.rs `update_displacement`).
+            let (n, v_t) = (get(&self.normal, c), get(&self.v_t, c));
+            let limit = mu * self.force_n[c].abs();
+            let s = get(&self.spring, c) + v_t * dt;
+            let s = s - n * s.dot(n);
+            let force = -k_t[c] * s;
+            let f2 = force.length_squared();
+            let sliding = f2 > limit * limit;
+            let ratio = limit / f2.sqrt();
+            set(&mut self.spring, c, if sliding { s * ratio } else { s });
+            let damped = force - self.damp_t[c].coefficient(k_t[c]) * v_t;
+            set(
+                &mut self.force_t,
+                c,
+                if sliding { force * ratio } else { damped },
+            );
+        }
+    }
+
+    /// Unit normal of lane `c`.
+    pub fn normal(&self, c: usize) -> DVec3 {
+        get(&self.normal, c)
+    }
+
+    /// Writes lane `c`'s history into `state` (δmax, previous overlap, count,
+    /// spring) and returns its (normal, tangential) force on i [N].
+    pub fn finish(&self, c: usize, state: &mut ContactState) -> (f64, DVec3) {
+        let h = &mut state.normal;
+        h.max_overlap = self.max_overlap[c];
+        h.prev_overlap = self.overlap[c];
+        h.evaluations += 1;
+        state.shear_spring = get(&self.spring, c);
+        (self.force_n[c], get(&self.force_t, c))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{Body, Material, PairParams, Rolling, evaluate};
+
+    fn law() -> ContactLaw {
+        let mut law = ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default());
+        law.tangential.spring = TangentialSpring::TotalDisplacement;
+        law
+    }
+
+    fn constants(law: &ContactLaw) -> LawConstants {
+        let m = Material {
+            youngs_modulus_pa: 3.6e6,
+            poisson_ratio: 0.38,
+            density_kg_m3: 1251.0,
+        };
+        let s = Body::Sphere {
+            radius_m: 0.0025,
+            material: m,
+        };
+        law.constants(PairParams::mix(&s, &s))
+    }
+
+    /// A deterministic spread of contacts: light and deep overlaps, approaching
+    /// and separating, springs from fresh to far past the Coulomb limit.
+    fn contact(i: usize) -> (Kinematics, ContactState) {
+        let f = |k: usize| ((i * 7919 + k * 104_729) % 1000) as f64 / 1000.0;
+        let n = DVec3::new(f(1) - 0.5, f(2) - 0.5, f(3) + 0.1).normalize();
+        let v = DVec3::new(f(4) - 0.5, f(5) - 0.5, f(6) - 0.5) * 0.3;
+        let rate = (f(7) - 0.5) * 0.4;
+        let kin = Kinematics {
+            overlap: 1e-6 + f(8) * 2e-4,
+            overlap_rate: rate,
+            normal: n,
+            tangential_velocity: v - n * v.dot(n),
+            relative_angular_velocity: DVec3::ZERO,
+        };
+        let mut st = ContactState::default();
+        st.normal.max_overlap = f(9) * 2e-4;
+        st.shear_spring = DVec3::new(f(10) - 0.5, f(11) - 0.5, f(12) - 0.5) * f(13) * 1e-4;
+        (kin, st)
+    }
+
+    #[test]
+    fn the_batch_gives_the_bits_of_evaluate() {
+        let law = law();
+        assert!(batchable(&law));
+        let k = constants(&law);
+        let dt = 5e-5;
+        let (mut sliding, mut sticking) = (0, 0);
+        for first in (0..200).step_by(13) {
+            let mut b = Batch::default();
+            let mut cases = Vec::new();
+            for i in first..first + 13 {
+                let (kin, st) = contact(i);
+                b.push(&kin, &st, &k);
+                cases.push((kin, st));
+            }
+            b.evaluate(&law, dt);
+            for (c, (kin, st)) in cases.iter().enumerate() {
+                let mut want_state = *st;
+                let want = evaluate(&law, &k, kin, &mut want_state, None, dt);
+                let mut got_state = *st;
+                let (normal, tangential) = b.finish(c, &mut got_state);
+                assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, case {c}");
+                assert_eq!(tangential, want.tangential, "tangential, case {c}");
+                assert_eq!(got_state, want_state, "history, case {c}");
+                if want.sliding {
+                    sliding += 1;
+                } else {
+                    sticking += 1;
+                }
+            }
+        }
+        // Both Coulomb branches were exercised.
+        assert!(
+            sliding > 10 && sticking > 10,
+            "{sliding} sliding, {sticking} sticking"
+        );
+    }
+
+    #[test]
+    fn only_the_plain_hertz_mindlin_twin_is_batchable() {
+        let mut law = law();
+        law.tangential.spring = TangentialSpring::Incremental;
+        assert!(!batchable(&law));
+        let mut law = self::law();
+        law.rolling.model = RollingModel::Cdt;
+        assert!(!batchable(&law));
+    }
+}
