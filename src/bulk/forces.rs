@@ -390,7 +390,7 @@ fn pair_rows(
         mut rolling,
     } = rows;
     for k in 0..pairs.len() {
-        prefetch_row(packed, pairs, states, k + PREFETCH_AHEAD);
+        prefetch_row(packed, pairs, states, outs, k + PREFETCH_AHEAD);
         let (i, j) = pairs[k];
         let (st, out, t) = (&mut states[k], &mut outs[k], &mut touching[k]);
         let mut h = cohesion.as_deref_mut().and_then(|c| c.get_mut(k));
@@ -437,7 +437,7 @@ fn pair_rows_batched(
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
     for k in 0..pairs.len() {
-        prefetch_row(packed, pairs, states, k + PREFETCH_AHEAD);
+        prefetch_row(packed, pairs, states, outs, k + PREFETCH_AHEAD);
         let (a, b) = (&packed[pairs[k].0 as usize], &packed[pairs[k].1 as usize]);
         match pair_kinematics(a, b, &states[k], None) {
             Some(kin) if kin.overlap > 0.0 => {
@@ -531,12 +531,19 @@ const PREFETCH_AHEAD: usize = 8;
 /// the history array is read with gaps (apart pairs are skipped), which the
 /// hardware prefetcher follows poorly.
 #[inline(always)]
-fn prefetch_row(packed: &[Packed], pairs: &[(u32, u32)], states: &[ContactState], k: usize) {
+fn prefetch_row(
+    packed: &[Packed],
+    pairs: &[(u32, u32)],
+    states: &[ContactState],
+    outs: &[PairLoad],
+    k: usize,
+) {
     #[cfg(target_arch = "x86_64")]
-    if let (Some(st), Some(&(_, j))) = (states.get(k), pairs.get(k)) {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    if let (Some(st), Some(&(_, j)), Some(out)) = (states.get(k), pairs.get(k), outs.get(k)) {
+        use std::arch::x86_64::{_MM_HINT_ET0, _MM_HINT_T0, _mm_prefetch};
         let s = (st as *const ContactState).cast::<i8>();
         let b = packed.as_ptr().wrapping_add(j as usize).cast::<i8>();
+        let o = (out as *const PairLoad).cast::<i8>();
         // SAFETY: a prefetch is a hint; it never faults and reads nothing
         // architecturally (SSE is part of the x86_64 baseline).
         unsafe {
@@ -544,10 +551,12 @@ fn prefetch_row(packed: &[Packed], pairs: &[(u32, u32)], states: &[ContactState]
             _mm_prefetch::<_MM_HINT_T0>(s.wrapping_add(63));
             _mm_prefetch::<_MM_HINT_T0>(b);
             _mm_prefetch::<_MM_HINT_T0>(b.wrapping_add(63));
+            _mm_prefetch::<_MM_HINT_ET0>(o);
+            _mm_prefetch::<_MM_HINT_ET0>(o.wrapping_add(47));
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (packed, pairs, states, k);
+    let _ = (packed, pairs, states, outs, k);
 }
 
 /// Forgets the whole history of a contact nothing holds any more.
