@@ -45,10 +45,10 @@ pub struct Batch {
     /// History: δmax and the spring displacement.
     max_overlap: [f64; LANES],
     spring: [[f64; LANES]; 3],
-    /// Pair constants: k1, m* and the two damping laws, 8G*√R*.
+    /// Pair constants: k1, the two damping laws (constant, factor, m*), 8G*√R*.
     k1: [f64; LANES],
-    damp_n: [DampingConstants; LANES],
-    damp_t: [DampingConstants; LANES],
+    damp_n: [[f64; LANES]; 3],
+    damp_t: [[f64; LANES]; 3],
     prefactor: [f64; LANES],
     /// Outputs: total normal force (> 0 repulsive) and tangential force on i [N].
     force_n: [f64; LANES],
@@ -58,11 +58,7 @@ pub struct Batch {
 impl Default for Batch {
     fn default() -> Self {
         let one = [1.0; LANES];
-        let d = DampingConstants {
-            constant: 0.0,
-            factor: 1.0,
-            m_star: 1.0,
-        };
+        let d = [[0.0; LANES], one, one];
         Self {
             len: 0,
             overlap: one,
@@ -72,8 +68,8 @@ impl Default for Batch {
             max_overlap: one,
             spring: [[0.0; LANES]; 3],
             k1: one,
-            damp_n: [d; LANES],
-            damp_t: [d; LANES],
+            damp_n: d,
+            damp_t: d,
             prefactor: one,
             force_n: [0.0; LANES],
             force_t: [[0.0; LANES]; 3],
@@ -87,6 +83,18 @@ fn get(a: &[[f64; LANES]; 3], c: usize) -> DVec3 {
 
 fn set(a: &mut [[f64; LANES]; 3], c: usize, v: DVec3) {
     (a[0][c], a[1][c], a[2][c]) = (v.x, v.y, v.z);
+}
+
+fn set_damping(a: &mut [[f64; LANES]; 3], c: usize, d: &DampingConstants) {
+    (a[0][c], a[1][c], a[2][c]) = (d.constant, d.factor, d.m_star);
+}
+
+/// [`DampingConstants::coefficient`] of lane `c` at stiffness `s`, without a branch
+/// (both sides are computed, one is kept: the same bits).
+#[inline(always)]
+fn damping(a: &[[f64; LANES]; 3], c: usize, s: f64) -> f64 {
+    let root = a[1][c] * (s * a[2][c]).sqrt();
+    if a[1][c] == 0.0 { a[0][c] } else { root }
 }
 
 impl Batch {
@@ -107,27 +115,49 @@ impl Batch {
         self.max_overlap[c] = state.normal.max_overlap;
         set(&mut self.spring, c, state.shear_spring);
         self.k1[c] = k.normal.k1;
-        self.damp_n[c] = k.damping_normal;
-        self.damp_t[c] = k.damping_tangential;
+        set_damping(&mut self.damp_n, c, &k.damping_normal);
+        set_damping(&mut self.damp_t, c, &k.damping_tangential);
         self.prefactor[c] = k.mindlin_prefactor;
         self.len += 1;
         c
     }
 
-    /// Evaluates every lane: the steps of [`super::evaluate`] for this law.
+    /// Evaluates every lane: the steps of [`super::evaluate`] for this law. On x86_64
+    /// with AVX2 the loops run four lanes per instruction (chosen at run time; no
+    /// fused multiply–add, so the bits are those of the scalar build).
     pub fn evaluate(&mut self, law: &ContactLaw, dt: f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked just above).
+            return unsafe { self.evaluate_avx2(law, dt) };
+        }
+        self.evaluate_lanes(law, dt);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn evaluate_avx2(&mut self, law: &ContactLaw, dt: f64) {
+        self.evaluate_lanes(law, dt);
+    }
+
+    // One lane index across many arrays: the form the loop vectoriser takes.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn evaluate_lanes(&mut self, law: &ContactLaw, dt: f64) {
         let (mu, clip) = (law.tangential.friction, law.damping.limit_force);
         let mut k_t = [0.0; LANES];
         for c in 0..LANES {
             // Hertz (normal/hertz.rs): f = k1 δ·√δ, S_n = 1.5 k1 √δ; Mindlin k_t.
             let d = self.overlap[c];
-            self.max_overlap[c] = self.max_overlap[c].max(d);
+            // f64::max for overlaps that are not NaN (δ > 0 here).
+            let m = self.max_overlap[c];
+            self.max_overlap[c] = if d > m { d } else { m };
             let sd = d.sqrt();
             let s_n = 1.5 * self.k1[c] * sd;
-            let damping = self.damp_n[c].coefficient(s_n) * self.rate[c];
+            let damping = damping(&self.damp_n, c, s_n) * self.rate[c];
             let normal = self.k1[c] * (d * sd) + damping;
             self.force_n[c] = if clip && normal < 0.0 { 0.0 } else { normal };
-            k_t[c] = self.prefactor[c] * d.sqrt();
+            k_t[c] = self.prefactor[c] * sd;
         }
         for c in 0..LANES {
             // Total-displacement spring (tangential.rs `update_displacement`).
@@ -140,7 +170,7 @@ impl Batch {
             let sliding = f2 > limit * limit;
             let ratio = limit / f2.sqrt();
             set(&mut self.spring, c, if sliding { s * ratio } else { s });
-            let damped = force - self.damp_t[c].coefficient(k_t[c]) * v_t;
+            let damped = force - damping(&self.damp_t, c, k_t[c]) * v_t;
             set(
                 &mut self.force_t,
                 c,
