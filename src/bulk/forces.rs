@@ -164,16 +164,7 @@ fn kinematics(
     wj: DVec3,
     rj: f64,
 ) -> Kinematics {
-    // v_i + ω_i × (R_i n) − v_j − ω_j × (−R_j n), with the two cross products as one.
-    let vc = (vi - vj) + (wi * ri + wj * rj).cross(n);
-    let rate = vc.dot(n);
-    Kinematics {
-        overlap,
-        overlap_rate: rate,
-        normal: n,
-        tangential_velocity: vc - n * rate,
-        relative_angular_velocity: wi - wj,
-    }
+    Kinematics::of_spheres(overlap, n, vi - vj, wi * ri + wj * rj, wi - wj)
 }
 
 /// Packs what a contact reads into one record per particle (2 cache lines instead
@@ -439,35 +430,27 @@ fn pair_rows_batched(
     for k in 0..pairs.len() {
         prefetch_row(packed, pairs, states, outs, k + PREFETCH_AHEAD);
         let (a, b) = (&packed[pairs[k].0 as usize], &packed[pairs[k].1 as usize]);
-        match pair_kinematics(a, b, &states[k], None) {
-            Some(kin) if kin.overlap > 0.0 => {
-                let c = lanes.push(&kin, &states[k], inter.pair(a.species, b.species));
-                index[c] = k;
-                if lanes.is_full() {
-                    finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
-                }
+        let d = b.x - a.x;
+        let (dist2, sum) = (d.length_squared(), a.r + b.r);
+        if dist2 < sum * sum {
+            let geometry = batch::Geometry {
+                d,
+                dist2,
+                sum,
+                dv: a.v - b.v,
+                wr: a.w * a.r + b.w * b.r,
+            };
+            let c = lanes.push(&geometry, &states[k], inter.pair(a.species, b.species));
+            index[c] = k;
+            if lanes.is_full() {
+                finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
             }
-            // Touching by the squared distance, not by the overlap (round-off at
-            // δ = 0): the general law separates it.
-            Some(kin) => {
-                let f = evaluate(
-                    law,
-                    inter.pair(a.species, b.species),
-                    &kin,
-                    &mut states[k],
-                    None,
-                    dt,
-                );
-                outs[k] = load_of(kin.normal, f.normal, f.tangential);
-                touching[k] = true;
+        } else {
+            if touching[k] {
+                forget(&mut states[k], None);
+                outs[k] = PairLoad::default();
             }
-            None => {
-                if touching[k] {
-                    forget(&mut states[k], None);
-                    outs[k] = PairLoad::default();
-                }
-                touching[k] = false;
-            }
+            touching[k] = false;
         }
     }
     finish_batch(&mut lanes, law, &index, states, outs, touching, dt);

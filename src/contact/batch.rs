@@ -32,12 +32,36 @@ pub fn batchable(law: &ContactLaw) -> bool {
         && !law.is_cohesive()
 }
 
-/// Up to [`LANES`] touching contacts (overlap > 0), one lane each. Unused lanes hold
+/// What a sphere–sphere contact brings to the batch: the centre-to-centre vector
+/// d = x_j − x_i [m] and |d|², the radius sum [m], v_i − v_j [m/s] and
+/// R_i ω_i + R_j ω_j [m/s] (the inputs of [`Kinematics::of_spheres`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geometry {
+    /// x_j − x_i [m].
+    pub d: DVec3,
+    /// |d|² [m²] (below `sum`²: the spheres touch).
+    pub dist2: f64,
+    /// R_i + R_j [m].
+    pub sum: f64,
+    /// v_i − v_j [m/s].
+    pub dv: DVec3,
+    /// R_i ω_i + R_j ω_j [m/s].
+    pub wr: DVec3,
+}
+
+/// Up to [`LANES`] touching sphere–sphere contacts, one lane each. Unused lanes hold
 /// harmless values and are ignored.
 #[derive(Debug, Clone)]
 pub struct Batch {
     /// Contacts in the batch.
     pub len: usize,
+    /// Geometry inputs.
+    d: [[f64; LANES]; 3],
+    dist2: [f64; LANES],
+    sum: [f64; LANES],
+    dv: [[f64; LANES]; 3],
+    wr: [[f64; LANES]; 3],
+    /// Kinematics.
     overlap: [f64; LANES],
     rate: [f64; LANES],
     normal: [[f64; LANES]; 3],
@@ -61,6 +85,11 @@ impl Default for Batch {
         let d = [[0.0; LANES], one, one];
         Self {
             len: 0,
+            d: [one, [0.0; LANES], [0.0; LANES]],
+            dist2: one,
+            sum: [2.0; LANES],
+            dv: [[0.0; LANES]; 3],
+            wr: [[0.0; LANES]; 3],
             overlap: one,
             rate: [0.0; LANES],
             normal: [one, [0.0; LANES], [0.0; LANES]],
@@ -103,15 +132,15 @@ impl Batch {
         self.len == LANES
     }
 
-    /// Adds a contact (`kin.overlap` > 0) with its history and pair constants;
-    /// returns its lane.
-    pub fn push(&mut self, kin: &Kinematics, state: &ContactState, k: &LawConstants) -> usize {
+    /// Adds a contact with its history and pair constants; returns its lane.
+    pub fn push(&mut self, g: &Geometry, state: &ContactState, k: &LawConstants) -> usize {
         let c = self.len;
-        debug_assert!(c < LANES && kin.overlap > 0.0);
-        self.overlap[c] = kin.overlap;
-        self.rate[c] = kin.overlap_rate;
-        set(&mut self.normal, c, kin.normal);
-        set(&mut self.v_t, c, kin.tangential_velocity);
+        debug_assert!(c < LANES && g.dist2 < g.sum * g.sum);
+        set(&mut self.d, c, g.d);
+        self.dist2[c] = g.dist2;
+        self.sum[c] = g.sum;
+        set(&mut self.dv, c, g.dv);
+        set(&mut self.wr, c, g.wr);
         self.max_overlap[c] = state.normal.max_overlap;
         set(&mut self.spring, c, state.shear_spring);
         self.k1[c] = k.normal.k1;
@@ -146,6 +175,17 @@ impl Batch {
     fn evaluate_lanes(&mut self, law: &ContactLaw, dt: f64) {
         let (mu, clip) = (law.tangential.friction, law.damping.limit_force);
         let mut k_t = [0.0; LANES];
+        for c in 0..LANES {
+            // Normal, overlap and contact-point velocity (bulk/forces.rs pair path).
+            let dist = self.dist2[c].sqrt();
+            let n = get(&self.d, c) / dist;
+            let (dv, wr) = (get(&self.dv, c), get(&self.wr, c));
+            let kin = Kinematics::of_spheres(self.sum[c] - dist, n, dv, wr, DVec3::ZERO);
+            self.overlap[c] = kin.overlap;
+            self.rate[c] = kin.overlap_rate;
+            set(&mut self.normal, c, n);
+            set(&mut self.v_t, c, kin.tangential_velocity);
+        }
         for c in 0..LANES {
             // Hertz (normal/hertz.rs): f = k1 δ·√δ, S_n = 1.5 k1 √δ; Mindlin k_t.
             let d = self.overlap[c];
@@ -185,8 +225,14 @@ impl Batch {
     }
 
     /// Writes lane `c`'s history into `state` (δmax, previous overlap, count,
-    /// spring) and returns its (normal, tangential) force on i [N].
+    /// spring) and returns its (normal, tangential) force on i [N]. A lane whose
+    /// overlap came out ≤ 0 (|d|² just below the radius sum squared, round-off)
+    /// separates as [`super::evaluate`] does: history reset, no force.
     pub fn finish(&self, c: usize, state: &mut ContactState) -> (f64, DVec3) {
+        if self.overlap[c] <= 0.0 {
+            state.reset();
+            return (0.0, DVec3::ZERO);
+        }
         let h = &mut state.normal;
         h.max_overlap = self.max_overlap[c];
         h.prev_overlap = self.overlap[c];
@@ -222,22 +268,37 @@ mod tests {
 
     /// A deterministic spread of contacts: light and deep overlaps, approaching
     /// and separating, springs from fresh to far past the Coulomb limit.
-    fn contact(i: usize) -> (Kinematics, ContactState) {
+    fn contact(i: usize) -> (Geometry, ContactState) {
         let f = |k: usize| ((i * 7919 + k * 104_729) % 1000) as f64 / 1000.0;
         let n = DVec3::new(f(1) - 0.5, f(2) - 0.5, f(3) + 0.1).normalize();
-        let v = DVec3::new(f(4) - 0.5, f(5) - 0.5, f(6) - 0.5) * 0.3;
-        let rate = (f(7) - 0.5) * 0.4;
-        let kin = Kinematics {
-            overlap: 1e-6 + f(8) * 2e-4,
-            overlap_rate: rate,
-            normal: n,
-            tangential_velocity: v - n * v.dot(n),
-            relative_angular_velocity: DVec3::ZERO,
+        let sum = 0.005;
+        let d = n * (sum - 1e-6 - f(8) * 2e-4);
+        let g = Geometry {
+            d,
+            dist2: d.length_squared(),
+            sum,
+            dv: DVec3::new(f(4) - 0.5, f(5) - 0.5, f(6) - 0.5) * 0.3,
+            wr: DVec3::new(f(7) - 0.5, f(14) - 0.5, f(15) - 0.5) * 0.01,
         };
         let mut st = ContactState::default();
         st.normal.max_overlap = f(9) * 2e-4;
         st.shear_spring = DVec3::new(f(10) - 0.5, f(11) - 0.5, f(12) - 0.5) * f(13) * 1e-4;
-        (kin, st)
+        st.normal.evaluations = 3;
+        (g, st)
+    }
+
+    /// The scalar path of bulk/forces.rs: kinematics, then [`evaluate`].
+    fn reference(
+        g: &Geometry,
+        st: &mut ContactState,
+        law: &ContactLaw,
+        k: &LawConstants,
+    ) -> (f64, DVec3) {
+        let dist = g.dist2.sqrt();
+        let n = g.d / dist;
+        let kin = Kinematics::of_spheres(g.sum - dist, n, g.dv, g.wr, DVec3::ZERO);
+        let f = evaluate(law, k, &kin, st, None, 5e-5);
+        (f.normal, f.tangential)
     }
 
     #[test]
@@ -245,37 +306,36 @@ mod tests {
         let law = law();
         assert!(batchable(&law));
         let k = constants(&law);
-        let dt = 5e-5;
-        let (mut sliding, mut sticking) = (0, 0);
-        for first in (0..200).step_by(13) {
+        let mut cases: Vec<_> = (0..200).map(contact).collect();
+        // |d|² one ulp below the radius sum squared: touching by the squared
+        // distance, overlap 0 after the root (the general law separates it).
+        let (mut edge, st) = cases[0];
+        edge.dist2 = f64::from_bits((edge.sum * edge.sum).to_bits() - 1);
+        cases.push((edge, st));
+        let (mut sliding, mut separated) = (0, 0);
+        for chunk in cases.chunks(13) {
             let mut b = Batch::default();
-            let mut cases = Vec::new();
-            for i in first..first + 13 {
-                let (kin, st) = contact(i);
-                b.push(&kin, &st, &k);
-                cases.push((kin, st));
+            for (g, st) in chunk {
+                b.push(g, st, &k);
             }
-            b.evaluate(&law, dt);
-            for (c, (kin, st)) in cases.iter().enumerate() {
+            b.evaluate(&law, 5e-5);
+            for (c, (g, st)) in chunk.iter().enumerate() {
                 let mut want_state = *st;
-                let want = evaluate(&law, &k, kin, &mut want_state, None, dt);
+                let (normal, tangential) = reference(g, &mut want_state, &law, &k);
                 let mut got_state = *st;
-                let (normal, tangential) = b.finish(c, &mut got_state);
-                assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, case {c}");
-                assert_eq!(tangential, want.tangential, "tangential, case {c}");
+                let got = b.finish(c, &mut got_state);
+                assert_eq!(got.0.to_bits(), normal.to_bits(), "normal, case {c}");
+                assert_eq!(got.1, tangential, "tangential, case {c}");
                 assert_eq!(got_state, want_state, "history, case {c}");
-                if want.sliding {
-                    sliding += 1;
-                } else {
-                    sticking += 1;
-                }
+                let limit = law.tangential.friction * normal.abs();
+                sliding +=
+                    usize::from(normal > 0.0 && tangential.length() >= limit * (1.0 - 1e-12));
+                separated += usize::from(want_state == ContactState::default());
             }
         }
-        // Both Coulomb branches were exercised.
-        assert!(
-            sliding > 10 && sticking > 10,
-            "{sliding} sliding, {sticking} sticking"
-        );
+        // Both Coulomb branches and the round-off separation were exercised.
+        assert!(sliding > 10 && sliding < 190, "{sliding} sliding of 201");
+        assert_eq!(separated, 1);
     }
 
     #[test]

@@ -59,6 +59,25 @@ pub struct Kinematics {
     pub relative_angular_velocity: DVec3,
 }
 
+impl Kinematics {
+    /// Kinematics of two spheres touching with overlap δ along the unit normal `n`
+    /// (i to j), from the relative centre velocity `dv` = v_i − v_j and the lever
+    /// sum `wr` = R_i ω_i + R_j ω_j (lever arm = radius): the contact-point velocity
+    /// v_i + ω_i × (R_i n) − v_j − ω_j × (−R_j n) is dv + wr × n, one cross product.
+    #[inline(always)]
+    pub fn of_spheres(overlap: f64, n: DVec3, dv: DVec3, wr: DVec3, omega_rel: DVec3) -> Self {
+        let vc = dv + wr.cross(n);
+        let rate = vc.dot(n);
+        Self {
+            overlap,
+            overlap_rate: rate,
+            normal: n,
+            tangential_velocity: vc - n * rate,
+            relative_angular_velocity: omega_rel,
+        }
+    }
+}
+
 /// Forces of one contact evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactForce {
