@@ -318,8 +318,13 @@ mod tests {
             for (g, st) in chunk {
                 b.push(g, st, &k);
             }
+            // The portable loops and the path chosen at run time (AVX2 here) alike.
+            let mut portable = b.clone();
+            portable.evaluate_lanes(&law, 5e-5);
             b.evaluate(&law, 5e-5);
             for (c, (g, st)) in chunk.iter().enumerate() {
+                let mut portable_state = *st;
+                let p = portable.finish(c, &mut portable_state);
                 let mut want_state = *st;
                 let (normal, tangential) = reference(g, &mut want_state, &law, &k);
                 let mut got_state = *st;
@@ -327,6 +332,8 @@ mod tests {
                 assert_eq!(got.0.to_bits(), normal.to_bits(), "normal, case {c}");
                 assert_eq!(got.1, tangential, "tangential, case {c}");
                 assert_eq!(got_state, want_state, "history, case {c}");
+                assert_eq!((p.0.to_bits(), p.1), (normal.to_bits(), tangential));
+                assert_eq!(portable_state, want_state);
                 let limit = law.tangential.friction * normal.abs();
                 sliding +=
                     usize::from(normal > 0.0 && tangential.length() >= limit * (1.0 - 1e-12));
