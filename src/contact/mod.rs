@@ -1,7 +1,8 @@
 //! The contact law, assembled from slots (normal, damping, tangential, rolling,
 //! and the cohesion add-ons capillary and bond), after LIGGGHTS' granular pair
-//! style. [`evaluate`] is the only force law of the
-//! crate: the two-particle drivers and the bulk solver both call it.
+//! style. [`evaluate`] is the force law of the crate: the two-particle drivers and
+//! the bulk solver call it; [`batch`] runs its Hertz–Mindlin total-displacement
+//! case over vector lanes with the same operations (and bits) for the bulk solver.
 
 pub mod batch;
 pub mod bond;
