@@ -305,49 +305,29 @@ fn pair_stage(
         .zip(pc.states.par_chunks_mut(PAIR_CHUNK))
         .zip(loads.par_chunks_mut(PAIR_CHUNK))
         .zip(touching.par_chunks_mut(PAIR_CHUNK))
-        .zip(roll.into_par_iter());
+        .zip(roll.into_par_iter())
+        .map(|((((pairs, states), outs), touching), rolling)| PairRows {
+            pairs,
+            states,
+            outs,
+            touching,
+            rolling,
+        });
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
     if batch::batchable(law) {
         chunks.for_each(
             #[inline(always)]
-            |((((pairs, st), out), t), _)| {
-                let rows = PairRows {
-                    pairs,
-                    states: st,
-                    outs: out,
-                    touching: t,
-                    rolling: None,
-                };
-                pair_rows_batched(law, inter, packed, rows, dt)
-            },
+            |rows| pair_rows_batched(law, inter, packed, rows, dt),
         );
     } else if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
             #[inline(always)]
-            |(((((pairs, st), out), t), m), h)| {
-                let rows = PairRows {
-                    pairs,
-                    states: st,
-                    outs: out,
-                    touching: t,
-                    rolling: m,
-                };
-                pair_rows(law, inter, packed, rows, Some(h), dt)
-            },
+            |(rows, h)| pair_rows(law, inter, packed, rows, Some(h), dt),
         );
     } else {
         chunks.for_each(
             #[inline(always)]
-            |((((pairs, st), out), t), m)| {
-                let rows = PairRows {
-                    pairs,
-                    states: st,
-                    outs: out,
-                    touching: t,
-                    rolling: m,
-                };
-                pair_rows(law, inter, packed, rows, None, dt)
-            },
+            |rows| pair_rows(law, inter, packed, rows, None, dt),
         );
     }
 }
