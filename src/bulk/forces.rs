@@ -447,12 +447,12 @@ fn finish_batch(
     dt: f64,
 ) {
     lanes.evaluate(law, dt);
-    for (c, &k) in index.iter().enumerate().take(lanes.len) {
+    for (c, &k) in index.iter().enumerate().take(lanes.len()) {
         let (normal, tangential) = lanes.finish(c, &mut states[k]);
         outs[k] = load_of(lanes.normal(c), normal, tangential);
         touching[k] = true;
     }
-    lanes.len = 0;
+    lanes.clear();
 }
 
 /// The load on i of a contact with unit normal `n` (i to j), total normal force

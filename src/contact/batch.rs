@@ -1,13 +1,13 @@
 //! Hertz–Mindlin with the total-displacement spring (the law LIGGGHTS runs as
 //! `model hertz tangential history`), evaluated for a batch of contacts at once.
 //!
-//! [`super::evaluate`] takes one contact through a chain of roots and divisions
-//! (√δ, the damping roots, the Coulomb ratio) that the processor must wait on. Here
-//! each step of the law is one short loop over [`LANES`] contacts held as a
-//! structure of arrays, so the chains of different contacts overlap (and the
-//! compiler may vectorise the loops). It performs the same floating-point
-//! operations in the same order as [`super::evaluate`], so the results are the
-//! same bits (tested below against `evaluate` itself).
+//! [`super::evaluate`] takes one contact at a time through its roots, divisions
+//! and branches. Here each step of the law is one short, branch-free loop over
+//! [`LANES`] contacts held as a structure of arrays, which the compiler vectorises
+//! (four lanes per instruction with AVX2, chosen at run time; without vectors the
+//! batch was measured no faster, docs/bulk.md). It performs the same floating-point
+//! operations in the same order as [`super::evaluate`] (rustc never contracts to
+//! FMA), so the results are the same bits (tested below against `evaluate` itself).
 
 use glam::DVec3;
 
@@ -54,7 +54,7 @@ pub struct Geometry {
 #[derive(Debug, Clone)]
 pub struct Batch {
     /// Contacts in the batch.
-    pub len: usize,
+    len: usize,
     /// Geometry inputs.
     d: [[f64; LANES]; 3],
     dist2: [f64; LANES],
@@ -130,6 +130,21 @@ impl Batch {
     /// True when no lane is free.
     pub fn is_full(&self) -> bool {
         self.len == LANES
+    }
+
+    /// Contacts in the batch.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when the batch holds no contact.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Frees every lane (the next [`Self::push`] fills lane 0).
+    pub fn clear(&mut self) {
+        self.len = 0;
     }
 
     /// Adds a contact with its history and pair constants; returns its lane.
