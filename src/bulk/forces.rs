@@ -395,21 +395,21 @@ fn pair_rows_batched(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
-    rows: PairRows<'_>,
+    mut rows: PairRows<'_>,
     dt: f64,
 ) {
-    let PairRows {
-        pairs,
-        states,
-        outs,
-        touching,
-        ..
-    } = rows;
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
-    for k in 0..pairs.len() {
-        prefetch_row(packed, pairs, states, outs, k + PREFETCH_AHEAD);
-        let (a, b) = (&packed[pairs[k].0 as usize], &packed[pairs[k].1 as usize]);
+    for k in 0..rows.pairs.len() {
+        prefetch_row(
+            packed,
+            rows.pairs,
+            rows.states,
+            rows.outs,
+            k + PREFETCH_AHEAD,
+        );
+        let (i, j) = rows.pairs[k];
+        let (a, b) = (&packed[i as usize], &packed[j as usize]);
         let d = b.x - a.x;
         let (dist2, sum) = (d.length_squared(), a.r + b.r);
         if dist2 < sum * sum {
@@ -420,37 +420,43 @@ fn pair_rows_batched(
                 dv: a.v - b.v,
                 wr: a.w * a.r + b.w * b.r,
             };
-            let c = lanes.push(&geometry, &states[k], inter.pair(a.species, b.species));
+            let c = lanes.push(&geometry, &rows.states[k], inter.pair(a.species, b.species));
             index[c] = k;
             if lanes.is_full() {
-                finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
+                finish_batch(&mut lanes, &index, &mut rows, (law, inter, packed), dt);
             }
         } else {
-            if touching[k] {
-                forget(&mut states[k], None);
-                outs[k] = PairLoad::default();
+            if rows.touching[k] {
+                forget(&mut rows.states[k], None);
+                rows.outs[k] = PairLoad::default();
             }
-            touching[k] = false;
+            rows.touching[k] = false;
         }
     }
-    finish_batch(&mut lanes, law, &index, states, outs, touching, dt);
+    finish_batch(&mut lanes, &index, &mut rows, (law, inter, packed), dt);
 }
 
-/// Evaluates the batch and writes its contacts' histories and loads.
+/// Evaluates the batch and writes its contacts' histories and loads; a lane the
+/// batch leaves to the scalar law goes through [`pair_load`].
 fn finish_batch(
     lanes: &mut batch::Batch,
-    law: &ContactLaw,
     index: &[usize; batch::LANES],
-    states: &mut [ContactState],
-    outs: &mut [PairLoad],
-    touching: &mut [bool],
+    rows: &mut PairRows<'_>,
+    (law, inter, packed): (&ContactLaw, &Interactions, &[Packed]),
     dt: f64,
 ) {
     lanes.evaluate(law, dt);
     for (c, &k) in index.iter().enumerate().take(lanes.len()) {
-        let (normal, tangential) = lanes.finish(c, &mut states[k]);
-        outs[k] = load_of(lanes.normal(c), normal, tangential);
-        touching[k] = true;
+        let st = &mut rows.states[k];
+        rows.outs[k] = match lanes.finish(c, st) {
+            Some((normal, tangential)) => load_of(lanes.normal(c), normal, tangential),
+            None => {
+                let (i, j) = rows.pairs[k];
+                let (a, b) = (&packed[i as usize], &packed[j as usize]);
+                pair_load(law, inter, a, b, st, None, dt).map_or(PairLoad::default(), |l| l.0)
+            }
+        };
+        rows.touching[k] = true;
     }
     lanes.clear();
 }

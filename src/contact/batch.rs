@@ -1,5 +1,7 @@
-//! Hertz–Mindlin with the total-displacement spring (the law LIGGGHTS runs as
-//! `model hertz tangential history`), evaluated for a batch of contacts at once.
+//! Two laws evaluated for a batch of contacts at once: Hertz–Mindlin with the
+//! total-displacement spring (LIGGGHTS `model hertz tangential history`) and the
+//! same tangential and damping slots under the LIGGGHTS `edinburgh` EEPA normal
+//! law with surface-energy adhesion (`model edinburgh tangential history`).
 //!
 //! [`super::evaluate`] takes one contact at a time through its roots, divisions
 //! and branches. Here each step of the law is one short, branch-free loop over
@@ -8,9 +10,13 @@
 //! batch was measured no faster, docs/bulk.md). It performs the same floating-point
 //! operations in the same order as [`super::evaluate`] (rustc never contracts to
 //! FMA), so the results are the same bits (tested below against `evaluate` itself).
+//! The one EEPA case the lanes do not take, a reload from the adhesive branch (it
+//! lowers δp and selects the branch again), is handed back to the scalar law.
 
 use glam::DVec3;
 
+use super::normal::eepa::sphere_intersection_radius;
+use super::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, pow_inv_n, pow_n};
 use super::{
     ContactLaw, ContactState, DampingConstants, FrictionLimit, Kinematics, LawConstants, NormalLaw,
     RollingModel, TangentialModel, TangentialSpring,
@@ -19,17 +25,34 @@ use super::{
 /// Contacts per batch.
 pub const LANES: usize = 16;
 
-/// True when `law` is the one this module evaluates: Hertz normal force, Mindlin
-/// k_t with the total-displacement spring, Coulomb on the total normal force, no
-/// rolling resistance, no add-ons (damping may be any stiffness-root or constant law).
+/// True when `law` is one this module evaluates: the Hertz normal force, or the
+/// LIGGGHTS EEPA ([`eepa_batchable`]), with Mindlin k_t and the total-displacement
+/// spring, Coulomb on the total normal force, no rolling resistance, no add-ons
+/// (damping may be any stiffness-root or constant law).
 pub fn batchable(law: &ContactLaw) -> bool {
     let t = &law.tangential;
-    matches!(law.normal, NormalLaw::Hertz(_))
+    let normal = match &law.normal {
+        NormalLaw::Hertz(_) => true,
+        NormalLaw::Eepa(e) => eepa_batchable(e),
+        _ => false,
+    };
+    normal
         && t.model == TangentialModel::Mindlin
         && t.spring == TangentialSpring::TotalDisplacement
         && t.friction_limit == FrictionLimit::TotalNormal
         && law.rolling.model == RollingModel::None
         && !law.is_cohesive()
+}
+
+/// The EEPA the lanes evaluate: the `liggghts` variant with surface-energy
+/// adhesion at the geometric contact radius (`fixKc off`), n = X = 1.5, λp > 0.
+fn eepa_batchable(e: &Eepa) -> bool {
+    e.variant == EepaVariant::Liggghts
+        && matches!(e.adhesion, Adhesion::SurfaceEnergy(_))
+        && e.contact_radius == ContactRadius::Geometric
+        && e.n == 1.5
+        && e.x == 1.5
+        && e.lambda_p > 0.0
 }
 
 /// What a sphere–sphere contact brings to the batch: the centre-to-centre vector
@@ -66,11 +89,24 @@ pub struct Batch {
     rate: [f64; LANES],
     normal: [[f64; LANES]; 3],
     v_t: [[f64; LANES]; 3],
-    /// History: δmax and the spring displacement.
+    /// History: δmax and the spring displacement; EEPA also δp, the previous
+    /// overlap and k_adh.
     max_overlap: [f64; LANES],
     spring: [[f64; LANES]; 3],
-    /// Pair constants: k1, the two damping laws (constant, factor, m*), 8G*√R*.
+    plastic_overlap: [f64; LANES],
+    prev_overlap: [f64; LANES],
+    k_adh: [f64; LANES],
+    /// Pair constants: k1, the two damping laws (constant, factor, m*), 8G*√R*;
+    /// EEPA also k2, λp^(1/n) and the two radii.
     k1: [f64; LANES],
+    k2: [f64; LANES],
+    plastic_ratio: [f64; LANES],
+    radius_i: [f64; LANES],
+    radius_j: [f64; LANES],
+    /// Lanes left to the scalar law (an EEPA reload from the adhesive branch).
+    scalar: [bool; LANES],
+    /// The last evaluation was EEPA (its δp and k_adh go back to the history).
+    eepa: bool,
     damp_n: [[f64; LANES]; 3],
     damp_t: [[f64; LANES]; 3],
     prefactor: [f64; LANES],
@@ -96,7 +132,16 @@ impl Default for Batch {
             v_t: [[0.0; LANES]; 3],
             max_overlap: one,
             spring: [[0.0; LANES]; 3],
+            plastic_overlap: [0.5; LANES],
+            prev_overlap: one,
+            k_adh: [0.0; LANES],
             k1: one,
+            k2: [2.0; LANES],
+            plastic_ratio: [0.5; LANES],
+            radius_i: one,
+            radius_j: one,
+            scalar: [false; LANES],
+            eepa: false,
             damp_n: d,
             damp_t: d,
             prefactor: one,
@@ -156,9 +201,16 @@ impl Batch {
         self.sum[c] = g.sum;
         set(&mut self.dv, c, g.dv);
         set(&mut self.wr, c, g.wr);
-        self.max_overlap[c] = state.normal.max_overlap;
+        let h = &state.normal;
+        self.max_overlap[c] = h.max_overlap;
+        self.plastic_overlap[c] = h.plastic_overlap;
+        self.prev_overlap[c] = h.prev_overlap;
         set(&mut self.spring, c, state.shear_spring);
         self.k1[c] = k.normal.k1;
+        self.k2[c] = k.normal.k2;
+        self.plastic_ratio[c] = k.normal.plastic_ratio;
+        self.radius_i[c] = k.pair.radius_i;
+        self.radius_j[c] = k.pair.radius_j.unwrap_or(0.0);
         set_damping(&mut self.damp_n, c, &k.damping_normal);
         set_damping(&mut self.damp_t, c, &k.damping_tangential);
         self.prefactor[c] = k.mindlin_prefactor;
@@ -184,12 +236,22 @@ impl Batch {
         self.evaluate_lanes(law, dt);
     }
 
+    #[inline(always)]
+    fn evaluate_lanes(&mut self, law: &ContactLaw, dt: f64) {
+        self.eepa = matches!(law.normal, NormalLaw::Eepa(_));
+        self.geometry_lanes();
+        let mut k_t = [0.0; LANES];
+        match &law.normal {
+            NormalLaw::Eepa(e) => self.eepa_lanes(e, law.damping.limit_force, &mut k_t),
+            _ => self.hertz_lanes(law.damping.limit_force, &mut k_t),
+        }
+        self.tangential_lanes(law, dt, &k_t);
+    }
+
     // One lane index across many arrays: the form the loop vectoriser takes.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    fn evaluate_lanes(&mut self, law: &ContactLaw, dt: f64) {
-        let (mu, clip) = (law.tangential.friction, law.damping.limit_force);
-        let mut k_t = [0.0; LANES];
+    fn geometry_lanes(&mut self) {
         for c in 0..LANES {
             // Normal, overlap and contact-point velocity (bulk/forces.rs pair path).
             let dist = self.dist2[c].sqrt();
@@ -201,8 +263,15 @@ impl Batch {
             set(&mut self.normal, c, n);
             set(&mut self.v_t, c, kin.tangential_velocity);
         }
+    }
+
+    /// Hertz (normal/hertz.rs): f = k1 δ·√δ, S_n = 1.5 k1 √δ; Mindlin k_t; the
+    /// normal damping and the `limit_force` clip of [`super::evaluate`].
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn hertz_lanes(&mut self, clip: bool, k_t: &mut [f64; LANES]) {
+        self.scalar = [false; LANES];
         for c in 0..LANES {
-            // Hertz (normal/hertz.rs): f = k1 δ·√δ, S_n = 1.5 k1 √δ; Mindlin k_t.
             let d = self.overlap[c];
             // f64::max for overlaps that are not NaN (δ > 0 here).
             let m = self.max_overlap[c];
@@ -214,8 +283,93 @@ impl Batch {
             self.force_n[c] = if clip && normal < 0.0 { 0.0 } else { normal };
             k_t[c] = self.prefactor[c] * sd;
         }
+    }
+
+    /// LIGGGHTS `edinburgh` with surface energy Δγ (normal/eepa.rs
+    /// `plastic_overlap_law`, note §1.4): δp ← max(δp, λp^(1/n) δ); loading while
+    /// k2(δⁿ − δpⁿ) ≥ k1δⁿ; else k_adh from f_min = 1.5πΔγa at the intersection
+    /// radius a(δp), capped at ½k2δpⁿ, and the k2 line or the adhesive branch
+    /// −k_adh δ^X. Then S_n = n k1 δ^(n−1), damping and the clip as in
+    /// [`super::evaluate`]. A reload from the adhesive branch is left to the scalar
+    /// law (`scalar`). n = X = 1.5 ([`eepa_batchable`]).
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn eepa_lanes(&mut self, e: &Eepa, clip: bool, k_t: &mut [f64; LANES]) {
+        let Adhesion::SurfaceEnergy(dgamma) = e.adhesion else {
+            unreachable!("eepa_batchable admits surface-energy adhesion only")
+        };
+        let f0 = e.f0_n;
+        let clip = clip && f0 == 0.0;
+        let (mut dn, mut dpn, mut f_unload) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        let (mut loading, mut capped) = ([false; LANES], [false; LANES]);
+        let (mut f_min, mut base) = ([0.0; LANES], [0.0; LANES]);
         for c in 0..LANES {
-            // Total-displacement spring (tangential.rs `update_displacement`).
+            let d = self.overlap[c];
+            let (p, q) = (self.plastic_overlap[c], self.plastic_ratio[c] * d);
+            let dp = if q > p { q } else { p };
+            self.plastic_overlap[c] = dp;
+            dn[c] = pow_n(d, 1.5);
+            dpn[c] = pow_n(dp, 1.5);
+            f_unload[c] = self.k2[c] * (dn[c] - dpn[c]);
+            loading[c] = f_unload[c] >= self.k1[c] * dn[c];
+            let a = sphere_intersection_radius(self.radius_i[c], self.radius_j[c], dp);
+            f_min[c] = 1.5 * std::f64::consts::PI * dgamma * a;
+            capped[c] = f_min[c] > 0.5 * self.k2[c] * dpn[c];
+            base[c] = dpn[c] - f_min[c] / self.k2[c];
+        }
+        // δ_min = (δpⁿ − f_min/k2)^(1/n): a cube root (a library call, so its own
+        // loop), only where the k2 line needs it.
+        let mut d_min = [0.0; LANES];
+        for c in 0..self.len {
+            if !loading[c] && !capped[c] {
+                d_min[c] = pow_inv_n(base[c], 1.5);
+            }
+        }
+        for c in 0..LANES {
+            let (d, dp) = (self.overlap[c], self.plastic_overlap[c]);
+            let (f_min, d_min) = if capped[c] {
+                (0.5 * self.k2[c] * dpn[c], 0.5 * dp)
+            } else {
+                (f_min[c], d_min[c])
+            };
+            let k_adh = if d_min > 0.0 {
+                f_min / pow_n(d_min, 1.5)
+            } else {
+                0.0
+            };
+            let f_adh = -k_adh * dn[c];
+            let on_k2_line = f_unload[c] > f_adh;
+            self.scalar[c] = !loading[c] && !on_k2_line && d > self.prev_overlap[c];
+            let k_adh = if loading[c] { 0.0 } else { k_adh };
+            let f_hys = if loading[c] {
+                self.k1[c] * dn[c]
+            } else if on_k2_line {
+                f_unload[c]
+            } else {
+                f_adh
+            };
+            self.k_adh[c] = k_adh;
+            self.max_overlap[c] = dp / self.plastic_ratio[c];
+            let sd = d.sqrt();
+            let s_n = 1.5 * self.k1[c] * sd;
+            let damping = damping(&self.damp_n, c, s_n) * self.rate[c];
+            let normal = (f_hys + f0) + damping;
+            self.force_n[c] = if clip && normal < 0.0 && k_adh == 0.0 {
+                0.0
+            } else {
+                normal
+            };
+            k_t[c] = self.prefactor[c] * sd;
+        }
+    }
+
+    /// Total-displacement spring (tangential.rs `update_displacement`), Coulomb on
+    /// the total normal force, tangential damping while sticking.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn tangential_lanes(&mut self, law: &ContactLaw, dt: f64, k_t: &[f64; LANES]) {
+        let mu = law.tangential.friction;
+        for c in 0..LANES {
             let (n, v_t) = (get(&self.normal, c), get(&self.v_t, c));
             let limit = mu * self.force_n[c].abs();
             let s = get(&self.spring, c) + v_t * dt;
@@ -240,32 +394,78 @@ impl Batch {
     }
 
     /// Writes lane `c`'s history into `state` (δmax, previous overlap, count,
-    /// spring) and returns its (normal, tangential) force on i [N]. A lane whose
-    /// overlap came out ≤ 0 (|d|² just below the radius sum squared, round-off)
-    /// separates as [`super::evaluate`] does: history reset, no force.
-    pub fn finish(&self, c: usize, state: &mut ContactState) -> (f64, DVec3) {
+    /// spring; δp and k_adh under EEPA) and returns its (normal, tangential) force
+    /// on i [N]. A lane whose overlap came out ≤ 0 (|d|² just below the radius sum
+    /// squared, round-off) separates as [`super::evaluate`] does: history reset, no
+    /// force. `None`: the lane is left to the scalar law, `state` is untouched.
+    pub fn finish(&self, c: usize, state: &mut ContactState) -> Option<(f64, DVec3)> {
         if self.overlap[c] <= 0.0 {
             state.reset();
-            return (0.0, DVec3::ZERO);
+            return Some((0.0, DVec3::ZERO));
+        }
+        if self.scalar[c] {
+            return None;
         }
         let h = &mut state.normal;
         h.max_overlap = self.max_overlap[c];
         h.prev_overlap = self.overlap[c];
         h.evaluations += 1;
+        if self.eepa {
+            h.plastic_overlap = self.plastic_overlap[c];
+            h.k_adh = self.k_adh[c];
+        }
         state.shear_spring = get(&self.spring, c);
-        (self.force_n[c], get(&self.force_t, c))
+        Some((self.force_n[c], get(&self.force_t, c)))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::{Body, Material, PairParams, Rolling, evaluate};
+    use crate::contact::normal::Stiffness;
+    use crate::contact::{
+        Body, Branch, ContactForce, Damping, DampingLaw, Material, PairParams, Rolling, Tangential,
+        evaluate,
+    };
 
     fn law() -> ContactLaw {
         let mut law = ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default());
         law.tangential.spring = TangentialSpring::TotalDisplacement;
         law
+    }
+
+    /// LIGGGHTS `edinburgh tangential history` of the compression bench
+    /// (protocol/dense_compression.rs), f0 given.
+    fn eepa_law(f0_n: f64) -> ContactLaw {
+        ContactLaw {
+            normal: NormalLaw::Eepa(Eepa {
+                variant: EepaVariant::Liggghts,
+                k1: Stiffness::FromModulus,
+                lambda_p: 0.5,
+                n: 1.5,
+                x: 1.5,
+                f0_n,
+                adhesion: Adhesion::SurfaceEnergy(5.0),
+                contact_radius: ContactRadius::Geometric,
+            }),
+            damping: Damping {
+                normal: DampingLaw::LinearK1,
+                tangential: DampingLaw::LinearK1,
+                restitution: 0.5,
+                coefficient_ns_m: 0.0,
+                limit_force: true,
+            },
+            tangential: Tangential {
+                model: TangentialModel::Mindlin,
+                friction: 0.5,
+                stiffness_factor: 0.0,
+                friction_limit: FrictionLimit::TotalNormal,
+                spring: TangentialSpring::TotalDisplacement,
+            },
+            rolling: Rolling::default(),
+            capillary: None,
+            bond: None,
+        }
     }
 
     fn constants(law: &ContactLaw) -> LawConstants {
@@ -274,20 +474,24 @@ mod tests {
             poisson_ratio: 0.38,
             density_kg_m3: 1251.0,
         };
-        let s = Body::Sphere {
-            radius_m: 0.0025,
+        let s = |radius_m| Body::Sphere {
+            radius_m,
             material: m,
         };
-        law.constants(PairParams::mix(&s, &s))
+        // Unequal radii: the intersection radius of EEPA is not symmetric in round-off.
+        law.constants(PairParams::mix(&s(0.003), &s(0.002)))
     }
 
     /// A deterministic spread of contacts: light and deep overlaps, approaching
-    /// and separating, springs from fresh to far past the Coulomb limit.
+    /// and separating, springs from fresh to far past the Coulomb limit; for EEPA
+    /// plastic overlaps from below the virgin line to above the overlap (loading,
+    /// k2 line, adhesive branch, reload from it) and previous overlaps on both sides.
     fn contact(i: usize) -> (Geometry, ContactState) {
         let f = |k: usize| ((i * 7919 + k * 104_729) % 1000) as f64 / 1000.0;
         let n = DVec3::new(f(1) - 0.5, f(2) - 0.5, f(3) + 0.1).normalize();
         let sum = 0.005;
-        let d = n * (sum - 1e-6 - f(8) * 2e-4);
+        let overlap = 1e-6 + f(8) * 2e-4;
+        let d = n * (sum - overlap);
         let g = Geometry {
             d,
             dist2: d.length_squared(),
@@ -297,6 +501,8 @@ mod tests {
         };
         let mut st = ContactState::default();
         st.normal.max_overlap = f(9) * 2e-4;
+        st.normal.plastic_overlap = overlap * 1.6 * f(16);
+        st.normal.prev_overlap = overlap * (0.99 + 0.02 * f(17));
         st.shear_spring = DVec3::new(f(10) - 0.5, f(11) - 0.5, f(12) - 0.5) * f(13) * 1e-4;
         st.normal.evaluations = 3;
         (g, st)
@@ -308,65 +514,137 @@ mod tests {
         st: &mut ContactState,
         law: &ContactLaw,
         k: &LawConstants,
-    ) -> (f64, DVec3) {
+    ) -> ContactForce {
         let dist = g.dist2.sqrt();
         let n = g.d / dist;
         let kin = Kinematics::of_spheres(g.sum - dist, n, g.dv, g.wr, DVec3::ZERO);
-        let f = evaluate(law, k, &kin, st, None, 5e-5);
-        (f.normal, f.tangential)
+        evaluate(law, k, &kin, st, None, 5e-5)
     }
 
-    #[test]
-    fn the_batch_gives_the_bits_of_evaluate() {
-        let law = law();
-        assert!(batchable(&law));
-        let k = constants(&law);
+    /// What the cases went through.
+    #[derive(Debug, Default)]
+    struct Seen {
+        sliding: usize,
+        separated: usize,
+        scalar: usize,
+        branches: Vec<Branch>,
+    }
+
+    /// Runs 200 cases and a round-off separation through the batch (portable loops
+    /// and the path chosen at run time, AVX2 here) and through [`evaluate`], and
+    /// asserts the same bits for every lane the batch keeps; a lane it leaves to
+    /// the scalar law must leave the history untouched.
+    fn assert_bits_of_evaluate(law: &ContactLaw) -> Seen {
+        assert!(batchable(law));
+        let k = constants(law);
         let mut cases: Vec<_> = (0..200).map(contact).collect();
         // |d|² one ulp below the radius sum squared: touching by the squared
         // distance, overlap 0 after the root (the general law separates it).
         let (mut edge, st) = cases[0];
         edge.dist2 = f64::from_bits((edge.sum * edge.sum).to_bits() - 1);
         cases.push((edge, st));
-        let (mut sliding, mut separated) = (0, 0);
+        let mut seen = Seen::default();
         for chunk in cases.chunks(13) {
             let mut b = Batch::default();
             for (g, st) in chunk {
                 b.push(g, st, &k);
             }
-            // The portable loops and the path chosen at run time (AVX2 here) alike.
             let mut portable = b.clone();
-            portable.evaluate_lanes(&law, 5e-5);
-            b.evaluate(&law, 5e-5);
+            portable.evaluate_lanes(law, 5e-5);
+            b.evaluate(law, 5e-5);
             for (c, (g, st)) in chunk.iter().enumerate() {
-                let mut portable_state = *st;
-                let p = portable.finish(c, &mut portable_state);
                 let mut want_state = *st;
-                let (normal, tangential) = reference(g, &mut want_state, &law, &k);
-                let mut got_state = *st;
-                let got = b.finish(c, &mut got_state);
-                assert_eq!(got.0.to_bits(), normal.to_bits(), "normal, case {c}");
-                assert_eq!(got.1, tangential, "tangential, case {c}");
-                assert_eq!(got_state, want_state, "history, case {c}");
-                assert_eq!((p.0.to_bits(), p.1), (normal.to_bits(), tangential));
-                assert_eq!(portable_state, want_state);
-                let limit = law.tangential.friction * normal.abs();
-                sliding +=
-                    usize::from(normal > 0.0 && tangential.length() >= limit * (1.0 - 1e-12));
-                separated += usize::from(want_state == ContactState::default());
+                let want = reference(g, &mut want_state, law, &k);
+                for lanes in [&b, &portable] {
+                    let mut got_state = *st;
+                    match lanes.finish(c, &mut got_state) {
+                        Some((normal, tangential)) => {
+                            assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
+                            assert_eq!(tangential, want.tangential, "tangential, case {c}");
+                            assert_eq!(got_state, want_state, "history, case {c}");
+                        }
+                        None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
+                    }
+                }
+                let mut probe = *st;
+                seen.scalar += usize::from(b.finish(c, &mut probe).is_none());
+                let limit = law.tangential.friction * want.normal.abs();
+                let slides = want.tangential.length() >= limit * (1.0 - 1e-12);
+                seen.sliding += usize::from(want.normal != 0.0 && slides);
+                seen.separated += usize::from(want_state == ContactState::default());
+                seen.branches.extend(want.branch);
             }
         }
-        // Both Coulomb branches and the round-off separation were exercised.
-        assert!(sliding > 10 && sliding < 190, "{sliding} sliding of 201");
-        assert_eq!(separated, 1);
+        assert_eq!(seen.separated, 1, "the round-off separation");
+        seen
     }
 
     #[test]
-    fn only_the_plain_hertz_mindlin_twin_is_batchable() {
+    fn the_batch_gives_the_bits_of_evaluate() {
+        let seen = assert_bits_of_evaluate(&law());
+        // Both Coulomb branches were exercised; Hertz needs no scalar lane.
+        assert!(seen.sliding > 10 && seen.sliding < 190, "{seen:?}");
+        assert_eq!(seen.scalar, 0);
+    }
+
+    #[test]
+    fn eepa_lanes_give_the_bits_of_evaluate_on_every_branch() {
+        for f0 in [0.0, -1e-3] {
+            let seen = assert_bits_of_evaluate(&eepa_law(f0));
+            let count = |b: Branch| seen.branches.iter().filter(|&&x| x == b).count();
+            let k2 = count(Branch::Unloading) + count(Branch::Reloading);
+            let (loading, adhesive) = (count(Branch::Loading), count(Branch::Adhesive));
+            assert!(loading > 10 && k2 > 10 && adhesive > 10, "{seen:?}");
+            assert!(seen.sliding > 10 && seen.sliding < 190, "{seen:?}");
+            // Reloads from the adhesive branch are left to the scalar law.
+            assert!(seen.scalar > 0, "{seen:?}");
+        }
+    }
+
+    #[test]
+    fn eepa_pull_off_cap_is_exercised() {
+        // f_min = 1.5πΔγa above ½k2δpⁿ (note §1.4): light plastic overlaps.
+        let law = eepa_law(0.0);
+        let k = constants(&law);
+        let NormalLaw::Eepa(e) = law.normal else {
+            unreachable!()
+        };
+        let capped = (0..200)
+            .map(contact)
+            .filter(|(_, st)| {
+                let dp = st.normal.plastic_overlap;
+                let a = sphere_intersection_radius(k.pair.radius_i, k.pair.radius_j.unwrap(), dp);
+                let Adhesion::SurfaceEnergy(dg) = e.adhesion else {
+                    unreachable!()
+                };
+                1.5 * std::f64::consts::PI * dg * a > 0.5 * k.normal.k2 * pow_n(dp, 1.5)
+            })
+            .count();
+        assert!(capped > 5 && capped < 195, "{capped} capped of 200");
+    }
+
+    #[test]
+    fn only_the_plain_twins_are_batchable() {
         let mut law = law();
         law.tangential.spring = TangentialSpring::Incremental;
         assert!(!batchable(&law));
         let mut law = self::law();
         law.rolling.model = RollingModel::Cdt;
         assert!(!batchable(&law));
+        for change in [
+            |e: &mut Eepa| e.variant = EepaVariant::Thakur,
+            |e: &mut Eepa| e.adhesion = Adhesion::Fixed(1e3),
+            |e: &mut Eepa| e.contact_radius = ContactRadius::Hertz,
+            |e: &mut Eepa| e.n = 1.0,
+            |e: &mut Eepa| e.x = 1.0,
+            |e: &mut Eepa| e.lambda_p = 0.0,
+        ] {
+            let mut law = eepa_law(0.0);
+            let NormalLaw::Eepa(e) = &mut law.normal else {
+                unreachable!()
+            };
+            change(e);
+            assert!(!batchable(&law), "{law:?}");
+        }
     }
 }
