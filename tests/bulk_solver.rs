@@ -205,8 +205,8 @@ fn elastic_gas_conserves_momentum_and_energy() {
     assert!((e1 / e0 - 1.0).abs() < 5e-3, "energy {e0:e} → {e1:e}");
 }
 
-fn pour(threads: usize) -> Vec<DVec3> {
-    let mut sys = system(&[1.5e-3, 2.5e-3], eepa(), 9.81);
+fn pour(threads: usize, law: ContactLaw) -> Vec<DVec3> {
+    let mut sys = system(&[1.5e-3, 2.5e-3], law, 9.81);
     let steel = Material::from_shear_modulus(7e10, 0.3, 7850.0);
     sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, steel));
     sys.add_wall(Wall::cylinder(
@@ -248,17 +248,38 @@ fn pour(threads: usize) -> Vec<DVec3> {
     s.system.particles.position.clone()
 }
 
-#[test]
-fn one_and_two_threads_give_bit_identical_positions() {
-    let a = pour(1);
-    let b = pour(2);
+fn assert_same_bits(a: &[DVec3], b: &[DVec3]) {
     assert_eq!(a.len(), b.len());
-    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
         assert_eq!(
             x.to_array().map(f64::to_bits),
             y.to_array().map(f64::to_bits),
             "particle {i}: {x} vs {y}"
         );
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_positions() {
+    assert_same_bits(&pour(1, eepa()), &pour(2, eepa()));
+}
+
+/// The laws `contact::batch` evaluates in vector lanes: on one thread the pair
+/// stage adds each load to its particles in contact order, on two it stores the
+/// loads and the gather sums them; both must give the same bits.
+#[test]
+fn one_and_two_threads_give_bit_identical_positions_with_the_batched_laws() {
+    let mut hertz_mindlin = hertz(0.4, 0.5, Rolling::default());
+    hertz_mindlin.tangential.spring = TangentialSpring::TotalDisplacement;
+    let mut edinburgh = eepa();
+    if let NormalLaw::Eepa(e) = &mut edinburgh.normal {
+        e.x = 1.5;
+    }
+    edinburgh.tangential = hertz_mindlin.tangential;
+    edinburgh.rolling = Rolling::default();
+    for law in [hertz_mindlin, edinburgh] {
+        assert!(dem_xcheck::contact::batch::batchable(&law), "{law:?}");
+        assert_same_bits(&pour(1, law), &pour(2, law));
     }
 }
 

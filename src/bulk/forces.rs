@@ -148,6 +148,21 @@ pub struct ForceBuffers {
     touching: Vec<bool>,
     /// Neighbour build (`System::builds`) that `touching` was derived for.
     touching_build: Option<u64>,
+    /// Per particle: weight plus the pair forces [N], and the pair torques [N·m],
+    /// summed by a one-thread pair stage in contact order ([`Scatter`]).
+    sums: Vec<(DVec3, DVec3)>,
+    /// The last pair stage summed into `sums` (and left `pair` stale for the
+    /// touching contacts); the gather then starts from `sums`.
+    scattered: bool,
+}
+
+/// What a one-thread pair stage needs to add each load to its two particles
+/// instead of storing it: the particle masses and gravity (every sum starts at the
+/// weight, as [`loads_of`] does).
+#[derive(Clone, Copy)]
+struct Weights<'a> {
+    mass: &'a [f64],
+    gravity: DVec3,
 }
 
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
@@ -193,8 +208,19 @@ pub fn pair_forces(
 ) {
     debug_assert_eq!(buf.packed.len(), sys.particles.len());
     let dt = sys.setup.time_step_s;
+    let weights = Weights {
+        mass: &sys.particles.mass,
+        gravity: sys.setup.gravity,
+    };
     let (pair, _) = buf.stages();
-    pair_stage(&mut sys.pair_contacts, sys.builds, pair, inter, law, dt);
+    pair_stage(
+        &mut sys.pair_contacts,
+        sys.builds,
+        pair,
+        inter,
+        (law, weights),
+        dt,
+    );
 }
 
 /// Sphere–sphere and sphere–wall contacts in one fork–join: the two stages write
@@ -216,14 +242,20 @@ pub fn contact_forces(
         pair_contacts,
         wall_contacts,
         builds,
+        setup,
         ..
     } = sys;
     let (pair, wall) = buf.stages();
     let builds = *builds;
+    let particles = &*particles;
+    let weights = Weights {
+        mass: &particles.mass,
+        gravity: setup.gravity,
+    };
     rayon::join(
         move || {
             let t0 = std::time::Instant::now();
-            pair_stage(pair_contacts, builds, pair, inter, laws.0, dt);
+            pair_stage(pair_contacts, builds, pair, inter, (laws.0, weights), dt);
             t0.elapsed()
         },
         move || {
@@ -241,6 +273,8 @@ struct PairBuffers<'a> {
     rolling: &'a mut Vec<DVec3>,
     touching: &'a mut Vec<bool>,
     touching_build: &'a mut Option<u64>,
+    sums: &'a mut Vec<(DVec3, DVec3)>,
+    scattered: &'a mut bool,
 }
 
 /// The buffers the wall stage uses.
@@ -260,6 +294,8 @@ impl ForceBuffers {
                 rolling: &mut self.rolling,
                 touching: &mut self.touching,
                 touching_build: &mut self.touching_build,
+                sums: &mut self.sums,
+                scattered: &mut self.scattered,
             },
             WallBuffers {
                 loads: &mut self.wall,
@@ -276,7 +312,7 @@ fn pair_stage(
     builds: u64,
     buf: PairBuffers<'_>,
     inter: &Interactions,
-    law: &ContactLaw,
+    (law, weights): (&ContactLaw, Weights<'_>),
     dt: f64,
 ) {
     // Capillary bridges and bonds load some pairs while apart (`pair_load`).
@@ -287,6 +323,8 @@ fn pair_stage(
         rolling,
         touching,
         touching_build,
+        sums,
+        scattered,
     } = buf;
     let n = pc.pairs.len();
     let rolling_on = law.rolling.model != RollingModel::None;
@@ -296,6 +334,26 @@ fn pair_stage(
     }
     refresh_touching(pc, builds, loads, touching, touching_build);
     loads.resize(n, PairLoad::default());
+    *scattered = batch::batchable(law) && rayon::current_num_threads() == 1;
+    if *scattered {
+        // One thread: each load goes straight to its two particles, in contact
+        // order, which is the order of the gather (`loads_of`), so the same bits.
+        sums.clear();
+        let w = weights
+            .mass
+            .iter()
+            .map(|&m| (weights.gravity * m, DVec3::ZERO));
+        sums.extend(w);
+        let rows = PairRows {
+            pairs: &pc.pairs,
+            states: &mut pc.states,
+            outs: loads,
+            touching,
+            rolling: None,
+        };
+        pair_rows_batched(law, inter, packed, rows, Some(sums), dt);
+        return;
+    }
     // The rolling table, chunk by chunk, or no chunk at all (`None`) without rolling.
     let mut roll: Vec<Option<&mut [DVec3]>> = rolling.chunks_mut(PAIR_CHUNK).map(Some).collect();
     roll.resize_with(n.div_ceil(PAIR_CHUNK), || None);
@@ -317,7 +375,7 @@ fn pair_stage(
     if batch::batchable(law) {
         chunks.for_each(
             #[inline(always)]
-            |rows| pair_rows_batched(law, inter, packed, rows, dt),
+            |rows| pair_rows_batched(law, inter, packed, rows, None, dt),
         );
     } else if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
@@ -390,14 +448,22 @@ fn pair_rows(
 }
 
 /// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling): the
-/// touching contacts go through the law [`batch::LANES`] at a time.
+/// touching contacts go through the law [`batch::LANES`] at a time. With `sums`
+/// (one thread, the whole table in one chunk) each load is added to its two
+/// particles' sums instead of being stored.
 fn pair_rows_batched(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
     mut rows: PairRows<'_>,
+    sums: Option<&mut [(DVec3, DVec3)]>,
     dt: f64,
 ) {
+    let mut sums = sums.map(Scatter::new);
+    let mut out = |k: usize, l: PairLoad, rows: &mut PairRows<'_>| match sums.as_mut() {
+        Some(sums) => sums.add(packed, rows.pairs[k], &l),
+        None => rows.outs[k] = l,
+    };
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
     for k in 0..rows.pairs.len() {
@@ -423,7 +489,14 @@ fn pair_rows_batched(
             let c = lanes.push(&geometry, &rows.states[k], inter.pair(a.species, b.species));
             index[c] = k;
             if lanes.is_full() {
-                finish_batch(&mut lanes, &index, &mut rows, (law, inter, packed), dt);
+                finish_batch(
+                    &mut lanes,
+                    &index,
+                    &mut rows,
+                    (law, inter, packed),
+                    dt,
+                    &mut out,
+                );
             }
         } else {
             if rows.touching[k] {
@@ -433,7 +506,62 @@ fn pair_rows_batched(
             rows.touching[k] = false;
         }
     }
-    finish_batch(&mut lanes, &index, &mut rows, (law, inter, packed), dt);
+    finish_batch(
+        &mut lanes,
+        &index,
+        &mut rows,
+        (law, inter, packed),
+        dt,
+        &mut out,
+    );
+    if let Some(s) = sums.as_mut() {
+        s.flush();
+    }
+}
+
+/// Per-particle sums filled in contact order. The contacts of one particle as i
+/// are consecutive (pairs sorted by (i, j), j > i), so its sum is kept in
+/// registers over its row and stored once.
+struct Scatter<'a> {
+    sums: &'a mut [(DVec3, DVec3)],
+    /// The particle whose row is being summed (`usize::MAX`: none).
+    row: usize,
+    force: DVec3,
+    torque: DVec3,
+}
+
+impl<'a> Scatter<'a> {
+    fn new(sums: &'a mut [(DVec3, DVec3)]) -> Self {
+        Self {
+            sums,
+            row: usize::MAX,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+        }
+    }
+
+    /// Adds the load on i of contact (i, j) to both particles, as [`loads_of`]
+    /// adds it: −f to j, the lever times each one's own radius to both.
+    #[inline(always)]
+    fn add(&mut self, packed: &[Packed], (i, j): (u32, u32), l: &PairLoad) {
+        let (i, j) = (i as usize, j as usize);
+        if i != self.row {
+            self.flush();
+            (self.row, (self.force, self.torque)) = (i, self.sums[i]);
+        }
+        self.force += l.force;
+        self.torque += l.lever * packed[i].r;
+        let s = &mut self.sums[j];
+        s.0 -= l.force;
+        s.1 += l.lever * packed[j].r;
+    }
+
+    /// Stores the sum of the current row.
+    fn flush(&mut self) {
+        if let Some(s) = self.sums.get_mut(self.row) {
+            *s = (self.force, self.torque);
+        }
+    }
 }
 
 /// Evaluates the batch and writes its contacts' histories and loads; a lane the
@@ -444,11 +572,12 @@ fn finish_batch(
     rows: &mut PairRows<'_>,
     (law, inter, packed): (&ContactLaw, &Interactions, &[Packed]),
     dt: f64,
+    out: &mut impl FnMut(usize, PairLoad, &mut PairRows<'_>),
 ) {
     lanes.evaluate(law, dt);
     for (c, &k) in index.iter().enumerate().take(lanes.len()) {
         let st = &mut rows.states[k];
-        rows.outs[k] = match lanes.finish(c, st) {
+        let load = match lanes.finish(c, st) {
             Some((normal, tangential)) => load_of(lanes.normal(c), normal, tangential),
             None => {
                 let (i, j) = rows.pairs[k];
@@ -456,6 +585,7 @@ fn finish_batch(
                 pair_load(law, inter, a, b, st, None, dt).map_or(PairLoad::default(), |l| l.0)
             }
         };
+        out(k, load, rows);
         rows.touching[k] = true;
     }
     lanes.clear();
@@ -868,6 +998,18 @@ fn loads_of(
     (pair, rolling): (&[PairLoad], &[DVec3]),
     wall: &[WallLoad],
 ) -> (DVec3, DVec3) {
+    let (fs, ts) = pair_sums(i, (weight, r), adj, (pair, rolling));
+    wall_sums(i, (fs, ts), adj, wall)
+}
+
+/// Weight plus the pair loads on particle `i`, and their torques ([`loads_of`]).
+#[inline(always)]
+fn pair_sums(
+    i: usize,
+    (weight, r): (DVec3, f64),
+    adj: &Adjacency,
+    (pair, rolling): (&[PairLoad], &[DVec3]),
+) -> (DVec3, DVec3) {
     let mut fs = weight;
     let mut ts = DVec3::ZERO;
     let as_j = &adj.entries[adj.start[i] as usize..adj.start[i + 1] as usize];
@@ -893,6 +1035,17 @@ fn loads_of(
             ts += l.lever * r + *m;
         }
     }
+    (fs, ts)
+}
+
+/// `(fs, ts)` plus the wall loads on particle `i`, by key.
+#[inline(always)]
+fn wall_sums(
+    i: usize,
+    (mut fs, mut ts): (DVec3, DVec3),
+    adj: &Adjacency,
+    wall: &[WallLoad],
+) -> (DVec3, DVec3) {
     for l in &wall[adj.wall_start[i] as usize..adj.wall_start[i + 1] as usize] {
         fs += l.force;
         ts += l.torque;
@@ -912,6 +1065,8 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         ..
     } = &mut sys.particles;
     let (pair, wall) = ((&buf.pair[..], &buf.rolling[..]), &buf.wall);
+    // A one-thread pair stage already summed the pair loads (same order, same bits).
+    let sums = buf.scattered.then_some(&buf.sums[..]);
     let (mass, radius) = (&*mass, &*radius);
     const C: usize = PARTICLE_CHUNK;
     force
@@ -924,7 +1079,11 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         .for_each(|(c, ((((f, t), v), w), (m, r)))| {
             let rows = f.iter_mut().zip(t).zip(v).zip(w).zip(m).zip(r);
             for (k, (((((f, t), v), w), &m), &r)) in rows.enumerate() {
-                let (fs, ts) = loads_of(c * C + k, (g * m, r), adj, pair, wall);
+                let i = c * C + k;
+                let (fs, ts) = match sums {
+                    Some(s) => wall_sums(i, s[i], adj, wall),
+                    None => loads_of(i, (g * m, r), adj, pair, wall),
+                };
                 *f = fs;
                 *t = ts;
                 if let Some(h) = half_dt {
