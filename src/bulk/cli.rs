@@ -98,6 +98,10 @@ pub struct BenchSettleArgs {
     /// Print progress on stderr.
     #[arg(long)]
     pub progress: bool,
+    /// Runs of each engine at each core count, alternating Rust and LIGGGHTS; the
+    /// ratios use the best run of each (a shared machine only ever slows a run).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
 }
 
 /// `xcheck bench compression [CONFIG.toml] [--scale S] [--cores 1,2] [--steps N] [--no-liggghts] [--out DIR]`.
@@ -120,6 +124,38 @@ pub struct BenchCompressionArgs {
     /// Directory for the LIGGGHTS runs and bench.json (default: a temp dir).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Runs of each engine at each core count, alternating Rust and LIGGGHTS; the
+    /// ratios use the best run of each (a shared machine only ever slows a run).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
+}
+
+/// Throughputs of the bench runs, (engine, cores, particle-steps/s).
+#[derive(Debug, Default)]
+struct Rates(Vec<(String, usize, f64)>);
+
+impl Rates {
+    /// The best throughput of `engine` on `cores` over the runs.
+    fn best(&self, engine: &str, cores: usize) -> Option<f64> {
+        let rates = self.0.iter().filter(|r| r.0 == engine && r.1 == cores);
+        rates.map(|r| r.2).reduce(f64::max)
+    }
+
+    /// Prints the Rust/LIGGGHTS ratio at each core count and the Rust 1 → 2
+    /// thread speed-up, from the best run of each.
+    fn print(&self, cores: &[usize], repeat: u32) {
+        if repeat > 1 {
+            println!("best of {repeat} runs each:");
+        }
+        for &n in cores {
+            if let (Some(r), Some(l)) = (self.best("rust", n), self.best("liggghts", n)) {
+                println!("  ratio rust/liggghts at {n} cores: {:.2}", r / l);
+            }
+        }
+        if let (Some(one), Some(two)) = (self.best("rust", 1), self.best("rust", 2)) {
+            println!("  rust speed-up 1 → 2 threads: {:.2}", two / one);
+        }
+    }
 }
 
 fn mkdir(p: &Path) -> Result<()> {
@@ -301,8 +337,7 @@ fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
         "{:<9} {:>5} {:>10} {:>16} {:>10} {:>8}",
         "engine", "cores", "loop [s]", "particle-steps/s", "z_cm [m]", "coord"
     );
-    for &n in &a.cores {
-        let r = settle::run_native(&c, n, a.progress)?;
+    let print = |r: &settle::BenchRun| {
         println!(
             "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}",
             r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination
@@ -310,30 +345,23 @@ fn bench_settle(a: &BenchSettleArgs) -> Result<i32> {
         if let Some(st) = r.stages_s {
             println!("  {}", crate::bulk::StageTimers::line(&st));
         }
-        rows.push(r);
-        if !a.no_liggghts {
-            let l = settle::run_liggghts(&c, n, &dir.join(format!("liggghts_np{n}")))?;
-            println!(
-                "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3}",
-                l.engine, l.cores, l.loop_s, l.particle_steps_per_s, l.z_cm_m, l.coordination
-            );
-            println!(
-                "  ratio rust/liggghts at {n} cores: {:.2}",
-                rows.last().map(|r| r.particle_steps_per_s).unwrap_or(0.0) / l.particle_steps_per_s
-            );
-            rows.push(l);
+    };
+    for &n in &a.cores {
+        for _ in 0..a.repeat {
+            let r = settle::run_native(&c, n, a.progress)?;
+            print(&r);
+            rows.push(r);
+            if !a.no_liggghts {
+                let l = settle::run_liggghts(&c, n, &dir.join(format!("liggghts_np{n}")))?;
+                print(&l);
+                rows.push(l);
+            }
         }
     }
-    let rust: Vec<&settle::BenchRun> = rows.iter().filter(|r| r.engine == "rust").collect();
-    if let (Some(one), Some(two)) = (
-        rust.iter().find(|r| r.cores == 1),
-        rust.iter().find(|r| r.cores == 2),
-    ) {
-        println!(
-            "  rust speed-up 1 → 2 threads: {:.2}",
-            two.particle_steps_per_s / one.particle_steps_per_s
-        );
-    }
+    let rates = rows
+        .iter()
+        .map(|r| (r.engine.clone(), r.cores, r.particle_steps_per_s));
+    Rates(rates.collect()).print(&a.cores, a.repeat);
     mkdir(&dir)?;
     write_file(
         &dir.join("bench.json"),
@@ -366,9 +394,8 @@ fn bench_compression(a: &BenchCompressionArgs) -> Result<i32> {
         "engine", "cores", "loop [s]", "particle-steps/s", "z_cm [m]", "coord", "lid F [N]"
     );
     let mut rows = Vec::new();
-    let mut rust_rate = Vec::new();
-    for &n in &a.cores {
-        let (r, f) = dense_compression::run_native(&c, &bed, n)?;
+    let mut rates = Rates::default();
+    let mut record = |r: settle::BenchRun, f: f64| {
         println!(
             "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3} {:>10.4}",
             r.engine, r.cores, r.loop_s, r.particle_steps_per_s, r.z_cm_m, r.coordination, f
@@ -376,28 +403,23 @@ fn bench_compression(a: &BenchCompressionArgs) -> Result<i32> {
         if let Some(st) = r.stages_s {
             println!("  {}", crate::bulk::StageTimers::line(&st));
         }
-        rust_rate.push((n, r.particle_steps_per_s));
+        rates
+            .0
+            .push((r.engine.clone(), r.cores, r.particle_steps_per_s));
         rows.push(json!({ "run": r, "lid_force_n": f }));
-        if !a.no_liggghts {
-            let (l, fl) =
-                dense_compression::run_liggghts(&c, &bed, n, &dir.join(format!("liggghts_np{n}")))?;
-            println!(
-                "{:<9} {:>5} {:>10.3} {:>16.4e} {:>10.5} {:>8.3} {:>10.4}",
-                l.engine, l.cores, l.loop_s, l.particle_steps_per_s, l.z_cm_m, l.coordination, fl
-            );
-            println!(
-                "  ratio rust/liggghts at {n} cores: {:.2}",
-                rust_rate.last().map(|r| r.1).unwrap_or(0.0) / l.particle_steps_per_s
-            );
-            rows.push(json!({ "run": l, "lid_force_n": fl }));
+    };
+    for &n in &a.cores {
+        for _ in 0..a.repeat {
+            let (r, f) = dense_compression::run_native(&c, &bed, n)?;
+            record(r, f);
+            if !a.no_liggghts {
+                let dir = dir.join(format!("liggghts_np{n}"));
+                let (l, fl) = dense_compression::run_liggghts(&c, &bed, n, &dir)?;
+                record(l, fl);
+            }
         }
     }
-    if let (Some(one), Some(two)) = (
-        rust_rate.iter().find(|r| r.0 == 1),
-        rust_rate.iter().find(|r| r.0 == 2),
-    ) {
-        println!("  rust speed-up 1 → 2 threads: {:.2}", two.1 / one.1);
-    }
+    rates.print(&a.cores, a.repeat);
     mkdir(&dir)?;
     write_file(
         &dir.join("bench.json"),
