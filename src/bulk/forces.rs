@@ -466,6 +466,7 @@ fn pair_rows_batched(
     };
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
+    let ctx = (law, inter, packed, dt);
     for k in 0..rows.pairs.len() {
         prefetch_row(
             packed,
@@ -489,14 +490,7 @@ fn pair_rows_batched(
             let c = lanes.push(&geometry, &rows.states[k], inter.pair(a.species, b.species));
             index[c] = k;
             if lanes.is_full() {
-                finish_batch(
-                    &mut lanes,
-                    &index,
-                    &mut rows,
-                    (law, inter, packed),
-                    dt,
-                    &mut out,
-                );
+                finish_batch(&mut lanes, &index, &mut rows, ctx, &mut out);
             }
         } else {
             if rows.touching[k] {
@@ -506,14 +500,7 @@ fn pair_rows_batched(
             rows.touching[k] = false;
         }
     }
-    finish_batch(
-        &mut lanes,
-        &index,
-        &mut rows,
-        (law, inter, packed),
-        dt,
-        &mut out,
-    );
+    finish_batch(&mut lanes, &index, &mut rows, ctx, &mut out);
     if let Some(s) = sums.as_mut() {
         s.flush();
     }
@@ -570,8 +557,7 @@ fn finish_batch(
     lanes: &mut batch::Batch,
     index: &[usize; batch::LANES],
     rows: &mut PairRows<'_>,
-    (law, inter, packed): (&ContactLaw, &Interactions, &[Packed]),
-    dt: f64,
+    (law, inter, packed, dt): (&ContactLaw, &Interactions, &[Packed], f64),
     out: &mut impl FnMut(usize, PairLoad, &mut PairRows<'_>),
 ) {
     lanes.evaluate(law, dt);

@@ -422,11 +422,7 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::normal::Stiffness;
-    use crate::contact::{
-        Body, Branch, ContactForce, Damping, DampingLaw, Material, PairParams, Rolling, Tangential,
-        evaluate,
-    };
+    use crate::contact::{Body, Branch, ContactForce, Material, PairParams, Rolling, evaluate};
 
     fn law() -> ContactLaw {
         let mut law = ContactLaw::hertz_mindlin(0.4, 0.55, Rolling::default());
@@ -434,38 +430,13 @@ mod tests {
         law
     }
 
-    /// LIGGGHTS `edinburgh tangential history` of the compression bench
-    /// (protocol/dense_compression.rs), f0 given.
+    /// LIGGGHTS `edinburgh tangential history` of the compression bench, f0 given.
     fn eepa_law(f0_n: f64) -> ContactLaw {
-        ContactLaw {
-            normal: NormalLaw::Eepa(Eepa {
-                variant: EepaVariant::Liggghts,
-                k1: Stiffness::FromModulus,
-                lambda_p: 0.5,
-                n: 1.5,
-                x: 1.5,
-                f0_n,
-                adhesion: Adhesion::SurfaceEnergy(5.0),
-                contact_radius: ContactRadius::Geometric,
-            }),
-            damping: Damping {
-                normal: DampingLaw::LinearK1,
-                tangential: DampingLaw::LinearK1,
-                restitution: 0.5,
-                coefficient_ns_m: 0.0,
-                limit_force: true,
-            },
-            tangential: Tangential {
-                model: TangentialModel::Mindlin,
-                friction: 0.5,
-                stiffness_factor: 0.0,
-                friction_limit: FrictionLimit::TotalNormal,
-                spring: TangentialSpring::TotalDisplacement,
-            },
-            rolling: Rolling::default(),
-            capillary: None,
-            bond: None,
+        let mut law = crate::protocol::dense_compression::law();
+        if let NormalLaw::Eepa(e) = &mut law.normal {
+            e.f0_n = f0_n;
         }
+        law
     }
 
     fn constants(law: &ContactLaw) -> LawConstants {
