@@ -103,6 +103,9 @@ pub struct Batch {
     plastic_ratio: [f64; LANES],
     radius_i: [f64; LANES],
     radius_j: [f64; LANES],
+    /// Address of the `LawConstants` each lane's constants were copied from (0:
+    /// none). A batch lives inside one pair stage, whose constants do not change.
+    constants_of: [usize; LANES],
     /// Lanes left to the scalar law (an EEPA reload from the adhesive branch).
     scalar: [bool; LANES],
     /// The last evaluation was EEPA (its δp and k_adh go back to the history).
@@ -140,6 +143,7 @@ impl Default for Batch {
             plastic_ratio: [0.5; LANES],
             radius_i: one,
             radius_j: one,
+            constants_of: [0; LANES],
             scalar: [false; LANES],
             eepa: false,
             damp_n: d,
@@ -206,6 +210,19 @@ impl Batch {
         self.plastic_overlap[c] = h.plastic_overlap;
         self.prev_overlap[c] = h.prev_overlap;
         set(&mut self.spring, c, state.shear_spring);
+        // The lane keeps the constants of the species pair it last held (one
+        // species pair: written once per batch's lifetime).
+        let address = std::ptr::from_ref(k) as usize;
+        if self.constants_of[c] != address {
+            self.constants_of[c] = address;
+            self.set_constants(c, k);
+        }
+        self.len += 1;
+        c
+    }
+
+    /// Writes the pair constants of lane `c`.
+    fn set_constants(&mut self, c: usize, k: &LawConstants) {
         self.k1[c] = k.normal.k1;
         self.k2[c] = k.normal.k2;
         self.plastic_ratio[c] = k.normal.plastic_ratio;
@@ -214,8 +231,6 @@ impl Batch {
         set_damping(&mut self.damp_n, c, &k.damping_normal);
         set_damping(&mut self.damp_t, c, &k.damping_tangential);
         self.prefactor[c] = k.mindlin_prefactor;
-        self.len += 1;
-        c
     }
 
     /// Evaluates every lane: the steps of [`super::evaluate`] for this law. On x86_64
@@ -439,7 +454,9 @@ mod tests {
         law
     }
 
-    fn constants(law: &ContactLaw) -> LawConstants {
+    /// Two species pairs (a lane keeps the constants it last held: they must follow
+    /// the contact).
+    fn constants(law: &ContactLaw) -> [LawConstants; 2] {
         let m = Material {
             youngs_modulus_pa: 3.6e6,
             poisson_ratio: 0.38,
@@ -450,7 +467,8 @@ mod tests {
             material: m,
         };
         // Unequal radii: the intersection radius of EEPA is not symmetric in round-off.
-        law.constants(PairParams::mix(&s(0.003), &s(0.002)))
+        [(0.003, 0.002), (0.0025, 0.0025)]
+            .map(|(a, b)| law.constants(PairParams::mix(&s(a), &s(b))))
     }
 
     /// A deterministic spread of contacts: light and deep overlaps, approaching
@@ -507,7 +525,7 @@ mod tests {
     /// the scalar law must leave the history untouched.
     fn assert_bits_of_evaluate(law: &ContactLaw) -> Seen {
         assert!(batchable(law));
-        let k = constants(law);
+        let pairs = constants(law);
         let mut cases: Vec<_> = (0..200).map(contact).collect();
         // |d|² one ulp below the radius sum squared: touching by the squared
         // distance, overlap 0 after the root (the general law separates it).
@@ -515,17 +533,21 @@ mod tests {
         edge.dist2 = f64::from_bits((edge.sum * edge.sum).to_bits() - 1);
         cases.push((edge, st));
         let mut seen = Seen::default();
-        for chunk in cases.chunks(13) {
-            let mut b = Batch::default();
-            for (g, st) in chunk {
-                b.push(g, st, &k);
+        let pair_of = |i: usize| &pairs[usize::from(i % 3 == 1)];
+        // One batch for all chunks, as in the pair stage; 13 of 16 lanes, so each
+        // lane sees both species pairs.
+        let mut b = Batch::default();
+        for (n, chunk) in cases.chunks(13).enumerate() {
+            b.clear();
+            for (c, (g, st)) in chunk.iter().enumerate() {
+                b.push(g, st, pair_of(13 * n + c));
             }
             let mut portable = b.clone();
             portable.evaluate_lanes(law, 5e-5);
             b.evaluate(law, 5e-5);
             for (c, (g, st)) in chunk.iter().enumerate() {
                 let mut want_state = *st;
-                let want = reference(g, &mut want_state, law, &k);
+                let want = reference(g, &mut want_state, law, pair_of(13 * n + c));
                 for lanes in [&b, &portable] {
                     let mut got_state = *st;
                     match lanes.finish(c, &mut got_state) {
@@ -576,7 +598,7 @@ mod tests {
     fn eepa_pull_off_cap_is_exercised() {
         // f_min = 1.5πΔγa above ½k2δpⁿ (note §1.4): light plastic overlaps.
         let law = eepa_law(0.0);
-        let k = constants(&law);
+        let [k, _] = constants(&law);
         let NormalLaw::Eepa(e) = law.normal else {
             unreachable!()
         };
