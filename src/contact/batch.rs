@@ -196,7 +196,9 @@ impl Batch {
         self.len = 0;
     }
 
-    /// Adds a contact with its history and pair constants; returns its lane.
+    /// Adds a contact with its history and pair constants; returns its lane. A lane
+    /// recognises constants by their address, so the constants a batch was given
+    /// must not change while the batch lives (the pair stage's table does not).
     pub fn push(&mut self, g: &Geometry, state: &ContactState, k: &LawConstants) -> usize {
         let c = self.len;
         debug_assert!(c < LANES && g.dist2 < g.sum * g.sum);
