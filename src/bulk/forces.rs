@@ -334,7 +334,8 @@ fn pair_stage(
     }
     refresh_touching(pc, builds, loads, touching, touching_build);
     loads.resize(n, PairLoad::default());
-    *scattered = batch::batchable(law) && rayon::current_num_threads() == 1;
+    let batched = batch::batchable(law);
+    *scattered = batched && rayon::current_num_threads() == 1;
     if *scattered {
         // One thread: each load goes straight to its two particles, in contact
         // order, which is the order of the gather (`loads_of`), so the same bits.
@@ -372,7 +373,7 @@ fn pair_stage(
             rolling,
         });
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
-    if batch::batchable(law) {
+    if batched {
         chunks.for_each(
             #[inline(always)]
             |rows| pair_rows_batched(law, inter, packed, rows, None, dt),
