@@ -206,6 +206,12 @@ fn elastic_gas_conserves_momentum_and_energy() {
 }
 
 fn pour(threads: usize, law: ContactLaw) -> Vec<DVec3> {
+    pour_with(threads, law, None).0
+}
+
+/// [`pour`] with a near-gap fraction of the pair stage; also returns the near-list
+/// refreshes and the neighbour builds.
+fn pour_with(threads: usize, law: ContactLaw, near: Option<f64>) -> (Vec<DVec3>, u64, u64) {
     let mut sys = system(&[1.5e-3, 2.5e-3], law, 9.81);
     let steel = Material::from_shear_modulus(7e10, 0.3, 7850.0);
     sys.add_wall(Wall::plane("floor", DVec3::ZERO, DVec3::Z, steel));
@@ -235,6 +241,9 @@ fn pour(threads: usize, law: ContactLaw) -> Vec<DVec3> {
     }
     set_dt(&mut sys);
     let mut s = Solver::new(sys);
+    if let Some(f) = near {
+        s.set_near_gap_fraction(f);
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -245,7 +254,8 @@ fn pour(threads: usize, law: ContactLaw) -> Vec<DVec3> {
         "neighbour list must be rebuilt during the run"
     );
     assert!(s.touching_pairs() > 10);
-    s.system.particles.position.clone()
+    let p = s.system.particles.position.clone();
+    (p, s.near_refreshes(), s.system.builds)
 }
 
 fn assert_same_bits(a: &[DVec3], b: &[DVec3]) {
@@ -280,6 +290,30 @@ fn one_and_two_threads_give_bit_identical_positions_with_the_batched_laws() {
     for law in [hertz_mindlin, edinburgh] {
         assert!(dem_xcheck::contact::batch::batchable(&law), "{law:?}");
         assert_same_bits(&pour(1, law), &pour(2, law));
+    }
+}
+
+/// The batched pair stage reads only the near list (pairs within a fraction of the
+/// skin at its last refresh). A pair left out must not be missed: the near gap equal
+/// to the skin (one refresh per build, every skin pair read) and a tenth of it (many
+/// refreshes between builds) give the same bits, on one thread and on two.
+#[test]
+fn the_near_list_gives_the_bits_of_the_whole_skin_list() {
+    let mut law = hertz(0.4, 0.5, Rolling::default());
+    law.tangential.spring = TangentialSpring::TotalDisplacement;
+    assert!(dem_xcheck::contact::batch::batchable(&law));
+    let (whole, refreshes, builds) = pour_with(1, law, Some(1.0));
+    assert!(
+        refreshes >= builds,
+        "{refreshes} refreshes, {builds} builds"
+    );
+    for (threads, fraction) in [(1, 0.1), (2, 0.1), (2, 0.03)] {
+        let (near, refreshes, builds) = pour_with(threads, law, Some(fraction));
+        assert!(
+            refreshes > builds + 10,
+            "a gap of {fraction} skin must be refreshed between builds: {refreshes} refreshes, {builds} builds"
+        );
+        assert_same_bits(&whole, &near);
     }
 }
 

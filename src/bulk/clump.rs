@@ -272,25 +272,40 @@ fn place_members(c: &Clump, p: &mut super::state::Particles, mut packed: Option<
 /// `kick_drift_pack`, whose free-sphere update of the members this replaces):
 /// half kick of V and L with the previous loads, drift of X, turn of the
 /// orientation by exp(ω Δt), members placed and their records refreshed.
-/// Returns the largest squared member displacement since the last build (∞ when
-/// there is no build to compare with).
-pub(crate) fn kick_drift(sys: &mut System, packed: &mut [Packed], dt: f64) -> f64 {
+/// Returns the largest squared member displacement since the last build and
+/// since the near-list refresh (`at_near`); ∞ for a reference that does not match.
+pub(crate) fn kick_drift(
+    sys: &mut System,
+    packed: &mut [Packed],
+    at_near: &[DVec3],
+    dt: f64,
+) -> (f64, f64) {
     let h = 0.5 * dt;
     let with_build = sys.positions_at_build.len() == sys.particles.len();
-    let mut max = 0.0f64;
+    let with_near = at_near.len() == sys.particles.len();
+    let (mut max, mut max_near) = (0.0f64, 0.0f64);
     let p = &mut sys.particles;
     for c in &mut sys.clumps.bodies {
         c.half_kick(&p.force, &p.torque, h);
         c.position += c.velocity * dt;
         c.orientation = c.turned(dt);
         place_members(c, p, Some(&mut *packed));
+        let members = c.first as usize..(c.first + c.count) as usize;
+        let moved = |at: &[DVec3]| {
+            let d2 = members
+                .clone()
+                .map(|i| (p.position[i] - at[i]).length_squared());
+            d2.fold(0.0, f64::max)
+        };
         if with_build {
-            for i in c.first as usize..(c.first + c.count) as usize {
-                max = max.max((p.position[i] - sys.positions_at_build[i]).length_squared());
-            }
+            max = max.max(moved(&sys.positions_at_build));
+        }
+        if with_near {
+            max_near = max_near.max(moved(at_near));
         }
     }
-    if with_build { max } else { f64::INFINITY }
+    let or_inf = |ok: bool, m: f64| if ok { m } else { f64::INFINITY };
+    (or_inf(with_build, max), or_inf(with_near, max_near))
 }
 
 /// Second half of the step for the clumps (after the spheres' `gather_kick`):

@@ -6,6 +6,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::near::NearList;
 use super::neighbour::Adjacency;
 use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, add_on_table};
 use super::wall::{Feature, Shape, Wall, WallHit};
@@ -154,6 +155,8 @@ pub struct ForceBuffers {
     /// The last pair stage summed into `sums` (and left `pair` stale for the
     /// touching contacts); the gather then starts from `sums`.
     scattered: bool,
+    /// The pairs the batched pair stage reads ([`NearList`]).
+    pub(crate) near: NearList,
 }
 
 /// What a one-thread pair stage needs to add each load to its two particles
@@ -215,7 +218,7 @@ pub fn pair_forces(
     let (pair, _) = buf.stages();
     pair_stage(
         &mut sys.pair_contacts,
-        sys.builds,
+        (sys.builds, sys.setup.skin_m),
         pair,
         inter,
         (law, weights),
@@ -255,7 +258,8 @@ pub fn contact_forces(
     rayon::join(
         move || {
             let t0 = std::time::Instant::now();
-            pair_stage(pair_contacts, builds, pair, inter, (laws.0, weights), dt);
+            let list = (builds, setup.skin_m);
+            pair_stage(pair_contacts, list, pair, inter, (laws.0, weights), dt);
             t0.elapsed()
         },
         move || {
@@ -275,6 +279,7 @@ struct PairBuffers<'a> {
     touching_build: &'a mut Option<u64>,
     sums: &'a mut Vec<(DVec3, DVec3)>,
     scattered: &'a mut bool,
+    near: &'a mut NearList,
 }
 
 /// The buffers the wall stage uses.
@@ -296,6 +301,7 @@ impl ForceBuffers {
                 touching_build: &mut self.touching_build,
                 sums: &mut self.sums,
                 scattered: &mut self.scattered,
+                near: &mut self.near,
             },
             WallBuffers {
                 loads: &mut self.wall,
@@ -306,10 +312,11 @@ impl ForceBuffers {
     }
 }
 
-/// [`pair_forces`] on the parts it needs.
+/// [`pair_forces`] on the parts it needs; `(builds, skin)`: the neighbour build
+/// and the Verlet skin [m].
 fn pair_stage(
     pc: &mut PairContacts,
-    builds: u64,
+    (builds, skin): (u64, f64),
     buf: PairBuffers<'_>,
     inter: &Interactions,
     (law, weights): (&ContactLaw, Weights<'_>),
@@ -325,6 +332,7 @@ fn pair_stage(
         touching_build,
         sums,
         scattered,
+        near,
     } = buf;
     let n = pc.pairs.len();
     let rolling_on = law.rolling.model != RollingModel::None;
@@ -336,15 +344,13 @@ fn pair_stage(
     loads.resize(n, PairLoad::default());
     let batched = batch::batchable(law);
     *scattered = batched && rayon::current_num_threads() == 1;
-    if *scattered {
-        // One thread: each load goes straight to its two particles, in contact
-        // order, which is the order of the gather (`loads_of`), so the same bits.
-        sums.clear();
-        let w = weights
-            .mass
-            .iter()
-            .map(|&m| (weights.gravity * m, DVec3::ZERO));
-        sums.extend(w);
+    if batched {
+        // Only the near pairs can touch (`NearList`); the others are apart.
+        let gap = near.gap_m(skin);
+        if near.stale(builds, gap, packed.len()) {
+            near.refresh(&pc.pairs, packed, builds, gap);
+            forget_far(&near.contacts, &mut pc.states, loads, touching);
+        }
         let rows = PairRows {
             pairs: &pc.pairs,
             states: &mut pc.states,
@@ -352,7 +358,23 @@ fn pair_stage(
             touching,
             rolling: None,
         };
-        pair_rows_batched(law, inter, packed, rows, Some(sums), dt);
+        if *scattered {
+            // One thread: each load goes straight to its two particles, in contact
+            // order, which is the order of the gather (`loads_of`), so the same bits.
+            sums.clear();
+            let w = weights
+                .mass
+                .iter()
+                .map(|&m| (weights.gravity * m, DVec3::ZERO));
+            sums.extend(w);
+            let near = (&near.contacts[..], 0);
+            pair_rows_batched(law, inter, packed, (rows, near), Some(sums), dt);
+        } else {
+            near_chunks(rows, &near.contacts).into_par_iter().for_each(
+                #[inline(always)]
+                |(rows, near)| pair_rows_batched(law, inter, packed, (rows, near), None, dt),
+            );
+        }
         return;
     }
     // The rolling table, chunk by chunk, or no chunk at all (`None`) without rolling.
@@ -373,12 +395,7 @@ fn pair_stage(
             rolling,
         });
     // One closure per branch, inlined: the loop without add-ons has no add-on code.
-    if batched {
-        chunks.for_each(
-            #[inline(always)]
-            |rows| pair_rows_batched(law, inter, packed, rows, None, dt),
-        );
-    } else if cohesive {
+    if cohesive {
         chunks.zip(pc.cohesion.par_chunks_mut(PAIR_CHUNK)).for_each(
             #[inline(always)]
             |(rows, h)| pair_rows(law, inter, packed, rows, Some(h), dt),
@@ -448,15 +465,70 @@ fn pair_rows(
     }
 }
 
-/// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling): the
-/// touching contacts go through the law [`batch::LANES`] at a time. With `sums`
-/// (one thread, the whole table in one chunk) each load is added to its two
-/// particles' sums instead of being stored.
+/// Resets the pairs that the near list leaves out and that still carry a history
+/// (they are apart, [`NearList`]): what the law does at separation.
+fn forget_far(
+    near: &[u32],
+    states: &mut [ContactState],
+    loads: &mut [PairLoad],
+    touching: &mut [bool],
+) {
+    let mut next = near.iter().copied().peekable();
+    for k in 0..touching.len() {
+        if next.peek() == Some(&(k as u32)) {
+            next.next();
+        } else if touching[k] {
+            forget(&mut states[k], None);
+            loads[k] = PairLoad::default();
+            touching[k] = false;
+        }
+    }
+}
+
+/// The near contacts `near` in runs of [`PAIR_CHUNK`], each with its stretch of the
+/// pair tables (up to the next run's first contact) and the stretch's first index.
+fn near_chunks<'a>(rows: PairRows<'a>, near: &'a [u32]) -> Vec<(PairRows<'a>, (&'a [u32], usize))> {
+    let PairRows {
+        mut pairs,
+        mut states,
+        mut outs,
+        mut touching,
+        ..
+    } = rows;
+    let mut base = 0;
+    let mut chunks = Vec::with_capacity(near.len().div_ceil(PAIR_CHUNK));
+    for (c, run) in near.chunks(PAIR_CHUNK).enumerate() {
+        let end = near
+            .get((c + 1) * PAIR_CHUNK)
+            .map_or(base + pairs.len(), |&k| k as usize);
+        let (p, st, o, t);
+        (p, pairs) = pairs.split_at(end - base);
+        (st, states) = std::mem::take(&mut states).split_at_mut(end - base);
+        (o, outs) = std::mem::take(&mut outs).split_at_mut(end - base);
+        (t, touching) = std::mem::take(&mut touching).split_at_mut(end - base);
+        let rows = PairRows {
+            pairs: p,
+            states: st,
+            outs: o,
+            touching: t,
+            rolling: None,
+        };
+        chunks.push((rows, (run, base)));
+        base = end;
+    }
+    chunks
+}
+
+/// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling), over
+/// the near contacts `near.0` of the chunk (pair indices; the chunk's tables start
+/// at index `near.1`): the touching contacts go through the law [`batch::LANES`]
+/// at a time. With `sums` (one thread, the whole table in one chunk) each load is
+/// added to its two particles' sums instead of being stored.
 fn pair_rows_batched(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
-    mut rows: PairRows<'_>,
+    (mut rows, (near, base)): (PairRows<'_>, (&[u32], usize)),
     sums: Option<&mut [(DVec3, DVec3)]>,
     dt: f64,
 ) {
@@ -468,14 +540,12 @@ fn pair_rows_batched(
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
     let ctx = (law, inter, packed, dt);
-    for k in 0..rows.pairs.len() {
-        prefetch_row(
-            packed,
-            rows.pairs,
-            rows.states,
-            rows.outs,
-            k + PREFETCH_AHEAD,
-        );
+    for m in 0..near.len() {
+        let ahead = near
+            .get(m + PREFETCH_AHEAD)
+            .map_or(usize::MAX, |&k| k as usize - base);
+        prefetch_row(packed, rows.pairs, rows.states, rows.outs, ahead);
+        let k = near[m] as usize - base;
         let (i, j) = rows.pairs[k];
         let (a, b) = (&packed[i as usize], &packed[j as usize]);
         let d = b.x - a.x;
@@ -666,6 +736,7 @@ impl ForceBuffers {
     /// outside the stages (they are re-derived at the next evaluation).
     pub(crate) fn invalidate_touching(&mut self) {
         self.touching_build = None;
+        self.near.invalidate();
     }
 }
 

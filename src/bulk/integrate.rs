@@ -42,15 +42,17 @@ pub fn kick(p: &mut Particles, dt: f64) {
 }
 
 /// [`kick_drift`] fused with the packing of the contact records
-/// ([`super::forces::pack`]) and the neighbour-list displacement check: returns
-/// the largest squared displacement since `at_build` (∞ when `at_build` does not
-/// match the particles). Same arithmetic as [`kick_drift`], one pass.
+/// ([`super::forces::pack`]) and the displacement checks of the neighbour list
+/// and of the near list: returns the largest squared displacement since each of
+/// `refs` = (positions at the build, at the near-list refresh), ∞ for a reference
+/// that does not match the particles. Same arithmetic as [`kick_drift`], one pass.
 pub(crate) fn kick_drift_pack(
     p: &mut Particles,
-    at_build: &[DVec3],
+    refs: (&[DVec3], &[DVec3]),
     packed: &mut Vec<Packed>,
     dt: f64,
-) -> f64 {
+) -> (f64, f64) {
+    let (at_build, at_near) = refs;
     const C: usize = PARTICLE_CHUNK;
     let h = 0.5 * dt;
     let n = p.len();
@@ -62,8 +64,11 @@ pub(crate) fn kick_drift_pack(
         for (i, b) in packed.iter_mut().enumerate() {
             *b = Packed::of(p, i);
         }
-        return f64::INFINITY;
+        return (f64::INFINITY, f64::INFINITY);
     }
+    // Without a near list the build positions stand in (its maximum is discarded).
+    let with_near = at_near.len() == n;
+    let at_near = if with_near { at_near } else { at_build };
     let Particles {
         position,
         velocity,
@@ -75,19 +80,20 @@ pub(crate) fn kick_drift_pack(
         species,
     } = p;
     let (force, torque, radius, mass, species) = (&*force, &*torque, &*radius, &*mass, &*species);
-    position
+    let max = position
         .par_chunks_mut(C)
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
         .zip(packed.par_chunks_mut(C))
         .zip(force.par_chunks(C).zip(torque.par_chunks(C)))
         .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
-        .zip(species.par_chunks(C).zip(at_build.par_chunks(C)))
-        .map(|((((((x, v), w), b), (f, t)), (m, r)), (s, x0))| {
-            let mut max = 0.0f64;
+        .zip(species.par_chunks(C))
+        .zip(at_build.par_chunks(C).zip(at_near.par_chunks(C)))
+        .map(|(((((((x, v), w), b), (f, t)), (m, r)), s), (x0, xn))| {
+            let (mut max, mut max_near) = (0.0f64, 0.0f64);
             let rows = x.iter_mut().zip(v).zip(w).zip(b);
-            let inputs = f.iter().zip(t).zip(m).zip(r).zip(s).zip(x0);
-            for ((((x, v), w), b), (((((f, t), &m), &r), &s), x0)) in rows.zip(inputs) {
+            let inputs = f.iter().zip(t).zip(m).zip(r).zip(s).zip(x0.iter().zip(xn));
+            for ((((x, v), w), b), (((((f, t), &m), &r), &s), (x0, xn))) in rows.zip(inputs) {
                 *v += *f * (h / m);
                 *x += *v * dt;
                 *w += *t * (h / (0.4 * m * r * r));
@@ -99,8 +105,10 @@ pub(crate) fn kick_drift_pack(
                     w: *w,
                 };
                 max = max.max((*x - *x0).length_squared());
+                max_near = max_near.max((*x - *xn).length_squared());
             }
-            max
+            (max, max_near)
         })
-        .reduce(|| 0.0, f64::max)
+        .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+    (max.0, if with_near { max.1 } else { f64::INFINITY })
 }

@@ -18,6 +18,7 @@ pub mod diagnostics;
 pub mod forces;
 pub mod insert;
 pub mod integrate;
+mod near;
 pub mod neighbour;
 pub mod quarantine;
 pub mod state;
@@ -124,6 +125,19 @@ impl Solver {
         }
         quarantine::check(&self.system)?;
         Ok(max_steps)
+    }
+
+    /// Sets the near gap of the batched pair stage as a fraction of the Verlet skin
+    /// (default 0.1; see `near`). A speed knob only: the forces are the same bits
+    /// for any fraction in (0, 1].
+    pub fn set_near_gap_fraction(&mut self, fraction: f64) {
+        self.buffers.near.fraction = Some(fraction);
+    }
+
+    /// Refreshes of the near list so far (none for a law the pair stage does not
+    /// batch; at least one per neighbour build otherwise).
+    pub fn near_refreshes(&self) -> u64 {
+        self.buffers.near.refreshes
     }
 
     /// Number of sphere–sphere contacts currently touching.

@@ -1,7 +1,8 @@
 //! The ordered stage list of one time step (read it like a YADE engine list):
 //!
 //! 1. `integrate::kick_drift_pack`: half kick with the previous forces, drift (and,
-//!    in the same pass, the contact records and the largest displacement); then
+//!    in the same pass, the contact records and the largest displacements since the
+//!    neighbour build and since the near-list refresh, `near`); then
 //!    `clump::kick_drift` moves the rigid clumps and places their members;
 //! 2. walls: move (prescribed velocity or force control);
 //! 3. `neighbour`: rebuild the cell list if the skin is used up (histories carried);
@@ -108,16 +109,20 @@ impl Solver {
         }
         let dt = self.system.setup.time_step_s;
         let t0 = Instant::now();
-        let mut max_displacement2 = kick_drift_pack(
+        let buf = &mut self.buffers;
+        let (mut max_displacement2, mut near2) = kick_drift_pack(
             &mut self.system.particles,
-            &self.system.positions_at_build,
-            &mut self.buffers.packed,
+            (&self.system.positions_at_build, &buf.near.positions),
+            &mut buf.packed,
             dt,
         );
         if !self.system.clumps.is_empty() {
-            let m2 = clump::kick_drift(&mut self.system, &mut self.buffers.packed, dt);
+            let (m2, n2) =
+                clump::kick_drift(&mut self.system, &mut buf.packed, &buf.near.positions, dt);
             max_displacement2 = max_displacement2.max(m2);
+            near2 = near2.max(n2);
         }
+        buf.near.displacement2 = near2;
         let t1 = Instant::now();
         for w in &mut self.system.walls {
             w.advance(dt);
