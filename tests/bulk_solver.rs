@@ -242,7 +242,7 @@ fn pour_with(threads: usize, law: ContactLaw, near: Option<f64>) -> (Vec<DVec3>,
     set_dt(&mut sys);
     let mut s = Solver::new(sys);
     if let Some(f) = near {
-        s.set_near_gap_fraction(f);
+        s.set_near_gap_fraction(f).unwrap();
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -315,6 +315,19 @@ fn the_near_list_gives_the_bits_of_the_whole_skin_list() {
         );
         assert_same_bits(&whole, &near);
     }
+}
+
+#[test]
+fn a_near_gap_outside_the_skin_is_an_error() {
+    let mut s = Solver::new(system(&[1.5e-3], hertz(0.4, 0.5, Rolling::default()), 9.81));
+    for bad in [0.0, -0.1, 1.5, f64::NAN] {
+        let e = s.set_near_gap_fraction(bad).unwrap_err().to_string();
+        assert!(
+            e.contains("near gap fraction") && e.contains("(0, 1]"),
+            "{e}"
+        );
+    }
+    assert!(s.set_near_gap_fraction(1.0).is_ok());
 }
 
 #[test]

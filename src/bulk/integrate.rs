@@ -66,7 +66,8 @@ pub(crate) fn kick_drift_pack(
         }
         return (f64::INFINITY, f64::INFINITY);
     }
-    // Without a near list the build positions stand in (its maximum is discarded).
+    // Without a near list the build positions stand in for its reference, and its
+    // maximum is neither computed nor returned.
     let with_near = at_near.len() == n;
     let at_near = if with_near { at_near } else { at_build };
     let Particles {
@@ -105,7 +106,9 @@ pub(crate) fn kick_drift_pack(
                     w: *w,
                 };
                 max = max.max((*x - *x0).length_squared());
-                max_near = max_near.max((*x - *xn).length_squared());
+                if with_near {
+                    max_near = max_near.max((*x - *xn).length_squared());
+                }
             }
             (max, max_near)
         })

@@ -129,9 +129,15 @@ impl Solver {
 
     /// Sets the near gap of the batched pair stage as a fraction of the Verlet skin
     /// (default 0.1; see `near`). A speed knob only: the forces are the same bits
-    /// for any fraction in (0, 1].
-    pub fn set_near_gap_fraction(&mut self, fraction: f64) {
+    /// for any fraction in (0, 1]; anything else is an error.
+    pub fn set_near_gap_fraction(&mut self, fraction: f64) -> Result<(), crate::error::Error> {
+        if !(fraction > 0.0 && fraction <= 1.0) {
+            return Err(crate::error::Error::Invalid(format!(
+                "near gap fraction {fraction}: must be in (0, 1] of the skin"
+            )));
+        }
         self.buffers.near.fraction = Some(fraction);
+        Ok(())
     }
 
     /// Refreshes of the near list so far (none for a law the pair stage does not
