@@ -13,8 +13,11 @@ use glam::DVec3;
 
 use super::forces::Packed;
 
-/// Near gap as a fraction of the Verlet skin.
-pub(crate) const NEAR_FRACTION: f64 = 0.25;
+/// Near gap as a fraction of the Verlet skin, by default. In the settle bench
+/// (skin 1 mm, 5 mm spheres) 0.1 keeps 27 300 of the 32 900 skin pairs, of which
+/// 18 300 touch, and runs the one-thread pair stage in 6.8 s against 7.0 s at 0.25
+/// and 7.8 s without the list (docs/bulk.md, "A near list").
+pub(crate) const NEAR_FRACTION: f64 = 0.1;
 
 /// Pairs of the neighbour list that can touch before the next refresh.
 #[derive(Debug, Clone, Default)]
