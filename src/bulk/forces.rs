@@ -6,7 +6,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::near::NearList;
+use super::near::{self, NearList};
 use super::neighbour::Adjacency;
 use super::state::{PairContacts, Particles, Species, System, WallContacts, WallKey, add_on_table};
 use super::wall::{Feature, Shape, Wall, WallHit};
@@ -345,11 +345,12 @@ fn pair_stage(
     let batched = batch::batchable(law);
     *scattered = batched && rayon::current_num_threads() == 1;
     if batched {
-        // Only the near pairs can touch (`NearList`); the others are apart.
+        // Only the near pairs can touch (`NearList`); the others are apart. A stale
+        // list is taken afresh in the same pass as the forces, over every pair.
         let gap = near.gap_m(skin);
-        if near.stale(builds, gap, packed.len()) {
-            near.refresh(&pc.pairs, packed, builds, gap);
-            forget_far(&near.contacts, &mut pc.states, loads, touching);
+        let refresh = near.stale(builds, gap, packed.len());
+        if refresh {
+            near.restart(packed, builds, gap);
         }
         let rows = PairRows {
             pairs: &pc.pairs,
@@ -367,12 +368,34 @@ fn pair_stage(
                 .iter()
                 .map(|&m| (weights.gravity * m, DVec3::ZERO));
             sums.extend(w);
-            let near = (&near.contacts[..], 0);
-            pair_rows_batched(law, inter, packed, (rows, near), Some(sums), dt);
+            let mut contacts = std::mem::take(&mut near.contacts);
+            let visit = match refresh {
+                true => Visit::Refresh(0, gap, &mut contacts),
+                false => Visit::Near(&contacts, 0),
+            };
+            pair_rows_batched(law, inter, packed, (rows, visit), Some(sums), dt);
+            near.contacts = contacts;
+        } else if refresh {
+            let chunks = n.div_ceil(PAIR_CHUNK);
+            near.pieces.resize_with(chunks, Vec::new);
+            skin_chunks(rows)
+                .zip(near.pieces.par_iter_mut())
+                .enumerate()
+                .for_each(
+                    #[inline(always)]
+                    |(c, (rows, piece))| {
+                        let visit = Visit::Refresh(c * PAIR_CHUNK, gap, piece);
+                        pair_rows_batched(law, inter, packed, (rows, visit), None, dt)
+                    },
+                );
+            near.join_pieces();
         } else {
             near_chunks(rows, &near.contacts).into_par_iter().for_each(
                 #[inline(always)]
-                |(rows, near)| pair_rows_batched(law, inter, packed, (rows, near), None, dt),
+                |(rows, (near, base))| {
+                    let visit = Visit::Near(near, base);
+                    pair_rows_batched(law, inter, packed, (rows, visit), None, dt)
+                },
             );
         }
         return;
@@ -465,24 +488,37 @@ fn pair_rows(
     }
 }
 
-/// Resets the pairs that the near list leaves out and that still carry a history
-/// (they are apart, [`NearList`]): what the law does at separation.
-fn forget_far(
-    near: &[u32],
-    states: &mut [ContactState],
-    loads: &mut [PairLoad],
-    touching: &mut [bool],
-) {
-    let mut next = near.iter().copied().peekable();
-    for k in 0..touching.len() {
-        if next.peek() == Some(&(k as u32)) {
-            next.next();
-        } else if touching[k] {
-            forget(&mut states[k], None);
-            loads[k] = PairLoad::default();
-            touching[k] = false;
-        }
-    }
+/// The pair tables in parallel runs of [`PAIR_CHUNK`] (no rolling table).
+fn skin_chunks(rows: PairRows<'_>) -> impl IndexedParallelIterator<Item = PairRows<'_>> {
+    let PairRows {
+        pairs,
+        states,
+        outs,
+        touching,
+        ..
+    } = rows;
+    pairs
+        .par_chunks(PAIR_CHUNK)
+        .zip(states.par_chunks_mut(PAIR_CHUNK))
+        .zip(outs.par_chunks_mut(PAIR_CHUNK))
+        .zip(touching.par_chunks_mut(PAIR_CHUNK))
+        .map(|(((pairs, states), outs), touching)| PairRows {
+            pairs,
+            states,
+            outs,
+            touching,
+            rolling: None,
+        })
+}
+
+/// The pairs of a chunk that the batched pair stage visits.
+enum Visit<'a> {
+    /// The near contacts (pair indices; the chunk's tables start at the index).
+    Near(&'a [u32], usize),
+    /// Every pair of the chunk (its tables start at the index), pushing the pair
+    /// indices of those within the near gap [m] ([`near::reach2`]) to the list:
+    /// the refresh of the near list, in the same pass as the forces.
+    Refresh(usize, f64, &'a mut Vec<u32>),
 }
 
 /// The near contacts `near` in runs of [`PAIR_CHUNK`], each with its stretch of the
@@ -520,15 +556,14 @@ fn near_chunks<'a>(rows: PairRows<'a>, near: &'a [u32]) -> Vec<(PairRows<'a>, (&
 }
 
 /// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling), over
-/// the near contacts `near.0` of the chunk (pair indices; the chunk's tables start
-/// at index `near.1`): the touching contacts go through the law [`batch::LANES`]
-/// at a time. With `sums` (one thread, the whole table in one chunk) each load is
-/// added to its two particles' sums instead of being stored.
+/// the pairs of the chunk that `visit` names: the touching contacts go through the
+/// law [`batch::LANES`] at a time. With `sums` (one thread, the whole table in one
+/// chunk) each load is added to its two particles' sums instead of being stored.
 fn pair_rows_batched(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
-    (mut rows, (near, base)): (PairRows<'_>, (&[u32], usize)),
+    (mut rows, visit): (PairRows<'_>, Visit<'_>),
     sums: Option<&mut [(DVec3, DVec3)]>,
     dt: f64,
 ) {
@@ -540,41 +575,81 @@ fn pair_rows_batched(
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
     let ctx = (law, inter, packed, dt);
-    for m in 0..near.len() {
-        let ahead = near
-            .get(m + PREFETCH_AHEAD)
-            .map_or(usize::MAX, |&k| k as usize - base);
-        prefetch_row(packed, rows.pairs, rows.states, rows.outs, ahead);
-        let k = near[m] as usize - base;
-        let (i, j) = rows.pairs[k];
-        let (a, b) = (&packed[i as usize], &packed[j as usize]);
-        let d = b.x - a.x;
-        let (dist2, sum) = (d.length_squared(), a.r + b.r);
-        if dist2 < sum * sum {
-            let geometry = batch::Geometry {
-                d,
-                dist2,
-                sum,
-                dv: a.v - b.v,
-                wr: a.w * a.r + b.w * b.r,
-            };
-            let c = lanes.push(&geometry, &rows.states[k], inter.pair(a.species, b.species));
-            index[c] = k;
-            if lanes.is_full() {
-                finish_batch(&mut lanes, &index, &mut rows, ctx, &mut out);
+    let mut pass = (&mut lanes, &mut index, &mut out);
+    match visit {
+        Visit::Near(near, base) => {
+            for m in 0..near.len() {
+                let ahead = near
+                    .get(m + PREFETCH_AHEAD)
+                    .map_or(usize::MAX, |&k| k as usize - base);
+                visit_pair(near[m] as usize - base, ahead, &mut rows, &mut pass, ctx);
             }
-        } else {
-            if rows.touching[k] {
-                forget(&mut rows.states[k], None);
-                rows.outs[k] = PairLoad::default();
+        }
+        Visit::Refresh(base, gap, list) => {
+            // Branch-free push: every index is written, the count moves on when near.
+            let len = rows.pairs.len();
+            list.clear();
+            list.resize(len, 0);
+            let mut taken = 0;
+            for k in 0..len {
+                let (dist2, sum) = visit_pair(k, k + PREFETCH_AHEAD, &mut rows, &mut pass, ctx);
+                list[taken] = (base + k) as u32;
+                taken += usize::from(dist2 < near::reach2(sum, gap));
             }
-            rows.touching[k] = false;
+            list.truncate(taken);
         }
     }
     finish_batch(&mut lanes, &index, &mut rows, ctx, &mut out);
     if let Some(s) = sums.as_mut() {
         s.flush();
     }
+}
+
+/// The lanes of a batched pass, their pair indices and where finished loads go.
+type Pass<'p, F> = (
+    &'p mut batch::Batch,
+    &'p mut [usize; batch::LANES],
+    &'p mut F,
+);
+
+/// Pair `k` of a batched pass (prefetching pair `ahead`): pushed to the lanes when
+/// touching, forgotten when apart; returns its squared centre distance [m²] and
+/// radii sum [m].
+#[inline(always)]
+fn visit_pair<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
+    k: usize,
+    ahead: usize,
+    rows: &mut PairRows<'_>,
+    (lanes, index, out): &mut Pass<'_, F>,
+    ctx: (&ContactLaw, &Interactions, &[Packed], f64),
+) -> (f64, f64) {
+    let (_, inter, packed, _) = ctx;
+    prefetch_row(packed, rows.pairs, rows.states, rows.outs, ahead);
+    let (i, j) = rows.pairs[k];
+    let (a, b) = (&packed[i as usize], &packed[j as usize]);
+    let d = b.x - a.x;
+    let (dist2, sum) = (d.length_squared(), a.r + b.r);
+    if dist2 < sum * sum {
+        let geometry = batch::Geometry {
+            d,
+            dist2,
+            sum,
+            dv: a.v - b.v,
+            wr: a.w * a.r + b.w * b.r,
+        };
+        let c = lanes.push(&geometry, &rows.states[k], inter.pair(a.species, b.species));
+        index[c] = k;
+        if lanes.is_full() {
+            finish_batch(lanes, index, rows, ctx, *out);
+        }
+    } else {
+        if rows.touching[k] {
+            forget(&mut rows.states[k], None);
+            rows.outs[k] = PairLoad::default();
+        }
+        rows.touching[k] = false;
+    }
+    (dist2, sum)
 }
 
 /// Per-particle sums filled in contact order. The contacts of one particle as i
@@ -1155,5 +1230,60 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
     }
     for (k, &(_, w, _)) in sys.wall_contacts.keys.iter().enumerate() {
         sys.walls[w as usize].force -= wall[k].force;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bulk::Solver;
+    use crate::contact::TangentialSpring;
+    use crate::protocol::settle::{self, SettleCase};
+
+    /// The near list taken in the pass of the pair stage (one chunk on one thread,
+    /// many chunks on two) is the reference filter's, and every pair it leaves out
+    /// is apart with no load.
+    #[test]
+    fn the_fused_refresh_takes_the_reference_near_list() {
+        let case = SettleCase {
+            n_side: 12,
+            spring: TangentialSpring::TotalDisplacement,
+            ..SettleCase::default()
+        };
+        let mut s = Solver::new(settle::system(&case));
+        s.run(1500).unwrap();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (sys, buf) = (&mut s.system, &mut s.buffers);
+            let (inter, law) = (Interactions::new(sys), sys.setup.particle_law);
+            pack(sys, buf);
+            buf.near.invalidate();
+            pool.install(|| pair_forces(sys, &inter, &law, buf));
+            let gap = buf.near.gap_m(sys.setup.skin_m);
+            let mut reference = NearList::default();
+            let pairs = &sys.pair_contacts.pairs;
+            reference.refresh(pairs, &buf.packed, sys.builds, gap);
+            let (fused, filtered) = (&buf.near.contacts, &reference.contacts);
+            let (a, b) = (fused.len(), filtered.len());
+            assert!(
+                fused == filtered,
+                "{threads} threads: {a} near pairs against {b}"
+            );
+            let (near, all) = (reference.contacts.len(), pairs.len());
+            assert!(
+                all > 2 * PAIR_CHUNK && near > 0 && near < all,
+                "{near} of {all}"
+            );
+            let mut kept = reference.contacts.iter().peekable();
+            for k in 0..all {
+                if kept.next_if_eq(&&(k as u32)).is_none() {
+                    assert!(!buf.touching[k] && !sys.pair_contacts.states[k].is_touching());
+                    assert_eq!(buf.pair[k], PairLoad::default());
+                }
+            }
+        }
     }
 }

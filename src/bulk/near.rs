@@ -19,6 +19,14 @@ use super::forces::Packed;
 /// and 7.8 s without the list (docs/bulk.md, "A near list").
 pub(crate) const NEAR_FRACTION: f64 = 0.1;
 
+/// Squared centre distance below which a pair of radii sum `sum` [m] is near: the
+/// surface gap is below `gap_m` [m].
+#[inline(always)]
+pub(crate) fn reach2(sum: f64, gap_m: f64) -> f64 {
+    let reach = sum + gap_m;
+    reach * reach
+}
+
 /// Pairs of the neighbour list that can touch before the next refresh.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct NearList {
@@ -38,6 +46,8 @@ pub(crate) struct NearList {
     pub(crate) fraction: Option<f64>,
     /// Refreshes so far.
     pub(crate) refreshes: u64,
+    /// Near pairs found by each chunk of a parallel refresh (reused buffers).
+    pub(crate) pieces: Vec<Vec<u32>>,
 }
 
 impl NearList {
@@ -58,8 +68,29 @@ impl NearList {
             || self.displacement2.is_nan()
     }
 
-    /// Takes the pairs of `pairs` with a surface gap below `gap_m` in the current
-    /// records, and the positions to measure displacements from.
+    /// Starts a refresh from the current records `packed`: the list is emptied for
+    /// the pair stage to fill in the same pass as the forces,
+    /// and displacements are measured from here.
+    pub(crate) fn restart(&mut self, packed: &[Packed], build: u64, gap_m: f64) {
+        self.contacts.clear();
+        self.positions.clear();
+        self.positions.extend(packed.iter().map(|p| p.x));
+        (self.gap_m, self.build, self.displacement2) = (gap_m, Some(build), 0.0);
+        self.refreshes += 1;
+    }
+
+    /// Joins the chunks' near pairs ([`NearList::pieces`]), in chunk order, after
+    /// [`NearList::restart`].
+    pub(crate) fn join_pieces(&mut self) {
+        self.contacts.clear();
+        for p in &self.pieces {
+            self.contacts.extend_from_slice(p);
+        }
+    }
+
+    /// The reference refresh: a pass of its own over `pairs` (tests compare the
+    /// fused pass of the pair stage with it).
+    #[cfg(test)]
     pub(crate) fn refresh(
         &mut self,
         pairs: &[(u32, u32)],
@@ -67,22 +98,17 @@ impl NearList {
         build: u64,
         gap_m: f64,
     ) {
-        self.contacts.clear();
+        self.restart(packed, build, gap_m);
         self.contacts.extend(
             pairs
                 .iter()
                 .enumerate()
                 .filter(|&(_, &(i, j))| {
                     let (a, b) = (&packed[i as usize], &packed[j as usize]);
-                    let reach = a.r + b.r + gap_m;
-                    (b.x - a.x).length_squared() < reach * reach
+                    (b.x - a.x).length_squared() < reach2(a.r + b.r, gap_m)
                 })
                 .map(|(k, _)| k as u32),
         );
-        self.positions.clear();
-        self.positions.extend(packed.iter().map(|p| p.x));
-        (self.gap_m, self.build, self.displacement2) = (gap_m, Some(build), 0.0);
-        self.refreshes += 1;
     }
 
     /// Forgets the list (the next pair stage refreshes it).
