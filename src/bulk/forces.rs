@@ -284,6 +284,7 @@ struct PairBuffers<'a> {
 
 /// The buffers the wall stage uses.
 struct WallBuffers<'a> {
+    packed: &'a [Packed],
     loads: &'a mut Vec<WallLoad>,
     hits: &'a mut Vec<WallHit>,
     skip: &'a mut Vec<bool>,
@@ -304,6 +305,7 @@ impl ForceBuffers {
                 near: &mut self.near,
             },
             WallBuffers {
+                packed: &self.packed,
                 loads: &mut self.wall,
                 hits: &mut self.hits,
                 skip: &mut self.skip,
@@ -923,7 +925,25 @@ fn wall_stage(
     buf.skip.resize(keys.len(), false);
     buf.loads.resize(keys.len(), WallLoad::default());
     let (states, cohesion) = (&mut wc.states, &mut wc.cohesion);
-    if !walls.iter().any(|w| matches!(w.shape, Shape::Mesh { .. })) {
+    let meshes = walls.iter().any(|w| matches!(w.shape, Shape::Mesh { .. }));
+    if !meshes && batch::batchable(law) {
+        let lanes = WallLanes {
+            p,
+            packed: buf.packed,
+            walls,
+            inter,
+            law,
+            dt,
+        };
+        let packed = buf.packed;
+        let hit = |_, (i, w, prim): WallKey| {
+            let (wall, b) = (&walls[w as usize], &packed[i as usize]);
+            wall.active.then(|| wall.hit(prim as usize, b.x, b.r))
+        };
+        wall_rows_batched(keys, states, &mut *buf.loads, lanes, hit);
+        return;
+    }
+    if !meshes {
         // No mesh, so nothing to de-duplicate: closest point and law in one pass.
         wall_rows(
             keys,
@@ -1065,6 +1085,136 @@ fn wall_rows<F>(
             .for_each(|(k, ((st, out), &key))| f(k, key, st, None, out));
     }
 }
+
+/// What the batched wall stage reads besides the contact tables.
+#[derive(Clone, Copy)]
+struct WallLanes<'a> {
+    p: &'a Particles,
+    /// The particle records of the step ([`pack`]).
+    packed: &'a [Packed],
+    walls: &'a [Wall],
+    inter: &'a Interactions,
+    law: &'a ContactLaw,
+    dt: f64,
+}
+
+/// The wall stage for a law that [`batch`] evaluates, in runs of [`WALL_CHUNK`]
+/// keys: `hit(k, key)` is the closest point of contact `k` (`None`: skipped), and
+/// the touching contacts go through the law [`batch::LANES`] at a time, with the
+/// same bits as [`wall_load`].
+fn wall_rows_batched(
+    keys: &[WallKey],
+    states: &mut [ContactState],
+    outs: &mut [WallLoad],
+    lanes: WallLanes<'_>,
+    hit: impl Fn(usize, WallKey) -> Option<WallHit> + Sync,
+) {
+    let WallLanes { packed, inter, .. } = lanes;
+    keys.par_chunks(WALL_CHUNK)
+        .zip(states.par_chunks_mut(WALL_CHUNK))
+        .zip(outs.par_chunks_mut(WALL_CHUNK))
+        .enumerate()
+        .for_each(|(c, ((keys, states), outs))| {
+            let mut batch = batch::Batch::default();
+            let mut held = [(0usize, DVec3::ZERO); batch::LANES];
+            for (k, &key) in keys.iter().enumerate() {
+                prefetch_particle(packed, keys.get(k + PREFETCH_AHEAD));
+                let (i, w, _) = key;
+                let (b, st) = (&packed[i as usize], &mut states[k]);
+                match hit(c * WALL_CHUNK + k, key).filter(|h| h.overlap > 0.0) {
+                    Some(h) => {
+                        let g = batch::WallGeometry {
+                            overlap: h.overlap,
+                            normal: h.normal,
+                            dv: b.v - lanes.walls[w as usize].velocity,
+                            // The scalar path's R_i ω_i + R_j ω_j with the wall's 0.
+                            wr: b.w * b.r + DVec3::ZERO * 0.0,
+                        };
+                        let lane = batch.push_wall(&g, st, inter.wall(w, b.species));
+                        held[lane] = (k, h.normal);
+                        if batch.is_full() {
+                            finish_wall_batch(
+                                &mut batch,
+                                &held,
+                                (keys, states, outs),
+                                lanes,
+                                &hit,
+                                c,
+                            );
+                        }
+                    }
+                    None => {
+                        if st.is_touching() {
+                            forget(st, None);
+                        }
+                        outs[k] = WallLoad::default();
+                    }
+                }
+            }
+            finish_wall_batch(&mut batch, &held, (keys, states, outs), lanes, &hit, c);
+        });
+}
+
+/// Evaluates a batch of wall contacts (`held`: key index in the run, normal) and
+/// writes their histories and loads; a lane the batch leaves to the scalar law
+/// goes through [`wall_load`].
+fn finish_wall_batch(
+    batch: &mut batch::Batch,
+    held: &[(usize, DVec3); batch::LANES],
+    (keys, states, outs): (&[WallKey], &mut [ContactState], &mut [WallLoad]),
+    lanes: WallLanes<'_>,
+    hit: &impl Fn(usize, WallKey) -> Option<WallHit>,
+    run: usize,
+) {
+    let WallLanes {
+        p,
+        packed,
+        walls,
+        inter,
+        law,
+        dt,
+    } = lanes;
+    batch.evaluate(law, dt);
+    for (c, &(k, n)) in held.iter().enumerate().take(batch.len()) {
+        let (i, w, _) = keys[k];
+        let (iu, st) = (i as usize, &mut states[k]);
+        outs[k] = match batch.finish(c, st) {
+            // The scalar path's load: no rolling torque, so + 0.
+            Some((normal, tangential)) => WallLoad {
+                force: tangential - n * normal,
+                torque: n.cross(tangential) * packed[iu].r + DVec3::ZERO,
+                touching: true,
+            },
+            None => {
+                let h = hit(run * WALL_CHUNK + k, keys[k]).expect("a held contact has a hit");
+                wall_load(law, inter, st, None, &h, &walls[w as usize], p, iu, w, dt)
+            }
+        };
+    }
+    batch.clear();
+}
+
+/// Asks for the record of the particle of wall contact `key` (keys are sorted by
+/// particle, so the records are read in order, with gaps).
+#[inline(always)]
+fn prefetch_particle(packed: &[Packed], key: Option<&WallKey>) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(&(i, _, _)) = key {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let b = packed.as_ptr().wrapping_add(i as usize).cast::<i8>();
+        // SAFETY: a prefetch is a hint; it never faults and reads nothing
+        // architecturally (SSE is part of the x86_64 baseline).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(b);
+            _mm_prefetch::<_MM_HINT_T0>(b.wrapping_add(63));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (packed, key);
+}
+
+/// Wall contacts per parallel work item of the batched wall stage.
+const WALL_CHUNK: usize = 256;
 
 /// The law at one sphere–wall contact (no force while apart, unless a bridge in
 /// its add-on history `cohesion` still holds it).
@@ -1239,6 +1389,45 @@ mod tests {
     use crate::bulk::Solver;
     use crate::contact::TangentialSpring;
     use crate::protocol::settle::{self, SettleCase};
+
+    /// The batched wall stage gives the loads and histories of the scalar
+    /// [`wall_load`], key by key, for a settled bed in a box of planes.
+    #[test]
+    fn the_batched_wall_stage_gives_the_bits_of_the_scalar_law() {
+        let case = SettleCase {
+            n_side: 12,
+            spring: TangentialSpring::TotalDisplacement,
+            ..SettleCase::default()
+        };
+        let mut s = Solver::new(settle::system(&case));
+        s.run(1500).unwrap();
+        let (sys, buf) = (&mut s.system, &mut s.buffers);
+        let (inter, law, dt) = (
+            Interactions::new(sys),
+            sys.setup.wall_law,
+            sys.setup.time_step_s,
+        );
+        assert!(batch::batchable(&law));
+        pack(sys, buf);
+        let before = sys.wall_contacts.states.clone();
+        wall_forces(sys, &inter, &law, buf);
+        let (p, wc) = (&sys.particles, &sys.wall_contacts);
+        let mut touching = 0;
+        for (k, &(i, w, prim)) in wc.keys.iter().enumerate() {
+            let (iu, wall) = (i as usize, &sys.walls[w as usize]);
+            let hit = wall.hit(prim as usize, p.position[iu], p.radius[iu]);
+            let mut st = before[k];
+            let want = wall_load(&law, &inter, &mut st, None, &hit, wall, p, iu, w, dt);
+            assert_eq!(buf.wall[k], want, "load of wall contact {k}");
+            assert_eq!(wc.states[k], st, "history of wall contact {k}");
+            touching += usize::from(want.touching);
+        }
+        assert!(
+            touching > 100 && touching < wc.keys.len(),
+            "{touching} of {}",
+            wc.keys.len()
+        );
+    }
 
     /// The near list taken in the pass of the pair stage (one chunk on one thread,
     /// many chunks on two) is the reference filter's, and every pair it leaves out

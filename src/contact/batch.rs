@@ -72,8 +72,24 @@ pub struct Geometry {
     pub wr: DVec3,
 }
 
-/// Up to [`LANES`] touching sphere–sphere contacts, one lane each. Unused lanes hold
-/// harmless values and are ignored.
+/// What a sphere–wall contact brings to the batch: the overlap and unit normal of
+/// the wall's closest point (`bulk::wall::WallHit`), v_i − v_wall [m/s] and R_i ω_i
+/// [m/s] (the inputs of [`Kinematics::of_spheres`] on the scalar wall path).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallGeometry {
+    /// Overlap δ > 0 [m].
+    pub overlap: f64,
+    /// Unit normal from the sphere's centre towards the wall.
+    pub normal: DVec3,
+    /// v_i − v_wall [m/s].
+    pub dv: DVec3,
+    /// R_i ω_i [m/s].
+    pub wr: DVec3,
+}
+
+/// Up to [`LANES`] touching contacts, one lane each: sphere–sphere contacts
+/// ([`Batch::push`]) or sphere–wall contacts ([`Batch::push_wall`]), not both at
+/// once. Unused lanes hold harmless values and are ignored.
 #[derive(Debug, Clone)]
 pub struct Batch {
     /// Contacts in the batch.
@@ -110,6 +126,9 @@ pub struct Batch {
     scalar: [bool; LANES],
     /// The last evaluation was EEPA (its δp and k_adh go back to the history).
     eepa: bool,
+    /// The lanes hold wall contacts: overlap and normal are given, not derived
+    /// from the centres.
+    walls: bool,
     damp_n: [[f64; LANES]; 3],
     damp_t: [[f64; LANES]; 3],
     prefactor: [f64; LANES],
@@ -146,6 +165,7 @@ impl Default for Batch {
             constants_of: [0; LANES],
             scalar: [false; LANES],
             eepa: false,
+            walls: false,
             damp_n: d,
             damp_t: d,
             prefactor: one,
@@ -202,11 +222,43 @@ impl Batch {
     pub fn push(&mut self, g: &Geometry, state: &ContactState, k: &LawConstants) -> usize {
         let c = self.len;
         debug_assert!(c < LANES && g.dist2 < g.sum * g.sum);
+        debug_assert!(
+            c == 0 || !self.walls,
+            "sphere and wall contacts in one batch"
+        );
+        self.walls = false;
         set(&mut self.d, c, g.d);
         self.dist2[c] = g.dist2;
         self.sum[c] = g.sum;
-        set(&mut self.dv, c, g.dv);
-        set(&mut self.wr, c, g.wr);
+        self.push_motion(g.dv, g.wr, state, k)
+    }
+
+    /// [`Batch::push`] for a sphere–wall contact (a batch holds one kind at a time).
+    pub fn push_wall(&mut self, g: &WallGeometry, state: &ContactState, k: &LawConstants) -> usize {
+        let c = self.len;
+        debug_assert!(c < LANES && g.overlap > 0.0);
+        debug_assert!(
+            c == 0 || self.walls,
+            "sphere and wall contacts in one batch"
+        );
+        self.walls = true;
+        self.overlap[c] = g.overlap;
+        set(&mut self.normal, c, g.normal);
+        self.push_motion(g.dv, g.wr, state, k)
+    }
+
+    /// The velocities, history and constants of the next lane.
+    #[inline(always)]
+    fn push_motion(
+        &mut self,
+        dv: DVec3,
+        wr: DVec3,
+        state: &ContactState,
+        k: &LawConstants,
+    ) -> usize {
+        let c = self.len;
+        set(&mut self.dv, c, dv);
+        set(&mut self.wr, c, wr);
         let h = &state.normal;
         self.max_overlap[c] = h.max_overlap;
         self.plastic_overlap[c] = h.plastic_overlap;
@@ -269,15 +321,20 @@ impl Batch {
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn geometry_lanes(&mut self) {
+        if !self.walls {
+            for c in 0..LANES {
+                // Normal and overlap from the centres (bulk/forces.rs pair path).
+                let dist = self.dist2[c].sqrt();
+                set(&mut self.normal, c, get(&self.d, c) / dist);
+                self.overlap[c] = self.sum[c] - dist;
+            }
+        }
         for c in 0..LANES {
-            // Normal, overlap and contact-point velocity (bulk/forces.rs pair path).
-            let dist = self.dist2[c].sqrt();
-            let n = get(&self.d, c) / dist;
+            // Contact-point velocity (bulk/forces.rs pair and wall paths).
             let (dv, wr) = (get(&self.dv, c), get(&self.wr, c));
-            let kin = Kinematics::of_spheres(self.sum[c] - dist, n, dv, wr, DVec3::ZERO);
-            self.overlap[c] = kin.overlap;
+            let n = get(&self.normal, c);
+            let kin = Kinematics::of_spheres(self.overlap[c], n, dv, wr, DVec3::ZERO);
             self.rate[c] = kin.overlap_rate;
-            set(&mut self.normal, c, n);
             set(&mut self.v_t, c, kin.tangential_velocity);
         }
     }
@@ -329,7 +386,9 @@ impl Batch {
             dpn[c] = pow_n(dp, 1.5);
             f_unload[c] = self.k2[c] * (dn[c] - dpn[c]);
             loading[c] = f_unload[c] >= self.k1[c] * dn[c];
+            // A wall (radius_j 0): a = 0, no adhesion (`EepaVariant::contact_radius`).
             let a = sphere_intersection_radius(self.radius_i[c], self.radius_j[c], dp);
+            let a = if self.radius_j[c] == 0.0 { 0.0 } else { a };
             f_min[c] = 1.5 * std::f64::consts::PI * dgamma * a;
             capped[c] = f_min[c] > 0.5 * self.k2[c] * dpn[c];
             base[c] = dpn[c] - f_min[c] / self.k2[c];
@@ -593,6 +652,78 @@ mod tests {
             assert!(seen.sliding > 10 && seen.sliding < 190, "{seen:?}");
             // Reloads from the adhesive branch are left to the scalar law.
             assert!(seen.scalar > 0, "{seen:?}");
+        }
+    }
+
+    /// Wall lanes against the scalar wall path (bulk/forces.rs `wall_load`): the
+    /// given overlap and normal, v_i − v_wall, R_i ω_i + 0, the sphere–wall
+    /// constants (no second radius: no EEPA adhesion at a wall).
+    fn assert_wall_bits_of_evaluate(law: &ContactLaw) -> Seen {
+        let m = Material {
+            youngs_modulus_pa: 3.6e6,
+            poisson_ratio: 0.38,
+            density_kg_m3: 1251.0,
+        };
+        let sphere = Body::Sphere {
+            radius_m: 0.0025,
+            material: m,
+        };
+        let wall = law.constants(PairParams::mix(&sphere, &Body::Wall { material: m }));
+        let mut seen = Seen::default();
+        let mut b = Batch::default();
+        let cases: Vec<_> = (0..200).map(contact).collect();
+        for chunk in cases.chunks(LANES) {
+            b.clear();
+            let walls: Vec<_> = chunk
+                .iter()
+                .map(|(g, st)| {
+                    let dist = g.dist2.sqrt();
+                    let w = WallGeometry {
+                        overlap: g.sum - dist,
+                        normal: g.d / dist,
+                        dv: g.dv,
+                        wr: g.wr + DVec3::ZERO * 0.0,
+                    };
+                    b.push_wall(&w, st, &wall);
+                    w
+                })
+                .collect();
+            let mut portable = b.clone();
+            portable.evaluate_lanes(law, 5e-5);
+            b.evaluate(law, 5e-5);
+            for (c, (w, (_, st))) in walls.iter().zip(chunk).enumerate() {
+                let kin = Kinematics::of_spheres(w.overlap, w.normal, w.dv, w.wr, DVec3::ZERO);
+                let mut want_state = *st;
+                let want = evaluate(law, &wall, &kin, &mut want_state, None, 5e-5);
+                for lanes in [&b, &portable] {
+                    let mut got_state = *st;
+                    assert_eq!(lanes.normal(c), w.normal);
+                    match lanes.finish(c, &mut got_state) {
+                        Some((normal, tangential)) => {
+                            assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
+                            assert_eq!(tangential, want.tangential, "tangential, case {c}");
+                            assert_eq!(got_state, want_state, "history, case {c}");
+                        }
+                        None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
+                    }
+                }
+                let limit = law.tangential.friction * want.normal.abs();
+                seen.sliding += usize::from(want.tangential.length() >= limit * (1.0 - 1e-12));
+                seen.branches.extend(want.branch);
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn wall_lanes_give_the_bits_of_the_scalar_wall_law() {
+        let seen = assert_wall_bits_of_evaluate(&law());
+        assert!(seen.sliding > 10 && seen.sliding < 190, "{seen:?}");
+        for f0 in [0.0, -1e-3] {
+            let seen = assert_wall_bits_of_evaluate(&eepa_law(f0));
+            let count = |b: Branch| seen.branches.iter().filter(|&&x| x == b).count();
+            let k2 = count(Branch::Unloading) + count(Branch::Reloading);
+            assert!(count(Branch::Loading) > 10 && k2 > 10, "{seen:?}");
         }
     }
 
