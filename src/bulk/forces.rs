@@ -1390,10 +1390,9 @@ mod tests {
     use crate::contact::TangentialSpring;
     use crate::protocol::settle::{self, SettleCase};
 
-    /// The batched wall stage gives the loads and histories of the scalar
-    /// [`wall_load`], key by key, for a settled bed in a box of planes.
-    #[test]
-    fn the_batched_wall_stage_gives_the_bits_of_the_scalar_law() {
+    /// 1728 spheres of the settle case after 1500 steps (a bed still settling in a
+    /// box of five planes), with the LIGGGHTS twin's spring (a batchable law).
+    fn settled_box() -> Solver {
         let case = SettleCase {
             n_side: 12,
             spring: TangentialSpring::TotalDisplacement,
@@ -1401,6 +1400,14 @@ mod tests {
         };
         let mut s = Solver::new(settle::system(&case));
         s.run(1500).unwrap();
+        s
+    }
+
+    /// The batched wall stage gives the loads and histories of the scalar
+    /// [`wall_load`], key by key, for a settled bed in a box of planes.
+    #[test]
+    fn the_batched_wall_stage_gives_the_bits_of_the_scalar_law() {
+        let mut s = settled_box();
         let (sys, buf) = (&mut s.system, &mut s.buffers);
         let (inter, law, dt) = (
             Interactions::new(sys),
@@ -1434,13 +1441,7 @@ mod tests {
     /// is apart with no load.
     #[test]
     fn the_fused_refresh_takes_the_reference_near_list() {
-        let case = SettleCase {
-            n_side: 12,
-            spring: TangentialSpring::TotalDisplacement,
-            ..SettleCase::default()
-        };
-        let mut s = Solver::new(settle::system(&case));
-        s.run(1500).unwrap();
+        let mut s = settled_box();
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -571,6 +571,27 @@ mod tests {
         evaluate(law, k, &kin, st, None, 5e-5)
     }
 
+    /// Lane `c` of each batch (from history `st`) gives the forces and history of
+    /// the scalar law, bit for bit; a lane left to the scalar law leaves `st` as is.
+    fn assert_lanes_match(
+        batches: [&Batch; 2],
+        c: usize,
+        st: &ContactState,
+        (want, want_state): (&ContactForce, &ContactState),
+    ) {
+        for lanes in batches {
+            let mut got_state = *st;
+            match lanes.finish(c, &mut got_state) {
+                Some((normal, tangential)) => {
+                    assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
+                    assert_eq!(tangential, want.tangential, "tangential, case {c}");
+                    assert_eq!(got_state, *want_state, "history, case {c}");
+                }
+                None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
+            }
+        }
+    }
+
     /// What the cases went through.
     #[derive(Debug, Default)]
     struct Seen {
@@ -609,17 +630,7 @@ mod tests {
             for (c, (g, st)) in chunk.iter().enumerate() {
                 let mut want_state = *st;
                 let want = reference(g, &mut want_state, law, pair_of(13 * n + c));
-                for lanes in [&b, &portable] {
-                    let mut got_state = *st;
-                    match lanes.finish(c, &mut got_state) {
-                        Some((normal, tangential)) => {
-                            assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
-                            assert_eq!(tangential, want.tangential, "tangential, case {c}");
-                            assert_eq!(got_state, want_state, "history, case {c}");
-                        }
-                        None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
-                    }
-                }
+                assert_lanes_match([&b, &portable], c, st, (&want, &want_state));
                 let mut probe = *st;
                 seen.scalar += usize::from(b.finish(c, &mut probe).is_none());
                 let limit = law.tangential.friction * want.normal.abs();
@@ -695,18 +706,8 @@ mod tests {
                 let kin = Kinematics::of_spheres(w.overlap, w.normal, w.dv, w.wr, DVec3::ZERO);
                 let mut want_state = *st;
                 let want = evaluate(law, &wall, &kin, &mut want_state, None, 5e-5);
-                for lanes in [&b, &portable] {
-                    let mut got_state = *st;
-                    assert_eq!(lanes.normal(c), w.normal);
-                    match lanes.finish(c, &mut got_state) {
-                        Some((normal, tangential)) => {
-                            assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
-                            assert_eq!(tangential, want.tangential, "tangential, case {c}");
-                            assert_eq!(got_state, want_state, "history, case {c}");
-                        }
-                        None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
-                    }
-                }
+                assert_eq!((b.normal(c), portable.normal(c)), (w.normal, w.normal));
+                assert_lanes_match([&b, &portable], c, st, (&want, &want_state));
                 let limit = law.tangential.friction * want.normal.abs();
                 seen.sliding += usize::from(want.tangential.length() >= limit * (1.0 - 1e-12));
                 seen.branches.extend(want.branch);
