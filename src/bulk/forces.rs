@@ -936,7 +936,7 @@ fn wall_stage(
             dt,
         };
         let packed = buf.packed;
-        let hit = |_, (i, w, prim): WallKey| {
+        let hit = |(i, w, prim): WallKey| {
             let (wall, b) = (&walls[w as usize], &packed[i as usize]);
             wall.active.then(|| wall.hit(prim as usize, b.x, b.r))
         };
@@ -1099,7 +1099,7 @@ struct WallLanes<'a> {
 }
 
 /// The wall stage for a law that [`batch`] evaluates, in runs of [`WALL_CHUNK`]
-/// keys: `hit(k, key)` is the closest point of contact `k` (`None`: skipped), and
+/// keys: `hit(key)` is the closest point of a contact (`None`: skipped), and
 /// the touching contacts go through the law [`batch::LANES`] at a time, with the
 /// same bits as [`wall_load`].
 fn wall_rows_batched(
@@ -1107,21 +1107,26 @@ fn wall_rows_batched(
     states: &mut [ContactState],
     outs: &mut [WallLoad],
     lanes: WallLanes<'_>,
-    hit: impl Fn(usize, WallKey) -> Option<WallHit> + Sync,
+    hit: impl Fn(WallKey) -> Option<WallHit> + Sync,
 ) {
     let WallLanes { packed, inter, .. } = lanes;
     keys.par_chunks(WALL_CHUNK)
         .zip(states.par_chunks_mut(WALL_CHUNK))
         .zip(outs.par_chunks_mut(WALL_CHUNK))
-        .enumerate()
-        .for_each(|(c, ((keys, states), outs))| {
+        .for_each(|((keys, states), outs)| {
             let mut batch = batch::Batch::default();
-            let mut held = [(0usize, DVec3::ZERO); batch::LANES];
+            let none = WallHit {
+                overlap: 0.0,
+                normal: DVec3::Z,
+                point: DVec3::ZERO,
+                feature: Feature::Face,
+            };
+            let mut held = [(0usize, none); batch::LANES];
             for (k, &key) in keys.iter().enumerate() {
                 prefetch_particle(packed, keys.get(k + PREFETCH_AHEAD));
                 let (i, w, _) = key;
                 let (b, st) = (&packed[i as usize], &mut states[k]);
-                match hit(c * WALL_CHUNK + k, key).filter(|h| h.overlap > 0.0) {
+                match hit(key).filter(|h| h.overlap > 0.0) {
                     Some(h) => {
                         let g = batch::WallGeometry {
                             overlap: h.overlap,
@@ -1131,16 +1136,9 @@ fn wall_rows_batched(
                             wr: b.w * b.r + DVec3::ZERO * 0.0,
                         };
                         let lane = batch.push_wall(&g, st, inter.wall(w, b.species));
-                        held[lane] = (k, h.normal);
+                        held[lane] = (k, h);
                         if batch.is_full() {
-                            finish_wall_batch(
-                                &mut batch,
-                                &held,
-                                (keys, states, outs),
-                                lanes,
-                                &hit,
-                                c,
-                            );
+                            finish_wall_batch(&mut batch, &held, (keys, states, outs), lanes);
                         }
                     }
                     None => {
@@ -1151,20 +1149,18 @@ fn wall_rows_batched(
                     }
                 }
             }
-            finish_wall_batch(&mut batch, &held, (keys, states, outs), lanes, &hit, c);
+            finish_wall_batch(&mut batch, &held, (keys, states, outs), lanes);
         });
 }
 
-/// Evaluates a batch of wall contacts (`held`: key index in the run, normal) and
+/// Evaluates a batch of wall contacts (`held`: key index in the run, closest point) and
 /// writes their histories and loads; a lane the batch leaves to the scalar law
 /// goes through [`wall_load`].
 fn finish_wall_batch(
     batch: &mut batch::Batch,
-    held: &[(usize, DVec3); batch::LANES],
+    held: &[(usize, WallHit); batch::LANES],
     (keys, states, outs): (&[WallKey], &mut [ContactState], &mut [WallLoad]),
     lanes: WallLanes<'_>,
-    hit: &impl Fn(usize, WallKey) -> Option<WallHit>,
-    run: usize,
 ) {
     let WallLanes {
         p,
@@ -1175,7 +1171,8 @@ fn finish_wall_batch(
         dt,
     } = lanes;
     batch.evaluate(law, dt);
-    for (c, &(k, n)) in held.iter().enumerate().take(batch.len()) {
+    for (c, (k, h)) in held.iter().enumerate().take(batch.len()) {
+        let (k, n) = (*k, h.normal);
         let (i, w, _) = keys[k];
         let (iu, st) = (i as usize, &mut states[k]);
         outs[k] = match batch.finish(c, st) {
@@ -1185,10 +1182,7 @@ fn finish_wall_batch(
                 torque: n.cross(tangential) * packed[iu].r + DVec3::ZERO,
                 touching: true,
             },
-            None => {
-                let h = hit(run * WALL_CHUNK + k, keys[k]).expect("a held contact has a hit");
-                wall_load(law, inter, st, None, &h, &walls[w as usize], p, iu, w, dt)
-            }
+            None => wall_load(law, inter, st, None, h, &walls[w as usize], p, iu, w, dt),
         };
     }
     batch.clear();
