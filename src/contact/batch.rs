@@ -489,6 +489,8 @@ impl Batch {
         if self.eepa {
             h.plastic_overlap = self.plastic_overlap[c];
             h.k_adh = self.k_adh[c];
+            // The lanes keep no cache: a scalar evaluation of this contact recomputes.
+            h.k_adh_current = false;
         }
         state.shear_spring = get(&self.spring, c);
         Some((self.force_n[c], get(&self.force_t, c)))
@@ -586,6 +588,8 @@ mod tests {
                     assert_eq!(normal.to_bits(), want.normal.to_bits(), "normal, {c}");
                     assert_eq!(tangential, want.tangential, "tangential, case {c}");
                     assert_eq!(got_state, *want_state, "history, case {c}");
+                    // The lanes keep no k_adh cache: a later scalar evaluation recomputes.
+                    assert!(!got_state.normal.k_adh_current, "no cache after lanes, {c}");
                 }
                 None => assert_eq!(got_state, *st, "scalar lane {c} untouched"),
             }

@@ -54,7 +54,8 @@ impl Branch {
 }
 
 /// History of the normal slot (EEPA, Luding, and the direction used by elastic laws).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+/// Two histories are equal when their physical fields are (`k_adh_current` is a cache).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct NormalHistory {
     /// Plastic overlap δp [m] (the zero-force overlap of the current k2 line).
     pub plastic_overlap: f64,
@@ -65,7 +66,25 @@ pub struct NormalHistory {
     /// Adhesive stiffness k_adh of the last evaluation [N/m^X].
     pub k_adh: f64,
     /// Number of evaluations since the contact was created.
-    pub evaluations: u64,
+    pub evaluations: u32,
+    /// `k_adh` is the surface-energy value at the current δp and its contact radius,
+    /// so the next evaluation reuses it while δp stays (the same value, without its
+    /// roots; EEPA with surface energy only). Not saved: a loaded history
+    /// recomputes k_adh once, to the same bits.
+    #[serde(skip)]
+    pub k_adh_current: bool,
+}
+
+impl PartialEq for NormalHistory {
+    fn eq(&self, o: &Self) -> bool {
+        (
+            self.plastic_overlap,
+            self.max_overlap,
+            self.prev_overlap,
+            self.k_adh,
+        ) == (o.plastic_overlap, o.max_overlap, o.prev_overlap, o.k_adh)
+            && self.evaluations == o.evaluations
+    }
 }
 
 /// History of the contact itself, one struct per slot: the hot per-pair record of

@@ -77,7 +77,9 @@ pub struct Eepa {
 
 /// Outcome of one pass through the branch selection.
 enum Pass {
-    Done(f64, Branch, f64),
+    /// (f_hys, branch, k_adh, whether k_adh is the surface-energy value at the
+    /// final δp and its contact radius: `NormalHistory::k_adh_current`).
+    Done(f64, Branch, f64, bool),
     /// Reloading from below the adhesive curve: the plastic overlap was lowered.
     Lowered,
 }
@@ -237,8 +239,10 @@ impl Eepa {
         d: f64,
         h: &mut NormalHistory,
     ) -> (f64, Branch, f64) {
-        // Step 1 (note §1.4): δp ← max(δp, λp^(1/n) δ).
-        h.plastic_overlap = h.plastic_overlap.max(k.plastic_ratio * d);
+        // Step 1 (note §1.4): δp ← max(δp, λp^(1/n) δ). A new δp needs a new k_adh.
+        let dp = h.plastic_overlap.max(k.plastic_ratio * d);
+        h.k_adh_current &= dp == h.plastic_overlap;
+        h.plastic_overlap = dp;
         // The contact radius at this δp, taken only if the k2 branch needs k_adh
         // (not on the loading branch).
         let mut a = ContactRadiusAt {
@@ -248,11 +252,13 @@ impl Eepa {
         let mut result = (0.0, Branch::Loading, 0.0);
         for _ in 0..MAX_RELOAD_ITERATIONS {
             match self.select_branch(k, pair, d, h, &mut a) {
-                Pass::Done(f, b, kadh) => {
+                Pass::Done(f, b, kadh, current) => {
                     result = (f, b, kadh);
+                    h.k_adh_current = current;
                     break;
                 }
                 Pass::Lowered => {
+                    h.k_adh_current = false;
                     if self.variant.radius_follows_lowered_plastic_overlap() {
                         a = ContactRadiusAt {
                             plastic_overlap: h.plastic_overlap,
@@ -322,22 +328,33 @@ impl Eepa {
         let f_unload = k.k2 * (dn - pow_n(h.plastic_overlap, k.n));
         let f_load = k.k1 * dn;
         if f_unload >= f_load {
-            return Pass::Done(f_load, Branch::Loading, 0.0);
+            return Pass::Done(f_load, Branch::Loading, 0.0, false);
         }
-        let k_adh = match self.adhesion {
-            Adhesion::Fixed(k_adh) => Some(k_adh),
+        // The surface-energy k_adh depends on δp and the contact radius only: the
+        // last evaluation's value while both stay.
+        let (k_adh, current) = match self.adhesion {
+            Adhesion::Fixed(k_adh) => (Some(k_adh), false),
+            Adhesion::SurfaceEnergy(_) if h.k_adh_current => (Some(h.k_adh), true),
             Adhesion::SurfaceEnergy(dg) => {
+                let at_dp = a.plastic_overlap == h.plastic_overlap;
                 let a = a.radius(self, pair);
-                self.variant
-                    .k_adh_from_surface_energy(self, k, a, h.plastic_overlap, dg)
+                let k_adh =
+                    self.variant
+                        .k_adh_from_surface_energy(self, k, a, h.plastic_overlap, dg);
+                (k_adh, at_dp && k_adh.is_some())
             }
         };
         let Some(k_adh) = k_adh else {
-            return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), 0.0);
+            return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), 0.0, false);
         };
         let f_adh = -k_adh * pow_n(d, self.x);
         if f_unload > f_adh {
-            return Pass::Done(f_unload, Branch::k2_branch(d, h.prev_overlap), k_adh);
+            return Pass::Done(
+                f_unload,
+                Branch::k2_branch(d, h.prev_overlap),
+                k_adh,
+                current,
+            );
         }
         if d > h.prev_overlap {
             // Reloading from the adhesive branch: the new k2 line passes through the
@@ -348,7 +365,7 @@ impl Eepa {
                 pow_inv_n(pow_n(prev, k.n) + k_adh / k.k2 * pow_n(prev, self.x), k.n);
             return Pass::Lowered;
         }
-        Pass::Done(f_adh, Branch::Adhesive, k_adh)
+        Pass::Done(f_adh, Branch::Adhesive, k_adh, current)
     }
 
     /// LIGGGHTS `fixKc on`: constant k_adh, history holds δmax, and on the adhesive
@@ -381,6 +398,7 @@ impl Eepa {
 mod tests {
     use super::*;
     use crate::contact::mixing::{Body, Material, PairParams};
+    use crate::contact::normal::NormalLaw;
 
     /// The LIGGGHTS-verified fixture of the literature note §1.9.
     fn fixture(variant: EepaVariant) -> (Eepa, PairParams) {
@@ -417,6 +435,68 @@ mod tests {
         let r = e.respond(&k, &p, 20e-6, &mut h);
         assert_eq!(r.branch, Branch::Loading);
         assert!((r.force / 1.4652e-2 - 1.0).abs() < 5e-5);
+    }
+
+    /// A load–unload–reload path [m]: loading to 20 µm, unloading just into the
+    /// adhesive branch and reloading from it (δp lowered a little: LIGGGHTS's pull-off
+    /// cap inactive), then deep into it and back (lowered a lot: capped), cycles at a
+    /// fixed δp, loading to 30 µm and unloading to near separation.
+    fn cyclic_path() -> Vec<f64> {
+        let ramp =
+            |a: f64, b: f64, n: usize| (1..=n).map(move |i| a + (b - a) * i as f64 / n as f64);
+        let mut path: Vec<f64> = ramp(0.0, 20e-6, 40).collect();
+        path.extend(ramp(20e-6, 9e-6, 30));
+        path.extend(ramp(9e-6, 14e-6, 15));
+        path.extend(ramp(14e-6, 4e-6, 30));
+        path.extend(ramp(4e-6, 12e-6, 20));
+        for _ in 0..3 {
+            path.extend(ramp(12e-6, 6e-6, 15));
+            path.extend(ramp(6e-6, 12e-6, 15));
+        }
+        path.extend(ramp(12e-6, 30e-6, 30));
+        path.extend(ramp(30e-6, 0.5e-6, 60));
+        path
+    }
+
+    #[test]
+    fn the_reused_k_adh_gives_the_bits_of_the_recomputed_one() {
+        let cases = [
+            (EepaVariant::Liggghts, 1.5, 0.0),
+            (EepaVariant::Liggghts, 1.75, 0.0),
+            (EepaVariant::Thakur, 1.5, -1e-3),
+            (EepaVariant::Thakur, 1.75, 0.0),
+        ];
+        for (variant, x, f0_n) in cases {
+            let (mut e, p) = fixture(variant);
+            (e.x, e.f0_n) = (x, f0_n);
+            let law = NormalLaw::Eepa(e);
+            let k = law.constants(&p);
+            let (mut cached, mut fresh) = (NormalHistory::default(), NormalHistory::default());
+            let (mut reused, mut adhesive, mut lowered) = (0, 0, 0);
+            for d in cyclic_path() {
+                // The reference recomputes k_adh at every evaluation.
+                fresh.k_adh_current = false;
+                reused += usize::from(cached.k_adh_current);
+                let dp = fresh.plastic_overlap;
+                let a = law.respond(&k, &p, d, &mut cached);
+                let b = law.respond(&k, &p, d, &mut fresh);
+                assert_eq!(
+                    a.force.to_bits(),
+                    b.force.to_bits(),
+                    "{variant:?} X {x}, δ {d}"
+                );
+                assert_eq!((a.branch, a.k_adh.to_bits()), (b.branch, b.k_adh.to_bits()));
+                // Every physical field (the flag, a cache, is left out of `==`).
+                assert_eq!(cached, fresh, "{variant:?} X {x}, δ {d}");
+                adhesive += usize::from(a.branch == Branch::Adhesive);
+                lowered += usize::from(fresh.plastic_overlap < dp);
+            }
+            // The path takes every route of the cache: reuse, adhesion, a lowered δp.
+            assert!(
+                reused > 60 && adhesive > 5 && lowered > 0,
+                "{reused} {adhesive} {lowered}"
+            );
+        }
     }
 
     #[test]
