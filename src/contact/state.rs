@@ -77,13 +77,18 @@ pub struct NormalHistory {
 
 impl PartialEq for NormalHistory {
     fn eq(&self, o: &Self) -> bool {
-        (
-            self.plastic_overlap,
-            self.max_overlap,
-            self.prev_overlap,
-            self.k_adh,
-        ) == (o.plastic_overlap, o.max_overlap, o.prev_overlap, o.k_adh)
-            && self.evaluations == o.evaluations
+        // Destructured in full, so a new field has to be placed here or left out.
+        let Self {
+            plastic_overlap,
+            max_overlap,
+            prev_overlap,
+            k_adh,
+            evaluations,
+            k_adh_current: _,
+        } = *self;
+        (plastic_overlap, max_overlap, prev_overlap, k_adh)
+            == (o.plastic_overlap, o.max_overlap, o.prev_overlap, o.k_adh)
+            && evaluations == o.evaluations
     }
 }
 
