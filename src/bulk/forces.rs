@@ -1,7 +1,11 @@
 //! Contact forces. Each contact writes its loads into a contact-indexed array (the
 //! pair list is sorted by (i, j)); each particle then gathers its loads in a fixed
-//! order (pair contacts by index, then wall contacts by key). No atomics, no
-//! per-thread sums: the result is bit-identical for any number of rayon threads.
+//! order (pair contacts by index, then wall contacts by key). The batched laws
+//! instead sum their loads per particle in two parts of the pair list whose bounds
+//! do not depend on the threads ([`pair_parts`]). No atomics, no per-thread sums:
+//! the result is bit-identical for any number of rayon threads.
+
+use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -149,23 +153,21 @@ pub struct ForceBuffers {
     touching: Vec<bool>,
     /// Neighbour build (`System::builds`) that `touching` was derived for.
     touching_build: Option<u64>,
-    /// Per particle: weight plus the pair forces [N], and the pair torques [N·m],
-    /// summed by a one-thread pair stage in contact order ([`Scatter`]).
+    /// Per particle: the pair forces [N] and torques [N·m] of the first part of a
+    /// batched pair stage, summed from zero in contact order ([`Scatter`]).
     sums: Vec<(DVec3, DVec3)>,
-    /// The last pair stage summed into `sums` (and left `pair` stale for the
-    /// touching contacts); the gather then starts from `sums`.
+    /// The same for the second part; zero below `hi_base`.
+    hi: Vec<(DVec3, DVec3)>,
+    /// The i of the second part's first pair: its pairs touch no particle below.
+    hi_base: usize,
+    /// `sums` and `hi` are zero (the gather zeroes what it read, so the next pair
+    /// stage need not).
+    sums_zero: bool,
+    /// The last pair stage summed into `sums` and `hi` (and left `pair` stale for
+    /// the touching contacts); the gather then starts from their sum.
     scattered: bool,
     /// The pairs the batched pair stage reads ([`NearList`]).
     pub(crate) near: NearList,
-}
-
-/// What a one-thread pair stage needs to add each load to its two particles
-/// instead of storing it: the particle masses and gravity (every sum starts at the
-/// weight, as [`loads_of`] does).
-#[derive(Clone, Copy)]
-struct Weights<'a> {
-    mass: &'a [f64],
-    gravity: DVec3,
 }
 
 /// Kinematics of a contact from the contact-point velocities (lever arm = radius,
@@ -211,18 +213,14 @@ pub fn pair_forces(
 ) {
     debug_assert_eq!(buf.packed.len(), sys.particles.len());
     let dt = sys.setup.time_step_s;
-    let weights = Weights {
-        mass: &sys.particles.mass,
-        gravity: sys.setup.gravity,
-    };
     let (pair, _) = buf.stages();
     pair_stage(
         &mut sys.pair_contacts,
         (sys.builds, sys.setup.skin_m),
         pair,
-        inter,
-        (law, weights),
+        (inter, law),
         dt,
+        || Duration::ZERO,
     );
 }
 
@@ -230,7 +228,9 @@ pub fn pair_forces(
 /// disjoint slots and read nothing the other writes, so running them side by
 /// side (`rayon::join`) gives the same bits as running them one after the other,
 /// and the wall stage, too small to split well on its own, fills the idle
-/// workers of the pair stage. Returns the time of each (they overlap).
+/// workers of the pair stage. Returns the time of each (they overlap: with a
+/// batched pair law the pair time includes the wall stage, run beside the pair
+/// list's first part).
 pub fn contact_forces(
     sys: &mut System,
     inter: &Interactions,
@@ -251,23 +251,13 @@ pub fn contact_forces(
     let (pair, wall) = buf.stages();
     let builds = *builds;
     let particles = &*particles;
-    let weights = Weights {
-        mass: &particles.mass,
-        gravity: setup.gravity,
+    let beside = move || {
+        let t0 = Instant::now();
+        wall_stage(particles, walls, wall_contacts, wall, inter, laws.1, dt);
+        t0.elapsed()
     };
-    rayon::join(
-        move || {
-            let t0 = std::time::Instant::now();
-            let list = (builds, setup.skin_m);
-            pair_stage(pair_contacts, list, pair, inter, (laws.0, weights), dt);
-            t0.elapsed()
-        },
-        move || {
-            let t0 = std::time::Instant::now();
-            wall_stage(particles, walls, wall_contacts, wall, inter, laws.1, dt);
-            t0.elapsed()
-        },
-    )
+    let list = (builds, setup.skin_m);
+    pair_stage(pair_contacts, list, pair, (inter, laws.0), dt, beside)
 }
 
 /// The buffers the pair stage uses.
@@ -278,6 +268,9 @@ struct PairBuffers<'a> {
     touching: &'a mut Vec<bool>,
     touching_build: &'a mut Option<u64>,
     sums: &'a mut Vec<(DVec3, DVec3)>,
+    hi: &'a mut Vec<(DVec3, DVec3)>,
+    hi_base: &'a mut usize,
+    sums_zero: &'a mut bool,
     scattered: &'a mut bool,
     near: &'a mut NearList,
 }
@@ -301,6 +294,9 @@ impl ForceBuffers {
                 touching: &mut self.touching,
                 touching_build: &mut self.touching_build,
                 sums: &mut self.sums,
+                hi: &mut self.hi,
+                hi_base: &mut self.hi_base,
+                sums_zero: &mut self.sums_zero,
                 scattered: &mut self.scattered,
                 near: &mut self.near,
             },
@@ -315,15 +311,16 @@ impl ForceBuffers {
 }
 
 /// [`pair_forces`] on the parts it needs; `(builds, skin)`: the neighbour build
-/// and the Verlet skin [m].
-fn pair_stage(
+/// and the Verlet skin [m]. `beside` (the wall stage) runs side by side with it;
+/// returns the time of each [s].
+fn pair_stage<W: FnOnce() -> Duration + Send>(
     pc: &mut PairContacts,
     (builds, skin): (u64, f64),
     buf: PairBuffers<'_>,
-    inter: &Interactions,
-    (law, weights): (&ContactLaw, Weights<'_>),
+    (inter, law): (&Interactions, &ContactLaw),
     dt: f64,
-) {
+    beside: W,
+) -> (Duration, Duration) {
     // Capillary bridges and bonds load some pairs while apart (`pair_load`).
     let cohesive = add_on_table(law, &mut pc.cohesion, pc.pairs.len());
     let PairBuffers {
@@ -333,6 +330,9 @@ fn pair_stage(
         touching,
         touching_build,
         sums,
+        hi,
+        hi_base,
+        sums_zero,
         scattered,
         near,
     } = buf;
@@ -345,7 +345,7 @@ fn pair_stage(
     refresh_touching(pc, builds, loads, touching, touching_build);
     loads.resize(n, PairLoad::default());
     let batched = batch::batchable(law);
-    *scattered = batched && rayon::current_num_threads() == 1;
+    *scattered = batched;
     if batched {
         // Only the near pairs can touch (`NearList`); the others are apart. A stale
         // list is taken afresh in the same pass as the forces, over every pair.
@@ -361,47 +361,105 @@ fn pair_stage(
             touching,
             rolling: None,
         };
-        if *scattered {
-            // One thread: each load goes straight to its two particles, in contact
-            // order, which is the order of the gather (`loads_of`), so the same bits.
-            sums.clear();
-            let w = weights
-                .mass
-                .iter()
-                .map(|&m| (weights.gravity * m, DVec3::ZERO));
-            sums.extend(w);
-            let mut contacts = std::mem::take(&mut near.contacts);
-            let visit = match refresh {
-                true => Visit::Refresh(0, gap, &mut contacts),
-                false => Visit::Near(&contacts, 0),
-            };
-            pair_rows_batched(law, inter, packed, (rows, visit), Some(sums), dt);
-            near.contacts = contacts;
-        } else if refresh {
-            let chunks = n.div_ceil(PAIR_CHUNK);
-            near.pieces.resize_with(chunks, Vec::new);
-            skin_chunks(rows)
-                .zip(near.pieces.par_iter_mut())
-                .enumerate()
-                .for_each(
-                    #[inline(always)]
-                    |(c, (rows, piece))| {
-                        let visit = Visit::Refresh(c * PAIR_CHUNK, gap, piece);
-                        pair_rows_batched(law, inter, packed, (rows, visit), None, dt)
-                    },
-                );
-            near.join_pieces();
-        } else {
-            near_chunks(rows, &near.contacts).into_par_iter().for_each(
-                #[inline(always)]
-                |(rows, (near, base))| {
-                    let visit = Visit::Near(near, base);
-                    pair_rows_batched(law, inter, packed, (rows, visit), None, dt)
-                },
-            );
+        let t0 = Instant::now();
+        let len = packed.len();
+        if !*sums_zero || sums.len() != len || hi.len() != len {
+            for s in [&mut *sums, &mut *hi] {
+                s.clear();
+                s.resize(len, (DVec3::ZERO, DVec3::ZERO));
+            }
         }
-        return;
+        *sums_zero = false;
+        let sums = (&mut sums[..], &mut hi[..], hi_base);
+        let t_wall = pair_parts(
+            (law, inter, packed, dt),
+            rows,
+            (near, refresh, gap),
+            sums,
+            beside,
+        );
+        return (t0.elapsed(), t_wall);
     }
+    let (t_pair, t_wall) = rayon::join(
+        move || {
+            let t0 = Instant::now();
+            let ctx = (law, inter, packed, dt);
+            pair_table(
+                pc,
+                (&mut loads[..], &mut rolling[..], &mut touching[..]),
+                cohesive,
+                ctx,
+            );
+            t0.elapsed()
+        },
+        beside,
+    );
+    (t_pair, t_wall)
+}
+
+/// The two parts' per-particle sums (zero on entry) and the first particle the
+/// second part touches.
+type Sums<'a> = (
+    &'a mut [(DVec3, DVec3)],
+    &'a mut [(DVec3, DVec3)],
+    &'a mut usize,
+);
+
+/// The batched pair stage in two parts split at the middle of the pair list (of
+/// the neighbour build), whatever the threads and the near gap. Part
+/// A sums its loads per particle into `sums`, part B into `hi`, both from zero;
+/// B's pairs (sorted by (i, j), j > i) touch no particle below its first pair's i.
+/// The gather adds weight, A's sum and B's sum in this order, so every particle's
+/// sum has the same terms in the same order on one thread or two, and two threads
+/// add the loads as they come (no load table, no gather of it). `beside` (the wall stage)
+/// runs after part A on the same worker while another takes part B; returns its
+/// time.
+fn pair_parts<W: FnOnce() -> Duration + Send>(
+    ctx: (&ContactLaw, &Interactions, &[Packed], f64),
+    rows: PairRows<'_>,
+    (near, refresh, gap): (&mut NearList, bool, f64),
+    out: Sums<'_>,
+    beside: W,
+) -> Duration {
+    let (law, inter, packed, dt) = ctx;
+    // The middle of the pair list, not of the near list: the bits must not depend
+    // on the near gap either.
+    let split = rows.pairs.len() / 2;
+    let middle = near.contacts.partition_point(|&k| (k as usize) < split);
+    let base = rows.pairs.get(split).map_or(packed.len(), |p| p.0 as usize);
+    let (a, b) = rows.split_at(split);
+    near.pieces.resize_with(2, Vec::new);
+    let (va, vb) = match refresh {
+        true => {
+            let (p0, p1) = near.pieces.split_at_mut(1);
+            let (p0, p1) = (&mut p0[0], &mut p1[0]);
+            (Visit::Refresh(0, gap, p0), Visit::Refresh(split, gap, p1))
+        }
+        false => {
+            let (ca, cb) = near.contacts.split_at(middle);
+            (Visit::Near(ca, 0), Visit::Near(cb, split))
+        }
+    };
+    let (sums, hi, hi_base) = out;
+    *hi_base = base;
+    let part_a = move || pair_rows_batched(law, inter, packed, (a, va), sums, dt);
+    let part_b = move || pair_rows_batched(law, inter, packed, (b, vb), hi, dt);
+    let ((_, t_wall), _) = rayon::join(move || rayon::join(part_a, beside), part_b);
+    if refresh {
+        near.join_pieces();
+    }
+    t_wall
+}
+
+/// The pair stage of a law the lanes do not take: every pair into the load table
+/// (and the rolling table), in parallel chunks; `cohesive`: the law has an add-on.
+fn pair_table(
+    pc: &mut PairContacts,
+    (loads, rolling, touching): (&mut [PairLoad], &mut [DVec3], &mut [bool]),
+    cohesive: bool,
+    (law, inter, packed, dt): (&ContactLaw, &Interactions, &[Packed], f64),
+) {
+    let n = pc.pairs.len();
     // The rolling table, chunk by chunk, or no chunk at all (`None`) without rolling.
     let mut roll: Vec<Option<&mut [DVec3]>> = rolling.chunks_mut(PAIR_CHUNK).map(Some).collect();
     roll.resize_with(n.div_ceil(PAIR_CHUNK), || None);
@@ -490,29 +548,6 @@ fn pair_rows(
     }
 }
 
-/// The pair tables in parallel runs of [`PAIR_CHUNK`] (no rolling table).
-fn skin_chunks(rows: PairRows<'_>) -> impl IndexedParallelIterator<Item = PairRows<'_>> {
-    let PairRows {
-        pairs,
-        states,
-        outs,
-        touching,
-        ..
-    } = rows;
-    pairs
-        .par_chunks(PAIR_CHUNK)
-        .zip(states.par_chunks_mut(PAIR_CHUNK))
-        .zip(outs.par_chunks_mut(PAIR_CHUNK))
-        .zip(touching.par_chunks_mut(PAIR_CHUNK))
-        .map(|(((pairs, states), outs), touching)| PairRows {
-            pairs,
-            states,
-            outs,
-            touching,
-            rolling: None,
-        })
-}
-
 /// The pairs of a chunk that the batched pair stage visits.
 enum Visit<'a> {
     /// The near contacts (pair indices; the chunk's tables start at the index).
@@ -523,56 +558,39 @@ enum Visit<'a> {
     Refresh(usize, f64, &'a mut Vec<u32>),
 }
 
-/// The near contacts `near` in runs of [`PAIR_CHUNK`], each with its stretch of the
-/// pair tables (up to the next run's first contact) and the stretch's first index.
-fn near_chunks<'a>(rows: PairRows<'a>, near: &'a [u32]) -> Vec<(PairRows<'a>, (&'a [u32], usize))> {
-    let PairRows {
-        mut pairs,
-        mut states,
-        mut outs,
-        mut touching,
-        ..
-    } = rows;
-    let mut base = 0;
-    let mut chunks = Vec::with_capacity(near.len().div_ceil(PAIR_CHUNK));
-    for (c, run) in near.chunks(PAIR_CHUNK).enumerate() {
-        let end = near
-            .get((c + 1) * PAIR_CHUNK)
-            .map_or(base + pairs.len(), |&k| k as usize);
-        let (p, st, o, t);
-        (p, pairs) = pairs.split_at(end - base);
-        (st, states) = std::mem::take(&mut states).split_at_mut(end - base);
-        (o, outs) = std::mem::take(&mut outs).split_at_mut(end - base);
-        (t, touching) = std::mem::take(&mut touching).split_at_mut(end - base);
-        let rows = PairRows {
-            pairs: p,
-            states: st,
-            outs: o,
-            touching: t,
+impl PairRows<'_> {
+    /// The rows before pair `k` and from it on (no rolling table).
+    fn split_at(self, k: usize) -> (Self, Self) {
+        let (p0, p1) = self.pairs.split_at(k);
+        let (s0, s1) = self.states.split_at_mut(k);
+        let (o0, o1) = self.outs.split_at_mut(k);
+        let (t0, t1) = self.touching.split_at_mut(k);
+        let rows = |pairs, states, outs, touching| PairRows {
+            pairs,
+            states,
+            outs,
+            touching,
             rolling: None,
         };
-        chunks.push((rows, (run, base)));
-        base = end;
+        (rows(p0, s0, o0, t0), rows(p1, s1, o1, t1))
     }
-    chunks
 }
 
 /// [`pair_rows`] for a law that [`batch`] evaluates (no add-ons, no rolling), over
-/// the pairs of the chunk that `visit` names: the touching contacts go through the
-/// law [`batch::LANES`] at a time. With `sums` (one thread, the whole table in one
-/// chunk) each load is added to its two particles' sums instead of being stored.
+/// the pairs of the part that `visit` names: the touching contacts go through the
+/// law [`batch::LANES`] at a time, and each load is added to its two particles'
+/// `sums` instead of being stored.
 fn pair_rows_batched(
     law: &ContactLaw,
     inter: &Interactions,
     packed: &[Packed],
     (mut rows, visit): (PairRows<'_>, Visit<'_>),
-    sums: Option<&mut [(DVec3, DVec3)]>,
+    sums: &mut [(DVec3, DVec3)],
     dt: f64,
 ) {
-    let mut sums = sums.map(Scatter::new);
-    let mut out = |k: usize, l: PairLoad, rows: &mut PairRows<'_>| match sums.as_mut() {
-        Some(sums) => sums.add(packed, rows.pairs[k], &l),
-        None => rows.outs[k] = l,
+    let mut sums = Scatter::new(sums);
+    let mut out = |k: usize, l: PairLoad, rows: &mut PairRows<'_>| {
+        sums.add(packed, rows.pairs[k], &l);
     };
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
@@ -602,9 +620,7 @@ fn pair_rows_batched(
         }
     }
     finish_batch(&mut lanes, &index, &mut rows, ctx, &mut out);
-    if let Some(s) = sums.as_mut() {
-        s.flush();
-    }
+    sums.flush();
 }
 
 /// The lanes of a batched pass, their pair indices and where finished loads go.
@@ -1253,13 +1269,13 @@ fn wall_load(
 
 /// Gathers forces and torques per particle (gravity included) in a fixed order,
 /// and sums the force on each wall in key order.
-pub fn gather(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers) {
+pub fn gather(sys: &mut System, adj: &Adjacency, buf: &mut ForceBuffers) {
     gather_impl(sys, adj, buf, None);
 }
 
 /// [`gather`] fused with the second half kick of velocity Verlet
 /// ([`super::integrate::kick`]): the same sums and the same updates, one pass.
-pub fn gather_kick(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, dt: f64) {
+pub fn gather_kick(sys: &mut System, adj: &Adjacency, buf: &mut ForceBuffers, dt: f64) {
     gather_impl(sys, adj, buf, Some(0.5 * dt));
 }
 
@@ -1330,7 +1346,27 @@ fn wall_sums(
     (fs, ts)
 }
 
-fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: Option<f64>) {
+/// Velocity Verlet's second half kick of one particle (mass `m`, radius `r`) with
+/// its new loads `(fs, ts)` [N, N·m], which it stores; none when `half_dt` is
+/// `None` ([`super::integrate::kick`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn store_and_kick(
+    (fs, ts): (DVec3, DVec3),
+    (m, r): (f64, f64),
+    (f, t): (&mut DVec3, &mut DVec3),
+    (v, w): (&mut DVec3, &mut DVec3),
+    half_dt: Option<f64>,
+) {
+    *f = fs;
+    *t = ts;
+    if let Some(h) = half_dt {
+        *v += fs * (h / m);
+        *w += ts * (h / (0.4 * m * r * r));
+    }
+}
+
+fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &mut ForceBuffers, half_dt: Option<f64>) {
     let g = sys.setup.gravity;
     let Particles {
         velocity,
@@ -1341,34 +1377,70 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &ForceBuffers, half_dt: O
         mass,
         ..
     } = &mut sys.particles;
-    let (pair, wall) = ((&buf.pair[..], &buf.rolling[..]), &buf.wall);
-    // A one-thread pair stage already summed the pair loads (same order, same bits).
-    let sums = buf.scattered.then_some(&buf.sums[..]);
+    let ForceBuffers {
+        pair,
+        rolling,
+        wall,
+        sums,
+        hi,
+        hi_base,
+        sums_zero,
+        scattered,
+        ..
+    } = buf;
+    let (pair, wall) = ((&pair[..], &rolling[..]), &wall[..]);
     let (mass, radius) = (&*mass, &*radius);
     const C: usize = PARTICLE_CHUNK;
-    force
+    let rows = force
         .par_chunks_mut(C)
         .zip(torque.par_chunks_mut(C))
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
         .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
-        .enumerate()
-        .for_each(|(c, ((((f, t), v), w), (m, r)))| {
-            let rows = f.iter_mut().zip(t).zip(v).zip(w).zip(m).zip(r);
-            for (k, (((((f, t), v), w), &m), &r)) in rows.enumerate() {
-                let i = c * C + k;
-                let (fs, ts) = match sums {
-                    Some(s) => wall_sums(i, s[i], adj, wall),
-                    None => loads_of(i, (g * m, r), adj, pair, wall),
-                };
-                *f = fs;
-                *t = ts;
-                if let Some(h) = half_dt {
-                    *v += fs * (h / m);
-                    *w += ts * (h / (0.4 * m * r * r));
+        .enumerate();
+    if *scattered {
+        // A batched pair stage already summed the pair loads, in two parts: weight,
+        // then part A's sum, then part B's; each slot read is zeroed for the next.
+        let base = *hi_base;
+        let parts = sums.par_chunks_mut(C).zip(hi.par_chunks_mut(C));
+        rows.zip(parts)
+            .for_each(|((c, ((((f, t), v), w), (m, r))), (sa, sb))| {
+                for k in 0..f.len() {
+                    let i = c * C + k;
+                    let (mut fs, mut ts) = (g * m[k] + sa[k].0, sa[k].1);
+                    sa[k] = (DVec3::ZERO, DVec3::ZERO);
+                    if i >= base {
+                        (fs, ts) = (fs + sb[k].0, ts + sb[k].1);
+                        sb[k] = (DVec3::ZERO, DVec3::ZERO);
+                    }
+                    let loads = wall_sums(i, (fs, ts), adj, wall);
+                    let (fv, wv) = (&mut v[k], &mut w[k]);
+                    store_and_kick(
+                        loads,
+                        (m[k], r[k]),
+                        (&mut f[k], &mut t[k]),
+                        (fv, wv),
+                        half_dt,
+                    );
                 }
+            });
+        *sums_zero = true;
+    } else {
+        rows.for_each(|(c, ((((f, t), v), w), (m, r)))| {
+            for k in 0..f.len() {
+                let i = c * C + k;
+                let loads = loads_of(i, (g * m[k], r[k]), adj, pair, wall);
+                let (fv, wv) = (&mut v[k], &mut w[k]);
+                store_and_kick(
+                    loads,
+                    (m[k], r[k]),
+                    (&mut f[k], &mut t[k]),
+                    (fv, wv),
+                    half_dt,
+                );
             }
         });
+    }
     for w in sys.walls.iter_mut() {
         w.force = DVec3::ZERO;
     }
@@ -1430,8 +1502,62 @@ mod tests {
         );
     }
 
-    /// The near list taken in the pass of the pair stage (one chunk on one thread,
-    /// many chunks on two) is the reference filter's, and every pair it leaves out
+    /// The two parts of the batched pair stage add every pair load once to each of
+    /// its particles: the gathered forces and torques match, to round-off, the
+    /// ordered gather of the loads the scalar law gives pair by pair; the second
+    /// part loads particles that the first part loads too; the gather leaves the
+    /// sums zero for the next step.
+    #[test]
+    fn the_two_parts_sum_each_pair_load_once() {
+        let mut s = settled_box();
+        let (sys, buf, adj) = (&mut s.system, &mut s.buffers, &s.adjacency);
+        let inter = Interactions::new(sys);
+        let (pl, wl, dt) = (
+            sys.setup.particle_law,
+            sys.setup.wall_law,
+            sys.setup.time_step_s,
+        );
+        pack(sys, buf);
+        let mut states = sys.pair_contacts.states.clone();
+        pair_forces(sys, &inter, &pl, buf);
+        assert!(buf.scattered);
+        let (n, base) = (sys.particles.len(), buf.hi_base);
+        assert!(
+            base > 0 && base < n,
+            "second part from particle {base} of {n}"
+        );
+        let shared = (base..n).filter(|&i| buf.sums[i].0 != DVec3::ZERO).count();
+        assert!(shared > 100, "{shared} particles loaded by both parts");
+        wall_forces(sys, &inter, &wl, buf);
+        gather(sys, adj, buf);
+        let zero = (DVec3::ZERO, DVec3::ZERO);
+        assert!(buf.sums_zero && buf.sums.iter().chain(&buf.hi).all(|s| *s == zero));
+        let parts = (sys.particles.force.clone(), sys.particles.torque.clone());
+        for (k, &(i, j)) in sys.pair_contacts.pairs.iter().enumerate() {
+            let (a, b) = (&buf.packed[i as usize], &buf.packed[j as usize]);
+            let load = pair_load(&pl, &inter, a, b, &mut states[k], None, dt);
+            buf.pair[k] = load.map_or(PairLoad::default(), |l| l.0);
+        }
+        buf.scattered = false;
+        gather(sys, adj, buf);
+        let p = &sys.particles;
+        let weight = p.mass.iter().fold(0.0f64, |m, &x| m.max(x)) * 9.81;
+        for i in 0..n {
+            let (df, dt) = (parts.0[i] - p.force[i], parts.1[i] - p.torque[i]);
+            assert!(df.length() < 1e-9 * weight, "force on {i}: {df}");
+            assert!(
+                dt.length() < 1e-9 * weight * p.radius[i],
+                "torque on {i}: {dt}"
+            );
+        }
+        let g = sys.setup.gravity;
+        let held = p.force.iter().zip(&p.mass);
+        let held = held.filter(|&(f, &m)| (*f - g * m).length() > 0.5 * (g * m).length());
+        assert!(held.count() > n / 2, "contacts must carry the bed");
+    }
+
+    /// The near list taken in the pass of the pair stage (its two parts, on one
+    /// thread and on two) is the reference filter's, and every pair it leaves out
     /// is apart with no load.
     #[test]
     fn the_fused_refresh_takes_the_reference_near_list() {

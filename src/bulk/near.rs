@@ -46,7 +46,7 @@ pub(crate) struct NearList {
     pub(crate) fraction: Option<f64>,
     /// Refreshes so far.
     pub(crate) refreshes: u64,
-    /// Near pairs found by each chunk of a parallel refresh (reused buffers).
+    /// Near pairs found by each part of the pair stage in a refresh (reused buffers).
     pub(crate) pieces: Vec<Vec<u32>>,
 }
 
@@ -79,7 +79,7 @@ impl NearList {
         self.refreshes += 1;
     }
 
-    /// Joins the chunks' near pairs ([`NearList::pieces`]), in chunk order, after
+    /// Joins the parts' near pairs ([`NearList::pieces`]), in part order, after
     /// [`NearList::restart`].
     pub(crate) fn join_pieces(&mut self) {
         self.contacts.clear();

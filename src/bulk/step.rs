@@ -97,7 +97,7 @@ impl Solver {
         pack(&self.system, &mut self.buffers);
         pair_forces(&mut self.system, &self.interactions, &pl, &mut self.buffers);
         wall_forces(&mut self.system, &self.interactions, &wl, &mut self.buffers);
-        gather(&mut self.system, &self.adjacency, &self.buffers);
+        gather(&mut self.system, &self.adjacency, &mut self.buffers);
     }
 
     /// Advances one time step through the stage list.
@@ -140,7 +140,7 @@ impl Solver {
             &mut self.buffers,
         );
         let t5 = Instant::now();
-        gather_kick(&mut self.system, &self.adjacency, &self.buffers, dt);
+        gather_kick(&mut self.system, &self.adjacency, &mut self.buffers, dt);
         if !self.system.clumps.is_empty() {
             clump::kick(&mut self.system, dt);
         }
