@@ -1346,23 +1346,29 @@ fn wall_sums(
     (fs, ts)
 }
 
-/// Velocity Verlet's second half kick of one particle (mass `m`, radius `r`) with
-/// its new loads `(fs, ts)` [N, N·m], which it stores; none when `half_dt` is
-/// `None` ([`super::integrate::kick`]).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn store_and_kick(
-    (fs, ts): (DVec3, DVec3),
-    (m, r): (f64, f64),
-    (f, t): (&mut DVec3, &mut DVec3),
-    (v, w): (&mut DVec3, &mut DVec3),
-    half_dt: Option<f64>,
-) {
-    *f = fs;
-    *t = ts;
-    if let Some(h) = half_dt {
-        *v += fs * (h / m);
-        *w += ts * (h / (0.4 * m * r * r));
+/// One chunk of particles in the gather: the loads it stores, the velocities it
+/// kicks, and the masses and radii it reads.
+struct GatherRows<'a> {
+    f: &'a mut [DVec3],
+    t: &'a mut [DVec3],
+    v: &'a mut [DVec3],
+    w: &'a mut [DVec3],
+    m: &'a [f64],
+    r: &'a [f64],
+}
+
+impl GatherRows<'_> {
+    /// Stores the new loads `(fs, ts)` [N, N·m] of row `k` and, with `half_dt`,
+    /// gives it velocity Verlet's second half kick ([`super::integrate::kick`]).
+    #[inline(always)]
+    fn store_and_kick(&mut self, k: usize, (fs, ts): (DVec3, DVec3), half_dt: Option<f64>) {
+        let (m, r) = (self.m[k], self.r[k]);
+        self.f[k] = fs;
+        self.t[k] = ts;
+        if let Some(h) = half_dt {
+            self.v[k] += fs * (h / m);
+            self.w[k] += ts * (h / (0.4 * m * r * r));
+        }
     }
 }
 
@@ -1397,47 +1403,33 @@ fn gather_impl(sys: &mut System, adj: &Adjacency, buf: &mut ForceBuffers, half_d
         .zip(velocity.par_chunks_mut(C))
         .zip(angular_velocity.par_chunks_mut(C))
         .zip(mass.par_chunks(C).zip(radius.par_chunks(C)))
+        .map(|((((f, t), v), w), (m, r))| GatherRows { f, t, v, w, m, r })
         .enumerate();
     if *scattered {
         // A batched pair stage already summed the pair loads, in two parts: weight,
         // then part A's sum, then part B's; each slot read is zeroed for the next.
         let base = *hi_base;
         let parts = sums.par_chunks_mut(C).zip(hi.par_chunks_mut(C));
-        rows.zip(parts)
-            .for_each(|((c, ((((f, t), v), w), (m, r))), (sa, sb))| {
-                for k in 0..f.len() {
-                    let i = c * C + k;
-                    let (mut fs, mut ts) = (g * m[k] + sa[k].0, sa[k].1);
-                    sa[k] = (DVec3::ZERO, DVec3::ZERO);
-                    if i >= base {
-                        (fs, ts) = (fs + sb[k].0, ts + sb[k].1);
-                        sb[k] = (DVec3::ZERO, DVec3::ZERO);
-                    }
-                    let loads = wall_sums(i, (fs, ts), adj, wall);
-                    let (fv, wv) = (&mut v[k], &mut w[k]);
-                    store_and_kick(
-                        loads,
-                        (m[k], r[k]),
-                        (&mut f[k], &mut t[k]),
-                        (fv, wv),
-                        half_dt,
-                    );
+        rows.zip(parts).for_each(|((c, mut rows), (sa, sb))| {
+            for k in 0..rows.f.len() {
+                let i = c * C + k;
+                let (mut fs, mut ts) = (g * rows.m[k] + sa[k].0, sa[k].1);
+                sa[k] = (DVec3::ZERO, DVec3::ZERO);
+                if i >= base {
+                    (fs, ts) = (fs + sb[k].0, ts + sb[k].1);
+                    sb[k] = (DVec3::ZERO, DVec3::ZERO);
                 }
-            });
+                rows.store_and_kick(k, wall_sums(i, (fs, ts), adj, wall), half_dt);
+            }
+        });
         *sums_zero = true;
     } else {
-        rows.for_each(|(c, ((((f, t), v), w), (m, r)))| {
-            for k in 0..f.len() {
+        rows.for_each(|(c, mut rows)| {
+            for k in 0..rows.f.len() {
                 let i = c * C + k;
-                let loads = loads_of(i, (g * m[k], r[k]), adj, pair, wall);
-                let (fv, wv) = (&mut v[k], &mut w[k]);
-                store_and_kick(
-                    loads,
-                    (m[k], r[k]),
-                    (&mut f[k], &mut t[k]),
-                    (fv, wv),
-                    half_dt,
-                );
+                let weight = g * rows.m[k];
+                let loads = loads_of(i, (weight, rows.r[k]), adj, pair, wall);
+                rows.store_and_kick(k, loads, half_dt);
             }
         });
     }
