@@ -137,7 +137,8 @@ pub struct WallLoad {
 /// Scratch buffers of the force stage.
 #[derive(Debug, Clone, Default)]
 pub struct ForceBuffers {
-    /// One load per pair contact.
+    /// One load per pair contact (a batched law leaves its touching contacts'
+    /// loads out: they go to `sums` and `hi`).
     pub pair: Vec<PairLoad>,
     /// Rolling torque on i per pair contact [N·m] (j gets −M): empty unless the
     /// particle law has rolling resistance.
@@ -200,8 +201,9 @@ pub fn pack(sys: &System, buf: &mut ForceBuffers) {
         .for_each(|(i, b)| *b = Packed::of(p, i));
 }
 
-/// Evaluates every sphere–sphere contact into `buf.pair`. `buf.packed` must hold
-/// the current particle state ([`pack`]). A pair that stays apart is neither read
+/// Evaluates every sphere–sphere contact into `buf.pair` (a batched law: into the
+/// per-particle sums of [`pair_parts`], its touching loads left out of `buf.pair`).
+/// `buf.packed` must hold the current particle state ([`pack`]). A pair that stays apart is neither read
 /// nor written: its history is fresh and its load zero since it separated (or
 /// since the rebuild, [`refresh_touching`]). The add-on side table is read only
 /// when the law has an add-on.
@@ -411,9 +413,9 @@ type Sums<'a> = (
 /// B's pairs (sorted by (i, j), j > i) touch no particle below its first pair's i.
 /// The gather adds weight, A's sum and B's sum in this order, so every particle's
 /// sum has the same terms in the same order on one thread or two, and two threads
-/// add the loads as they come (no load table, no gather of it). `beside` (the wall stage)
-/// runs after part A on the same worker while another takes part B; returns its
-/// time.
+/// add the loads as they come (no load table, no gather of it). `beside` (the wall
+/// stage) is queued behind part A, so the worker that finishes first takes it (or
+/// its chunks) while the other completes its part; returns its time.
 fn pair_parts<W: FnOnce() -> Duration + Send>(
     ctx: (&ContactLaw, &Interactions, &[Packed], f64),
     rows: PairRows<'_>,
@@ -548,11 +550,11 @@ fn pair_rows(
     }
 }
 
-/// The pairs of a chunk that the batched pair stage visits.
+/// The pairs of a part that the batched pair stage visits.
 enum Visit<'a> {
-    /// The near contacts (pair indices; the chunk's tables start at the index).
+    /// The near contacts (pair indices; the part's tables start at the index).
     Near(&'a [u32], usize),
-    /// Every pair of the chunk (its tables start at the index), pushing the pair
+    /// Every pair of the part (its tables start at the index), pushing the pair
     /// indices of those within the near gap [m] ([`near::reach2`]) to the list:
     /// the refresh of the near list, in the same pass as the forces.
     Refresh(usize, f64, &'a mut Vec<u32>),
@@ -642,7 +644,7 @@ fn visit_pair<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
     ctx: (&ContactLaw, &Interactions, &[Packed], f64),
 ) -> (f64, f64) {
     let (_, inter, packed, _) = ctx;
-    prefetch_row(packed, rows.pairs, rows.states, rows.outs, ahead);
+    prefetch_row(packed, rows.pairs, rows.states, &[], ahead);
     let (i, j) = rows.pairs[k];
     let (a, b) = (&packed[i as usize], &packed[j as usize]);
     let d = b.x - a.x;
@@ -776,9 +778,10 @@ fn pair_kinematics(
 /// Pairs ahead whose history and partner record are prefetched.
 const PREFETCH_AHEAD: usize = 8;
 
-/// Asks for the cache lines pair `k` will read (its history, the partner's record):
-/// the history array is read with gaps (apart pairs are skipped), which the
-/// hardware prefetcher follows poorly.
+/// Asks for the cache lines pair `k` will read (its history, the partner's record)
+/// and, when `outs` holds it, the load slot it will write: the history array is
+/// read with gaps (apart pairs are skipped), which the hardware prefetcher follows
+/// poorly. The batched stage passes no `outs` (its loads go to the sums).
 #[inline(always)]
 fn prefetch_row(
     packed: &[Packed],
@@ -788,11 +791,10 @@ fn prefetch_row(
     k: usize,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if let (Some(st), Some(&(_, j)), Some(out)) = (states.get(k), pairs.get(k), outs.get(k)) {
+    if let (Some(st), Some(&(_, j))) = (states.get(k), pairs.get(k)) {
         use std::arch::x86_64::{_MM_HINT_ET0, _MM_HINT_T0, _mm_prefetch};
         let s = (st as *const ContactState).cast::<i8>();
         let b = packed.as_ptr().wrapping_add(j as usize).cast::<i8>();
-        let o = (out as *const PairLoad).cast::<i8>();
         // SAFETY: a prefetch is a hint; it never faults and reads nothing
         // architecturally (SSE is part of the x86_64 baseline).
         unsafe {
@@ -800,8 +802,14 @@ fn prefetch_row(
             _mm_prefetch::<_MM_HINT_T0>(s.wrapping_add(63));
             _mm_prefetch::<_MM_HINT_T0>(b);
             _mm_prefetch::<_MM_HINT_T0>(b.wrapping_add(63));
-            _mm_prefetch::<_MM_HINT_ET0>(o);
-            _mm_prefetch::<_MM_HINT_ET0>(o.wrapping_add(47));
+        }
+        if let Some(out) = outs.get(k) {
+            let o = (out as *const PairLoad).cast::<i8>();
+            // SAFETY: as above.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_ET0>(o);
+                _mm_prefetch::<_MM_HINT_ET0>(o.wrapping_add(47));
+            }
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
