@@ -462,6 +462,26 @@ impl Ctx<'_> {
     }
 }
 
+/// Whether the candidate changes any training observation at its mid-range or at
+/// either end of its bounds. The mid-range alone is not enough: for a coefficient
+/// whose bounds straddle its null value (`rate_dependence`, c ∈ [−0.1, 0.1]) the
+/// mid-range is the null value, where the effect changes nothing.
+fn identifiable(ctx: &Ctx, train: &[usize], base: &[Active], c: &Candidate) -> Result<bool> {
+    let probes = [0.5, 0.0, 1.0].map(|u| {
+        let p = c.params.iter().map(|s| s.lo + u * (s.hi - s.lo)).collect();
+        with(base, c, p)
+    });
+    for probe in &probes {
+        for &i in train {
+            let applies = ctx.sim.applies(&ctx.query(i), probe)?;
+            if applies.last().copied().unwrap_or(false) {
+                return Ok(true);
+            }
+        }
+    }
+    Ok(false)
+}
+
 /// The training observations of a fold: all but the held-out ones, or all of
 /// them when the fold holds out everything (`Holdout::None`).
 fn train_of(held: &[usize], n: usize) -> Vec<usize> {
@@ -586,30 +606,14 @@ fn score(
     let mut train_sum = 0.0;
     for (f, held) in folds.iter().enumerate() {
         let train = train_of(held, n);
-        let probe = with(
-            &base[f],
-            c,
-            c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect(),
-        );
-        let mut identifiable = false;
-        for &i in &train {
-            if ctx
-                .sim
-                .applies(&ctx.query(i), &probe)?
-                .last()
-                .copied()
-                .unwrap_or(false)
-            {
-                identifiable = true;
-                break;
-            }
-        }
+        let mid: Vec<f64> = c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect();
+        let identifiable = !c.params.is_empty() && identifiable(ctx, &train, &base[f], c)?;
         let p = if c.params.is_empty() {
             Vec::new()
         } else if identifiable {
             fit(ctx, &train, &base[f], c, opts.iterations)?
         } else {
-            probe.last().expect("pushed").params.clone()
+            mid
         };
         let eff = with(&base[f], c, p.clone());
         for &i in held {
@@ -1059,6 +1063,65 @@ mod tests {
         fn runs(&self) -> u64 {
             0
         }
+    }
+
+    /// [`Mock`] whose effects change nothing at a parameter of 0 (as
+    /// `rate_dependence` at c = 0): `applies` says so, and the baseline is used.
+    struct NullAtZero(Law);
+
+    impl Simulator for NullAtZero {
+        fn describe(&self) -> String {
+            "mock, null at 0".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            Mock(self.0).simulate(q, effects)
+        }
+        fn applies(&self, _q: &Query, effects: &[Active]) -> Result<Vec<bool>> {
+            Ok(effects
+                .iter()
+                .map(|a| a.params.iter().any(|&p| p != 0.0))
+                .collect())
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+    }
+
+    #[test]
+    fn a_coefficient_whose_bounds_straddle_zero_is_fitted() {
+        // rate_dependence, c ∈ [−0.1, 0.1]: its mid-range c = 0 changes nothing. The
+        // model is 1 below the data everywhere; c shifts it up by 10c, so c = 0.1 (the
+        // upper bound, a grid level) fits every observation exactly.
+        let sim = NullAtZero(|x, on| {
+            (
+                10.0 + x - 1.0 + 10.0 * on("rate_dependence").unwrap_or(0.0),
+                0.0,
+            )
+        });
+        let cand = Candidate::new(by_name("rate_dependence").unwrap());
+        assert_eq!((cand.params[0].lo, cand.params[0].hi), (-0.1, 0.1));
+        let d = diagnose(
+            &measured_line(),
+            &sim,
+            &[cand],
+            &held_out_x3(),
+            &Options::default(),
+        )
+        .unwrap();
+        let fold = &d.stages[0].ranking[0].folds[0];
+        assert!(fold.identifiable);
+        assert!(
+            (fold.params[0].value - 0.1).abs() < 1e-9,
+            "{:?}",
+            fold.params
+        );
+        // Held-out z = −1/0.1 = −10 before, 0 after.
+        let c = &d.stages[0].ranking[0];
+        assert!((c.heldout_rms[0] - 10.0).abs() < 1e-9 && c.heldout_rms[1].abs() < 1e-9);
+        assert_eq!(d.verdict.answer(), "rate_dependence", "{}", d.verdict_line);
     }
 
     /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
