@@ -132,3 +132,39 @@ fn gap_bench_diagnosis_options_out_of_range_exit_2_naming_the_flag() {
         assert!(!out.exists(), "output written on bad input");
     }
 }
+
+#[test]
+fn gap_store_build_must_be_a_sha256_and_needs_a_store() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let store = dir.path().join("runs");
+    let short = ["--store-build", "04e3cf48"];
+    let hex64 = "04e3cf4801df7012b3d8c43f53b734f68ec162f756ddae9790b5423a5d4a55f9";
+    for (args, expect) in [
+        (
+            vec!["--store", store.to_str().unwrap(), short[0], short[1]],
+            "`04e3cf48` is not a build id (64 hex digits)",
+        ),
+        (
+            vec!["--store-build", hex64],
+            "the following required arguments were not provided",
+        ),
+    ] {
+        let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
+            .args(["gap", "bench", "--bulk", "--out"])
+            .arg(&out)
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("--store") && stderr.contains(expect),
+            "expected `{expect}` in `{stderr}`"
+        );
+        assert!(
+            !out.exists() && !store.exists(),
+            "output written on bad input"
+        );
+    }
+}

@@ -32,7 +32,11 @@
 //! for bit: `serde_json` round-trips f64), so a diagnosis or a bench can be
 //! repeated with another hold-out or catalogue at the cost of the new runs only
 //! (`xcheck gap diagnose … --store DIR`, `xcheck gap bench --bulk … --store DIR`).
-//! Another build never reads the runs of this one.
+//! Another build never reads the runs of this one, unless it is told that it
+//! runs the same simulations: `--store-build ID` keys the store to the build
+//! `ID` (the sha256 printed when a store is opened) instead of this executable,
+//! for a change that leaves every simulation alone (a scoring fix). It is the
+//! user's claim; nothing checks it.
 //!
 //! Beds per condition ([`BulkSimulator::with_beds_per_condition`]): by default a
 //! seed gives the same insertion, hence the same bed, at every condition (common
@@ -94,16 +98,37 @@ pub struct BulkSimulator {
     beds_per_condition: bool,
 }
 
-/// The sha256 of the running executable (hex), read once.
-fn executable_sha256() -> Result<&'static str> {
-    static ID: OnceLock<std::result::Result<String, String>> = OnceLock::new();
-    ID.get_or_init(|| {
-        let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-        let bytes = std::fs::read(&exe).map_err(|e| format!("{}: {e}", exe.display()))?;
-        Ok(crate::case::sha256_hex(&bytes))
+/// The build a run store is keyed to: the executable's sha256, or the id set
+/// by [`key_store_to_build`].
+static STORE_BUILD: OnceLock<std::result::Result<String, String>> = OnceLock::new();
+
+/// Keys every run store of this process to the build `id` (64 hex digits, the
+/// id printed when a store is opened) instead of this executable (module doc).
+/// Must come before any store is opened.
+pub fn key_store_to_build(id: &str) -> Result<()> {
+    let id = id.trim().to_ascii_lowercase();
+    if id.len() != 64 || !id.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(Error::Invalid(format!(
+            "--store-build `{id}`: expected a build id of 64 hex digits (a sha256)"
+        )));
+    }
+    STORE_BUILD.set(Ok(id)).map_err(|_| {
+        Error::Invalid(
+            "--store-build: the store's build is already set (once, before a store opens)".into(),
+        )
     })
-    .as_deref()
-    .map_err(|e| Error::Invalid(format!("run store: cannot identify the executable: {e}")))
+}
+
+/// The build id of the run store (hex), read once.
+fn executable_sha256() -> Result<&'static str> {
+    STORE_BUILD
+        .get_or_init(|| {
+            let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+            let bytes = std::fs::read(&exe).map_err(|e| format!("{}: {e}", exe.display()))?;
+            Ok(crate::case::sha256_hex(&bytes))
+        })
+        .as_deref()
+        .map_err(|e| Error::Invalid(format!("run store: cannot identify the executable: {e}")))
 }
 
 impl Protocol {
@@ -530,7 +555,11 @@ impl Simulator for BulkSimulator {
     fn keep_runs(&mut self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::Invalid(format!("run store {}: {e}", dir.display())))?;
-        executable_sha256()?;
+        eprintln!(
+            "run store {}: keyed to build {}",
+            dir.display(),
+            executable_sha256()?
+        );
         self.store = Some(dir.to_path_buf());
         Ok(())
     }

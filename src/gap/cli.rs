@@ -66,6 +66,10 @@ pub struct DiagnoseArgs {
     /// binary left there (bulk models; another hold-out costs only its new runs).
     #[arg(long)]
     pub store: Option<PathBuf>,
+    /// Key the store to the build ID (the sha256 printed when a store opens)
+    /// instead of this executable: only for a build that runs the same simulations.
+    #[arg(long, requires = "store", value_name = "ID", value_parser = build_id)]
+    pub store_build: Option<String>,
     /// Training gate: select a fitted effect only if its fit lowers the training
     /// −2 ln L by at least χ²_{k,1−α} in every fold (a likelihood-ratio test at
     /// level α, e.g. 0.05; off by default).
@@ -109,6 +113,10 @@ pub struct BenchArgs {
     /// bench of the same binary left there (the same bench again costs no run).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub store: Option<PathBuf>,
+    /// With --store: key it to the build ID (the sha256 printed when a store opens)
+    /// instead of this executable: only for a build that runs the same simulations.
+    #[arg(long, requires = "store", value_name = "ID", value_parser = build_id)]
+    pub store_build: Option<String>,
     /// With --bulk: the hold-out of every case, as in `gap diagnose --holdout`
     /// (default: the fastest platen rate, `loading_rate_mm_s=…`).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
@@ -161,12 +169,24 @@ fn alpha(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+/// A build id of `--store-build`: a sha256 in hex.
+fn build_id(s: &str) -> std::result::Result<String, String> {
+    if s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit()) {
+        Ok(s.to_ascii_lowercase())
+    } else {
+        Err(format!("`{s}` is not a build id (64 hex digits)"))
+    }
+}
+
 /// Runs a gap subcommand; returns the exit code.
 pub fn run(cmd: &GapCommand) -> Result<i32> {
     match cmd {
         GapCommand::Diagnose(a) => {
             let set = measured::load(&a.measured)?;
             let mut m = model::load(&a.model)?;
+            if let Some(id) = &a.store_build {
+                super::bulk::key_store_to_build(id)?;
+            }
             if let Some(dir) = &a.store {
                 m.simulator.keep_runs(dir)?;
             }
@@ -211,6 +231,9 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     } else {
                         super::bench_bulk::Design::ci()
                     };
+                    if let Some(id) = &a.store_build {
+                        super::bulk::key_store_to_build(id)?;
+                    }
                     if let Some(d) = a.cell_diameter_mm {
                         design.cell_diameter_m = Some(d * 1e-3);
                     }
