@@ -93,6 +93,8 @@ pub struct Design {
     pub score: Score,
     /// The diagnosis's gap threshold τ ([`Options::threshold`]).
     pub threshold: f64,
+    /// One parabolic step after each grid fit ([`Options::refine`]).
+    pub refine: bool,
 }
 
 /// Which side of a twin experiment fills a new bed at every condition
@@ -153,6 +155,7 @@ impl Design {
             train_alpha: None,
             score: Score::HeldOut,
             threshold: crate::gap::GAP_THRESHOLD,
+            refine: false,
         }
     }
 
@@ -217,6 +220,7 @@ impl Design {
             train_alpha: None,
             score: Score::HeldOut,
             threshold: crate::gap::GAP_THRESHOLD,
+            refine: false,
         }
     }
 }
@@ -434,6 +438,7 @@ pub fn run_design_with(
         train_alpha: design.train_alpha,
         score: design.score,
         threshold: design.threshold,
+        refine: design.refine,
         ..Options::default()
     };
     let catalogue = &design.catalogue;

@@ -75,6 +75,10 @@ pub struct DiagnoseArgs {
     /// level α, e.g. 0.05; off by default).
     #[arg(long, value_parser = alpha)]
     pub train_alpha: Option<f64>,
+    /// With `--iterations 0`: one parabolic step from the grid's best point on each
+    /// parameter, kept if it fits the training split better (one more run set per fit).
+    #[arg(long)]
+    pub refine: bool,
     /// Ranking score: `heldout` (penalised held-out −2 ln L, the default) or
     /// `pooled` (plus the training −2 ln L of the fit: every observation counts).
     #[arg(long, value_parser = score, default_value = "heldout")]
@@ -146,6 +150,9 @@ pub struct BenchArgs {
     /// With --bulk: the diagnosis's ranking score, as in `gap diagnose --score`.
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = score)]
     pub score: Option<Score>,
+    /// With --bulk: one parabolic step after each grid fit, as in `gap diagnose --refine`.
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub refine: bool,
 }
 
 /// A finite positive number.
@@ -198,6 +205,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             let opts = Options {
                 threshold: a.threshold,
                 iterations: a.iterations,
+                refine: a.refine,
                 train_alpha: a.train_alpha,
                 score: a.score,
                 ..Options::default()
@@ -252,6 +260,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     if let Some(t) = a.threshold {
                         design.threshold = t;
                     }
+                    design.refine |= a.refine;
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
                             crate::error::Error::Invalid(format!(

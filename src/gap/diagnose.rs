@@ -178,6 +178,10 @@ pub struct Options {
     pub min_shrink: f64,
     /// Nelder–Mead iterations per fit (0: the grid only).
     pub iterations: usize,
+    /// With the grid only: one parabolic step from the grid's best point
+    /// ([`parabolic_step`]), kept if it lowers the training −2 ln L (one more
+    /// run set per fit; a bulk fit then lands between grid levels).
+    pub refine: bool,
     /// Training gate: with `Some(α)`, a fitted candidate may be selected only if
     /// its fit lowers the training −2 ln L by at least χ²_{k,1−α} in every fold
     /// (the likelihood-ratio test, Wilks 1938, Ann. Math. Stat. 9:60). A fit that
@@ -219,6 +223,7 @@ impl Default for Options {
             max_effects: 5,
             min_shrink: 0.2,
             iterations: 30,
+            refine: false,
             train_alpha: None,
             score: Score::HeldOut,
         }
@@ -527,7 +532,7 @@ fn fit(
     train: &[usize],
     base: &[Active],
     c: &Candidate,
-    iters: usize,
+    (iters, refine): (usize, bool),
 ) -> Result<Vec<f64>> {
     let k = c.params.len();
     let to_p = |u: &[f64]| -> Vec<f64> {
@@ -559,10 +564,15 @@ fn fit(
     }
     let mut best = (f64::INFINITY, vec![0.5; k]);
     let mut err = None;
+    let mut values = Vec::with_capacity(grid.len());
     for u in grid {
         match ctx.nll(train, &with(base, c, to_p(&u))) {
-            Ok(v) if v < best.0 => best = (v, u),
-            Ok(_) => {}
+            Ok(v) => {
+                if v < best.0 {
+                    best = (v, u.clone());
+                }
+                values.push((u, v));
+            }
             Err(e) => err = Some(e),
         }
     }
@@ -570,7 +580,15 @@ fn fit(
         return Err(e);
     }
     if iters == 0 {
-        // Grid only (costly simulators: `--iterations 0`).
+        // Grid only (costly simulators: `--iterations 0`), with one parabolic step.
+        if let Some(u) = refine
+            .then(|| parabolic_step(&levels, &values, &best.1))
+            .flatten()
+        {
+            if ctx.nll(train, &with(base, c, to_p(&u)))? < best.0 {
+                return Ok(to_p(&u));
+            }
+        }
         return Ok(to_p(&best.1));
     }
     let f = |u: &[f64]| -> f64 {
@@ -584,6 +602,42 @@ fn fit(
     } else {
         to_p(&best.1)
     })
+}
+
+/// One step of successive parabolic interpolation on each axis of a grid
+/// (Press et al., Numerical Recipes, §10.2): from the best point `best` of the
+/// grid values `values`, each coordinate moves to the vertex of the parabola
+/// through the best level and its two neighbours on that axis (the three
+/// outermost levels when the best is at a bound), if the parabola is convex and
+/// its vertex lies between the outer two. `None` when no coordinate moves.
+fn parabolic_step(levels: &[f64], values: &[(Vec<f64>, f64)], best: &[f64]) -> Option<Vec<f64>> {
+    if levels.len() < 3 {
+        return None;
+    }
+    let at = |u: &[f64]| values.iter().find(|(g, _)| g == u).map(|(_, v)| *v);
+    let mut step = best.to_vec();
+    for axis in 0..best.len() {
+        let j = levels.iter().position(|&l| l == best[axis])?;
+        let m = j.clamp(1, levels.len() - 2);
+        let y: Vec<f64> = (m - 1..=m + 1)
+            .map(|i| {
+                let mut u = best.to_vec();
+                u[axis] = levels[i];
+                at(&u)
+            })
+            .collect::<Option<_>>()?;
+        let curvature = y[2] - 2.0 * y[1] + y[0];
+        if curvature <= 0.0 || curvature.is_nan() {
+            continue;
+        }
+        // Equal spacing h: vertex at x_m − h (y₊ − y₋) / (2 (y₊ − 2y_m + y₋)).
+        let h = levels[m] - levels[m - 1];
+        let x = levels[m] - h * (y[2] - y[0]) / (2.0 * curvature);
+        if x > levels[m - 1] && x < levels[m + 1] {
+            step[axis] = x;
+        }
+    }
+    (step != best).then_some(step)
 }
 
 fn score(
@@ -611,7 +665,7 @@ fn score(
         let p = if c.params.is_empty() {
             Vec::new()
         } else if identifiable {
-            fit(ctx, &train, &base[f], c, opts.iterations)?
+            fit(ctx, &train, &base[f], c, (opts.iterations, opts.refine))?
         } else {
             mid
         };
@@ -1122,6 +1176,72 @@ mod tests {
         let c = &d.stages[0].ranking[0];
         assert!((c.heldout_rms[0] - 10.0).abs() < 1e-9 && c.heldout_rms[1].abs() < 1e-9);
         assert_eq!(d.verdict.answer(), "rate_dependence", "{}", d.verdict_line);
+    }
+
+    #[test]
+    fn the_parabolic_step_lands_between_grid_levels() {
+        // The model is 1 below the data; the effect makes it 10 + x + (p − 0.3):
+        // p = 0.3 fits exactly, between the grid levels 0.25 and 0.5 of p ∈ [0, 2].
+        // −2 ln L is quadratic in p, so one parabolic step through 0, 0.25, 0.5
+        // lands on 0.3.
+        let sim = Mock(|x, on| {
+            (
+                10.0 + x + on("wall_friction").map_or(-1.0, |p| p - 0.3),
+                0.0,
+            )
+        });
+        let cand = Candidate {
+            effect: by_name("wall_friction").unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let fitted = |refine| {
+            let opts = Options {
+                iterations: 0,
+                refine,
+                ..Options::default()
+            };
+            let set = measured_line();
+            let d = diagnose(&set, &sim, &[cand.clone()], &held_out_x3(), &opts).unwrap();
+            let c = d.stages[0].ranking[0].clone();
+            (c.folds[0].params[0].value, c.heldout_rms[1])
+        };
+        let (grid, grid_rms) = fitted(false);
+        assert_eq!(grid, 0.25);
+        // Held-out z = (0.25 − 0.3)/0.1 = −0.5 at the grid level.
+        assert!((grid_rms - 0.5).abs() < 1e-9, "{grid_rms}");
+        let (refined, refined_rms) = fitted(true);
+        assert!((refined - 0.3).abs() < 1e-12, "{refined}");
+        assert!(refined_rms < 1e-9, "{refined_rms}");
+    }
+
+    #[test]
+    fn the_parabolic_step_needs_a_convex_bracket() {
+        let levels = [0.0, 0.5, 1.0];
+        let grid = |y: [f64; 3]| -> Vec<(Vec<f64>, f64)> {
+            levels.iter().zip(y).map(|(&l, v)| (vec![l], v)).collect()
+        };
+        // y = (u − 0.4)²: vertex 0.4 from the bracket 0, 0.5, 1.
+        let q = |u: f64| (u - 0.4) * (u - 0.4);
+        let v = grid([q(0.0), q(0.5), q(1.0)]);
+        let step = parabolic_step(&levels, &v, &[0.5]).unwrap();
+        assert!((step[0] - 0.4).abs() < 1e-12, "{step:?}");
+        // Concave or flat: no step.
+        assert_eq!(
+            parabolic_step(&levels, &grid([0.0, 1.0, 0.0]), &[0.0]),
+            None
+        );
+        assert_eq!(
+            parabolic_step(&levels, &grid([1.0, 1.0, 1.0]), &[0.5]),
+            None
+        );
+        // At a bound with the vertex beyond it: no step.
+        let r = |u: f64| (u + 0.2) * (u + 0.2);
+        assert_eq!(
+            parabolic_step(&levels, &grid([r(0.0), r(0.5), r(1.0)]), &[0.0]),
+            None
+        );
+        // Two levels cannot bracket.
+        assert_eq!(parabolic_step(&[0.0, 1.0], &v[..2], &[0.0]), None);
     }
 
     /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
