@@ -581,13 +581,13 @@ fn fit(
     }
     if iters == 0 {
         // Grid only (costly simulators: `--iterations 0`), with one parabolic step.
-        if let Some(u) = refine
+        let step = refine
             .then(|| parabolic_step(&levels, &values, &best.1))
-            .flatten()
+            .flatten();
+        if let Some(u) = step
+            && ctx.nll(train, &with(base, c, to_p(&u)))? < best.0
         {
-            if ctx.nll(train, &with(base, c, to_p(&u)))? < best.0 {
-                return Ok(to_p(&u));
-            }
+            return Ok(to_p(&u));
         }
         return Ok(to_p(&best.1));
     }
@@ -1201,7 +1201,14 @@ mod tests {
                 ..Options::default()
             };
             let set = measured_line();
-            let d = diagnose(&set, &sim, &[cand.clone()], &held_out_x3(), &opts).unwrap();
+            let d = diagnose(
+                &set,
+                &sim,
+                std::slice::from_ref(&cand),
+                &held_out_x3(),
+                &opts,
+            )
+            .unwrap();
             let c = d.stages[0].ranking[0].clone();
             (c.folds[0].params[0].value, c.heldout_rms[1])
         };
