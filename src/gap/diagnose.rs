@@ -178,9 +178,10 @@ pub struct Options {
     pub min_shrink: f64,
     /// Nelder–Mead iterations per fit (0: the grid only).
     pub iterations: usize,
-    /// With the grid only: one parabolic step from the grid's best point
-    /// ([`parabolic_step`]), kept if it lowers the training −2 ln L (one more
-    /// run set per fit; a bulk fit then lands between grid levels).
+    /// With the grid only: the leading fitted candidate of each stage takes one
+    /// parabolic step from its grid's best point ([`parabolic_step`]), kept if it
+    /// lowers the training −2 ln L, and the stage is ranked again (one more run
+    /// set per stage; a bulk fit then lands between grid levels).
     pub refine: bool,
     /// Training gate: with `Some(α)`, a fitted candidate may be selected only if
     /// its fit lowers the training −2 ln L by at least χ²_{k,1−α} in every fold
@@ -646,6 +647,7 @@ fn score(
     base: &[Vec<Active>],
     c: &Candidate,
     opts: &Options,
+    refine: bool,
 ) -> Result<CandidateScore> {
     let n = ctx.set.observations.len();
     let mut per = Vec::new();
@@ -665,7 +667,7 @@ fn score(
         let p = if c.params.is_empty() {
             Vec::new()
         } else if identifiable {
-            fit(ctx, &train, &base[f], c, (opts.iterations, opts.refine))?
+            fit(ctx, &train, &base[f], c, (opts.iterations, refine))?
         } else {
             mid
         };
@@ -881,9 +883,27 @@ pub fn diagnose(
                 .iter()
                 .filter(|c| !selected_names.iter().any(|s| s == c.effect.name()))
             {
-                ranking.push(score(&ctx, &folds, &base, c, opts)?);
+                ranking.push(score(&ctx, &folds, &base, c, opts, false)?);
             }
-            ranking.sort_by(|a, b| a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect)));
+            let by_score = |a: &CandidateScore, b: &CandidateScore| {
+                a.aic.total_cmp(&b.aic).then(a.effect.cmp(&b.effect))
+            };
+            ranking.sort_by(by_score);
+            if opts.refine && opts.iterations == 0 {
+                // The leading fitted candidate gets its parabolic step, then the
+                // stage is ranked again.
+                if let Some(top) = ranking
+                    .iter_mut()
+                    .find(|c| c.applicable && c.train_supported && !c.folds.is_empty())
+                {
+                    let c = candidates
+                        .iter()
+                        .find(|c| c.effect.name() == top.effect)
+                        .expect("ranked from candidates");
+                    *top = score(&ctx, &folds, &base, c, opts, true)?;
+                }
+                ranking.sort_by(by_score);
+            }
             let none_weight = akaike_weights(&mut ranking, current_aic);
             let best = ranking
                 .iter()
