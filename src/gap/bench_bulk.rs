@@ -95,6 +95,10 @@ pub struct Design {
     pub threshold: f64,
     /// One parabolic step after each grid fit ([`Options::refine`]).
     pub refine: bool,
+    /// Only these cases of the plan (ids as `moisture#2`, `control#1`); `None`:
+    /// all. The magnitudes are drawn for the whole plan first, so a case has the
+    /// same truth whether it runs alone or with the others.
+    pub cases: Option<Vec<String>>,
 }
 
 /// Which side of a twin experiment fills a new bed at every condition
@@ -156,6 +160,7 @@ impl Design {
             score: Score::HeldOut,
             threshold: crate::gap::GAP_THRESHOLD,
             refine: false,
+            cases: None,
         }
     }
 
@@ -221,6 +226,7 @@ impl Design {
             score: Score::HeldOut,
             threshold: crate::gap::GAP_THRESHOLD,
             refine: false,
+            cases: None,
         }
     }
 }
@@ -446,8 +452,19 @@ pub fn run_design_with(
         .holdout
         .clone()
         .unwrap_or_else(|| holdout(&design.rates));
+    let mut plan = plan(seed, design);
+    if let Some(ids) = &design.cases {
+        if let Some(bad) = ids.iter().find(|id| !plan.iter().any(|c| &c.0 == *id)) {
+            let known: Vec<&str> = plan.iter().map(|c| c.0.as_str()).collect();
+            return Err(Error::Invalid(format!(
+                "--cases: no case `{bad}` in this bench (its cases: {})",
+                known.join(", ")
+            )));
+        }
+        plan.retain(|c| ids.contains(&c.0));
+    }
     let mut results = Vec::new();
-    for (id, t, magnitude, hidden) in plan(seed, design) {
+    for (id, t, magnitude, hidden) in plan {
         let hidden: Vec<Active> = hidden.into_iter().collect();
         let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace('#', "_")));
         let set = case_dir.stage(twin(&truth, &hidden, design)?)?;

@@ -153,6 +153,15 @@ pub struct BenchArgs {
     /// With --bulk: one parabolic step after each grid fit, as in `gap diagnose --refine`.
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub refine: bool,
+    /// With --bulk: run only these cases (comma-separated ids, e.g. `control#1,moisture#2`),
+    /// with the same truths as in the whole bench.
+    #[arg(
+        long,
+        requires = "bulk",
+        conflicts_with = "engine_truth",
+        value_delimiter = ','
+    )]
+    pub cases: Option<Vec<String>>,
 }
 
 /// A finite positive number.
@@ -261,6 +270,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                         design.threshold = t;
                     }
                     design.refine |= a.refine;
+                    design.cases = a.cases.clone();
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
                             crate::error::Error::Invalid(format!(
