@@ -282,9 +282,6 @@ pub struct CandidateScore {
     pub heldout_chi2: [f64; 2],
     /// Held-out RMS of z before / after.
     pub heldout_rms: [f64; 2],
-    /// RMS of z over every observation before / after: the training split at
-    /// the fit, each observation counted once, and the held-out split predicted.
-    pub pooled_rms: [f64; 2],
     /// Relative shrink 1 − after/before.
     pub shrink: f64,
     /// Held-out Gaussian −2 ln L before / after, up to a constant:
@@ -663,7 +660,6 @@ fn score(
     let gate = train_gate(opts.train_alpha, c.params.len());
     let mut train_supported = true;
     let mut train_sum = 0.0;
-    let (mut train_chi2, mut train_count) = ([0.0; 2], 0);
     for (f, held) in folds.iter().enumerate() {
         let train = train_of(held, n);
         let mid: Vec<f64> = c.params.iter().map(|s| 0.5 * (s.lo + s.hi)).collect();
@@ -699,9 +695,6 @@ fn score(
         let train_after = ctx.nll(&train, &eff)?;
         if held.len() < n {
             train_sum += train_after;
-            train_chi2[0] += ctx.chi2(&train, &base[f])?;
-            train_chi2[1] += ctx.chi2(&train, &eff)?;
-            train_count += train.len();
         }
         if !c.params.is_empty() {
             let tb = ctx.chi2(&train, &base[f])?;
@@ -756,9 +749,6 @@ fn score(
     let m = per.len() as f64;
     let rb = (cb / m).sqrt();
     let ra = (ca / m).sqrt();
-    let per_obs = trainings_per_observation(folds.len());
-    let pooled_n = train_count as f64 / per_obs + m;
-    let pooled_rms = [0, 1].map(|i| ((train_chi2[i] / per_obs + [cb, ca][i]) / pooled_n).sqrt());
     Ok(CandidateScore {
         effect: c.effect.name().into(),
         summary: c.effect.summary().into(),
@@ -769,7 +759,6 @@ fn score(
         folds: fold_fits,
         heldout_chi2: [cb, ca],
         heldout_rms: [rb, ra],
-        pooled_rms,
         shrink: if rb > 0.0 { 1.0 - ra / rb } else { 0.0 },
         heldout_nll: [nll_before, nll],
         train_nll,
@@ -875,9 +864,6 @@ pub fn diagnose(
     }
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
-    // RMS z over every observation before / after the first effect, when the
-    // held-out split had no gap and every observation judged it.
-    let mut judged_pooled: Option<[f64; 2]> = None;
     let gap = has_gap(
         &ctx.baseline.iter().map(|r| r.z).collect::<Vec<_>>(),
         opts.threshold,
@@ -925,20 +911,12 @@ pub fn diagnose(
                 .cloned();
             // Kept if it lowers A and removes at least `min_shrink` of the held-out
             // discrepancy above noise: a held-out split without a gap cannot confirm it.
-            // With the pooled score, whose A counts every observation, a held-out
-            // split without a gap leaves the shrink to every observation.
-            let pooled_shrink = opts.score == Score::Pooled && !has_gap(&held_z, opts.threshold);
             let accept = best.as_ref().filter(|b| {
-                let shrink = if pooled_shrink {
-                    discrepancy_shrink(b.pooled_rms[0], b.pooled_rms[1])
-                } else {
-                    discrepancy_shrink(current_rms, b.heldout_rms[1])
-                };
-                b.aic < current_aic && shrink >= 100.0 * opts.min_shrink
+                b.aic < current_aic
+                    && discrepancy_shrink(current_rms, b.heldout_rms[1]) >= 100.0 * opts.min_shrink
             });
             if stages.is_empty() {
                 first_weight = accept.map_or(0.0, |b| b.weight);
-                judged_pooled = accept.filter(|_| pooled_shrink).map(|b| b.pooled_rms);
             }
             stages.push(Stage {
                 base: selected_names.clone(),
@@ -1024,7 +1002,7 @@ pub fn diagnose(
             effects,
             confidence,
         } => format!(
-            "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink){}; {where_line}",
+            "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
             confidence,
             if *confidence < CONFIDENT_WEIGHT {
@@ -1034,12 +1012,7 @@ pub fn diagnose(
             },
             before_rms,
             after_rms,
-            pct(1.0 - after_rms / before_rms),
-            judged_pooled
-                .map(|[b, a]| format!(
-                    "; the held-out split had no gap: over every observation RMS z {b:.2} → {a:.2}"
-                ))
-                .unwrap_or_default()
+            pct(1.0 - after_rms / before_rms)
         ),
         Verdict::Unexplained { best_partial } => format!(
             "no candidate explains the gap: held-out RMS z {:.2}{}; {where_line}",
@@ -1296,68 +1269,6 @@ mod tests {
         );
         // Two levels cannot bracket.
         assert_eq!(parabolic_step(&[0.0, 1.0], &v[..2], &[0.0]), None);
-    }
-
-    #[test]
-    fn with_the_pooled_score_a_held_out_split_without_a_gap_leaves_the_shrink_to_every_observation()
-    {
-        // The model is 1 and 0.5 below the data at x = 1, 2 (z = −10, −5) and right
-        // at the held-out x = 3; the effect adds p (3 − x), so p = 1 fits everywhere.
-        let sim = Mock(|x, on| {
-            (
-                10.0 + x - (3.0 - x) * (0.5 - on("wall_friction").map_or(0.0, |p| p / 2.0)),
-                0.0,
-            )
-        });
-        let cand = Candidate {
-            effect: by_name("wall_friction").unwrap(),
-            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
-        };
-        let run = |score| {
-            let opts = Options {
-                score,
-                ..Options::default()
-            };
-            let set = measured_line();
-            diagnose(
-                &set,
-                &sim,
-                std::slice::from_ref(&cand),
-                &held_out_x3(),
-                &opts,
-            )
-            .unwrap()
-        };
-        // Held out only: nothing to shrink on x = 3, so nothing is kept.
-        let held = run(Score::HeldOut);
-        assert_eq!(
-            held.verdict.answer(),
-            "unexplained",
-            "{}",
-            held.verdict_line
-        );
-        let pooled = run(Score::Pooled);
-        assert_eq!(
-            pooled.verdict.answer(),
-            "wall_friction",
-            "{}",
-            pooled.verdict_line
-        );
-        // Every observation: RMS z √((100 + 25 + 0)/3) = 6.45 before, 0 after.
-        let c = &pooled.stages[0].ranking[0];
-        assert!(
-            (c.pooled_rms[0] - (125.0f64 / 3.0).sqrt()).abs() < 1e-9,
-            "{:?}",
-            c.pooled_rms
-        );
-        assert!(c.pooled_rms[1] < 1e-6, "{:?}", c.pooled_rms);
-        assert!(
-            pooled
-                .verdict_line
-                .contains("the held-out split had no gap"),
-            "{}",
-            pooled.verdict_line
-        );
     }
 
     /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
