@@ -117,7 +117,11 @@ fn gap_bench_diagnosis_options_out_of_range_exit_2_naming_the_flag() {
             "`1.5` is not a significance level in (0, 1)",
         ),
         ("--threshold", "0", "`0` is not a positive number"),
-        ("--cases", "nope#1", "--cases: no case `nope#1` in this bench"),
+        (
+            "--cases",
+            "nope#1",
+            "--cases: no case `nope#1` in this bench",
+        ),
     ] {
         let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
             .args(["gap", "bench", "--bulk", flag, value, "--out"])

@@ -210,9 +210,11 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
-            // The fixture's cell. Twice its diameter (`WIDE_CELL_DIAMETER_M`) cuts the
-            // seed spread 2–4× at 4× the cost; its bench is in docs/gap.md.
-            cell_diameter_m: None,
+            // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
+            // With the pooled score and the refinement it gets 12 of 16 effect cases
+            // right first; the 80 mm cell got at most 2 of the first 11 (docs/gap.md,
+            // "The whole wide-cell bench with the fixed binary").
+            cell_diameter_m: Some(WIDE_CELL_DIAMETER_M),
             holdout: None,
             // Independent beds per rate, as independent samples would be: with shared
             // beds the held-out rate repeats the training rates' bed error (docs/gap.md,
@@ -223,9 +225,11 @@ impl Design {
             // (docs/gap.md, "Tried: sustained seating").
             seating: Seating::Sustained,
             train_alpha: None,
-            score: Score::HeldOut,
+            // Every observation counts: the training split carries the signature in
+            // the wide cell (docs/gap.md, "Why the pooled score wins in the wide cell").
+            score: Score::Pooled,
             threshold: crate::gap::GAP_THRESHOLD,
-            refine: false,
+            refine: true,
             cases: None,
         }
     }
@@ -329,8 +333,11 @@ fn twin(truth: &BulkSimulator, hidden: &[Active], design: &Design) -> Result<Mea
     })
 }
 
-/// A case: (id, truth, magnitude, hidden effect).
-type Case = (String, Truth, (String, f64), Option<Active>);
+/// A case: (id, truth, magnitude, hidden effect, truth seed block). Every case
+/// but the second and later controls measures on block 0 (the same beds, so
+/// cases differ only in the hidden effect); control m measures on block m − 1,
+/// or every control would be the same data set.
+type Case = (String, Truth, (String, f64), Option<Active>, u64);
 
 /// The cases of a design.
 fn plan(seed: u64, design: &Design) -> Vec<Case> {
@@ -363,6 +370,7 @@ fn plan(seed: u64, design: &Design) -> Vec<Case> {
                     effect: e,
                     params: p,
                 }),
+                0,
             ));
         }
     }
@@ -372,6 +380,7 @@ fn plan(seed: u64, design: &Design) -> Vec<Case> {
             Truth::Control,
             ("none".into(), 0.0),
             None,
+            m as u64,
         ));
     }
     if design.out_of_catalogue {
@@ -386,6 +395,7 @@ fn plan(seed: u64, design: &Design) -> Vec<Case> {
                 effect: e,
                 params: vec![v],
             }),
+            0,
         ));
     }
     out
@@ -427,18 +437,26 @@ pub fn run_design_with(
     }
     let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
     let mut model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
-    let last_truth = TRUTH_FIRST_SEED + design.truth_seeds;
-    let mut truth = BulkSimulator::new(tests, (TRUTH_FIRST_SEED..last_truth).collect());
     if design.beds == Beds::PerCondition {
         model = model.with_beds_per_condition();
     }
-    if design.beds != Beds::Shared {
-        truth = truth.with_beds_per_condition();
-    }
     if let Some(dir) = store {
         model = model.with_store(dir)?;
-        truth = truth.with_store(dir)?;
     }
+    // Truth seed block b: seeds TRUTH_FIRST_SEED + b n … + n − 1 (n = truth seeds).
+    let truth_block = |b: u64| -> Result<BulkSimulator> {
+        let first = TRUTH_FIRST_SEED + b * design.truth_seeds;
+        let mut t =
+            BulkSimulator::new(tests.clone(), (first..first + design.truth_seeds).collect());
+        if design.beds != Beds::Shared {
+            t = t.with_beds_per_condition();
+        }
+        match store {
+            Some(dir) => t.with_store(dir),
+            None => Ok(t),
+        }
+    };
+    let mut truths = vec![truth_block(0)?];
     let opts = Options {
         iterations: 0,
         train_alpha: design.train_alpha,
@@ -464,10 +482,13 @@ pub fn run_design_with(
         plan.retain(|c| ids.contains(&c.0));
     }
     let mut results = Vec::new();
-    for (id, t, magnitude, hidden) in plan {
+    for (id, t, magnitude, hidden, block) in plan {
         let hidden: Vec<Active> = hidden.into_iter().collect();
+        while truths.len() <= block as usize {
+            truths.push(truth_block(truths.len() as u64)?);
+        }
         let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace('#', "_")));
-        let set = case_dir.stage(twin(&truth, &hidden, design)?)?;
+        let set = case_dir.stage(twin(&truths[block as usize], &hidden, design)?)?;
         let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
             .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
         case_dir.keep(&d)?;
@@ -477,8 +498,8 @@ pub fn run_design_with(
             "bulk bench: {id} → {} ({}; {} simulations so far, {} read from the store, {:.0} s)",
             r.answer,
             if r.correct { "right" } else { "wrong" },
-            model.runs() + truth.runs(),
-            model.stored_runs() + truth.stored_runs(),
+            model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
+            model.stored_runs() + truths.iter().map(|t| t.stored_runs()).sum::<u64>(),
             t0.elapsed().as_secs_f64()
         );
         results.push(r);
@@ -487,7 +508,7 @@ pub fn run_design_with(
         seed,
         catalogue,
         results,
-        model.runs() + truth.runs(),
+        model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
         t0,
     ))
 }

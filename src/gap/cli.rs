@@ -102,7 +102,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub bulk: bool,
     /// With --bulk: the full bulk bench (every bulk effect that acts on the compression
-    /// cell, two magnitudes each, two controls, one effect outside the catalogue; ≈ 10–30 min).
+    /// cell, two magnitudes each, two controls, one effect outside the catalogue; in the 160 mm
+    /// cell with the pooled score and --refine: ≈ 2400 runs, ≈ 4 h on 2 cores; use --store).
     #[arg(long, requires = "bulk")]
     pub full: bool,
     /// With --bulk: the engine-truth cases only (recorded LIGGGHTS runs as truth:
@@ -110,7 +111,7 @@ pub struct BenchArgs {
     #[arg(long, requires = "bulk", conflicts_with = "full")]
     pub engine_truth: bool,
     /// With --bulk: the compression cell's full-size inner diameter [mm] (default: the
-    /// fixture's 80; same fill height and target stress; the bench scale applies).
+    /// fixture's 80, 160 with --full; same fill height and target stress; the bench scale applies).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub cell_diameter_mm: Option<f64>,
     /// With --bulk: keep every native run in DIR and read back the runs a previous
@@ -147,10 +148,12 @@ pub struct BenchArgs {
     /// With --bulk: the gap threshold τ, as in `gap diagnose --threshold`.
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = positive)]
     pub threshold: Option<f64>,
-    /// With --bulk: the diagnosis's ranking score, as in `gap diagnose --score`.
+    /// With --bulk: the diagnosis's ranking score, as in `gap diagnose --score` (default:
+    /// heldout, pooled with --full).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = score)]
     pub score: Option<Score>,
-    /// With --bulk: one parabolic step after each grid fit, as in `gap diagnose --refine`.
+    /// With --bulk: one parabolic step after each grid fit, as in `gap diagnose --refine`
+    /// (always on with --full).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub refine: bool,
     /// With --bulk: run only these cases (comma-separated ids, e.g. `control#1,moisture#2`),

@@ -382,6 +382,10 @@ pub struct Diagnosis {
     pub discrepancy_shrink_pct: f64,
     /// Held-out z per observation before / after (index, label, before, after).
     pub per_observation: Vec<(usize, String, f64, f64)>,
+    /// The observations no fold holds out, z before / after the selected effects
+    /// at the first fold's fit (index, label, before, after): the verdict asks
+    /// that they show no gap either.
+    pub training_after: Vec<(usize, String, f64, f64)>,
     /// Selected effects with their parameters (first fold's fit).
     pub selected: Vec<(String, Vec<Fitted>)>,
     /// Verdict.
@@ -951,6 +955,19 @@ pub fn diagnose(
         }
     }
     per_observation.sort_by_key(|x| x.0);
+    // Observations no fold holds out (one fold: its training split), at fold 0's fit.
+    let mut training_after = Vec::new();
+    if !selected_names.is_empty() {
+        for i in (0..ctx.baseline.len()).filter(|i| !held_all.contains(i)) {
+            let after = ctx.eval(i, &base[0])?.0.z;
+            training_after.push((i, ctx.baseline[i].label.clone(), ctx.baseline[i].z, after));
+        }
+    }
+    let all_after: Vec<f64> = held_z
+        .iter()
+        .copied()
+        .chain(training_after.iter().map(|x| x.3))
+        .collect();
     let after_rms = if selected_names.is_empty() {
         before_rms
     } else {
@@ -960,7 +977,10 @@ pub fn diagnose(
         Verdict::NoGap
     } else if !sim.supports_effects() {
         Verdict::GapNotAssessed
-    } else if !selected_names.is_empty() && !has_gap(&held_z, opts.threshold) {
+    } else if !selected_names.is_empty()
+        && !has_gap(&held_z, opts.threshold)
+        && !has_gap(&all_after, opts.threshold)
+    {
         Verdict::Explained {
             effects: selected_names.clone(),
             confidence: first_weight,
@@ -1015,12 +1035,17 @@ pub fn diagnose(
             pct(1.0 - after_rms / before_rms)
         ),
         Verdict::Unexplained { best_partial } => format!(
-            "no candidate explains the gap: held-out RMS z {:.2}{}; {where_line}",
+            "no candidate explains the gap: held-out RMS z {:.2}{}{}; {where_line}",
             before_rms,
             best_partial
                 .as_ref()
                 .map(|(e, s)| format!(" (best partial: {e}, {} shrink)", pct(*s)))
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            training_gap_note(
+                &selected_names,
+                &training_after,
+                has_gap(&held_z, opts.threshold)
+            )
         ),
         Verdict::GapNotAssessed => format!(
             "gap ({}); effects not assessed (recorded model); {where_line}{}",
@@ -1064,12 +1089,38 @@ pub fn diagnose(
         },
         discrepancy_shrink_pct: discrepancy_shrink(before_rms, after_rms),
         per_observation,
+        training_after,
         selected,
         verdict,
         verdict_line,
         simulations: sim.runs() - runs0,
         wall_time_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// "; E leaves a gap on the training split: …" when the selected effects leave
+/// the held-out split without a gap but not the observations no fold holds out.
+fn training_gap_note(
+    selected: &[String],
+    training_after: &[(usize, String, f64, f64)],
+    held_out_gap: bool,
+) -> String {
+    let worst = training_after
+        .iter()
+        .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs()));
+    match worst {
+        Some(w) if !selected.is_empty() && !held_out_gap => {
+            let z2: f64 = training_after.iter().map(|x| x.3 * x.3).sum();
+            format!(
+                "; {} leaves a gap on the training split: RMS z {:.2}, largest {} (z = {})",
+                selected.join(" + "),
+                (z2 / training_after.len() as f64).sqrt(),
+                w.1,
+                super::plain(w.3, 3)
+            )
+        }
+        _ => String::new(),
+    }
 }
 
 /// 100 (1 − δ_after/δ_before) with δ = √max(0, RMS² − 1); 0 when there is no
@@ -1271,6 +1322,48 @@ mod tests {
         assert_eq!(parabolic_step(&[0.0, 1.0], &v[..2], &[0.0]), None);
     }
 
+    #[test]
+    fn an_effect_that_leaves_a_training_gap_does_not_explain_the_data() {
+        // The model is 1 below the data everywhere (z = −10); the effect lifts it by p
+        // at x ≥ 2 only, so p = 1 fixes the held-out x = 3 and x = 2 but leaves x = 1.
+        let sim = Mock(|x, on| {
+            let lift = if x >= 2.0 {
+                on("wall_friction").unwrap_or(0.0)
+            } else {
+                0.0
+            };
+            (10.0 + x - 1.0 + lift, 0.0)
+        });
+        let cand = Candidate {
+            effect: by_name("wall_friction").unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let d = diagnose(
+            &measured_line(),
+            &sim,
+            std::slice::from_ref(&cand),
+            &held_out_x3(),
+            &Options::default(),
+        )
+        .unwrap();
+        // Selected (it removes the held-out gap) but not an explanation.
+        assert_eq!(d.selected.len(), 1);
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+        let left: Vec<(f64, f64)> = d.training_after.iter().map(|x| (x.2, x.3)).collect();
+        assert_eq!(left.len(), 2);
+        assert!(
+            (left[0].0 + 10.0).abs() < 1e-9 && (left[0].1 + 10.0).abs() < 1e-9,
+            "{left:?}"
+        );
+        assert!(left[1].1.abs() < 1e-3, "{left:?}");
+        assert!(
+            d.verdict_line
+                .contains("wall_friction leaves a gap on the training split: RMS z 7.07"),
+            "{}",
+            d.verdict_line
+        );
+    }
+
     /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
     fn measured_line() -> MeasuredSet {
         let mut csv =
@@ -1463,9 +1556,22 @@ mod tests {
             };
             diagnose(&measured_line(), &Mock(law), &cands, &held_out_x3(), &opts).unwrap()
         };
-        // Held out only: A = 0 (moisture) against 1.2² + 2 = 3.44.
+        // Held out only: A = 0 (moisture) against 1.2² + 2 = 3.44, so moisture is
+        // selected; it leaves the training split at z = −3, −3, so it explains nothing.
         let held = run(Score::HeldOut);
-        assert_eq!(held.verdict.answer(), "moisture", "{}", held.verdict_line);
+        assert_eq!(held.selected[0].0, "moisture");
+        assert_eq!(
+            held.verdict.answer(),
+            "unexplained",
+            "{}",
+            held.verdict_line
+        );
+        assert!(
+            held.verdict_line
+                .contains("moisture leaves a gap on the training split: RMS z 3.00"),
+            "{}",
+            held.verdict_line
+        );
         // Pooled: moisture adds its training 3² + 3² = 18; wall friction adds 0.
         let pooled = run(Score::Pooled);
         let get = |n: &str| {
