@@ -103,7 +103,7 @@ pub struct BenchArgs {
     pub bulk: bool,
     /// With --bulk: the full bulk bench (every bulk effect that acts on the compression
     /// cell, two magnitudes each, two controls, one effect outside the catalogue; in the 160 mm
-    /// cell with the pooled score and --refine: ≈ 2400 runs, ≈ 4 h on 2 cores; use --store).
+    /// cell with the pooled score and --refine: ≈ 2300 runs, 2–4 h on 2 cores; use --store).
     #[arg(long, requires = "bulk")]
     pub full: bool,
     /// With --bulk: the engine-truth cases only (recorded LIGGGHTS runs as truth:
