@@ -1293,6 +1293,46 @@ mod tests {
     }
 
     #[test]
+    fn only_the_leading_candidate_takes_the_parabolic_step() {
+        // Wall friction fits exactly at p = 0.3 (between the levels 0.25 and 0.5).
+        // Moisture shifts by (p − 0.3) x + 0.05 (x − 2): its training optimum is
+        // p = 0.31, its grid value 0.25 (held-out z = −1 against −0.5 for wall
+        // friction), so wall friction leads and only it moves off the grid.
+        let sim = Mock(|x, on| {
+            let shift = match (on("wall_friction"), on("moisture")) {
+                (Some(p), _) => p - 0.3,
+                (None, Some(p)) => (p - 0.3) * x + 0.05 * (x - 2.0),
+                (None, None) => -1.0,
+            };
+            (10.0 + x + shift, 0.0)
+        });
+        let cands: Vec<Candidate> = ["wall_friction", "moisture"]
+            .iter()
+            .map(|n| Candidate {
+                effect: by_name(n).unwrap(),
+                params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+            })
+            .collect();
+        let opts = Options {
+            iterations: 0,
+            refine: true,
+            ..Options::default()
+        };
+        let d = diagnose(&measured_line(), &sim, &cands, &held_out_x3(), &opts).unwrap();
+        let p = |n: &str| {
+            let c = d.stages[0].ranking.iter().find(|c| c.effect == n).unwrap();
+            c.folds[0].params[0].value
+        };
+        assert!(
+            (p("wall_friction") - 0.3).abs() < 1e-12,
+            "{}",
+            p("wall_friction")
+        );
+        assert_eq!(p("moisture"), 0.25);
+        assert_eq!(d.stages[0].ranking[0].effect, "wall_friction");
+    }
+
+    #[test]
     fn the_parabolic_step_needs_a_convex_bracket() {
         let levels = [0.0, 0.5, 1.0];
         let grid = |y: [f64; 3]| -> Vec<(Vec<f64>, f64)> {
