@@ -107,7 +107,7 @@ static STORE_BUILD: OnceLock<std::result::Result<String, String>> = OnceLock::ne
 /// Must come before any store is opened.
 pub fn key_store_to_build(id: &str) -> Result<()> {
     let id = id.trim().to_ascii_lowercase();
-    if id.len() != 64 || !id.bytes().all(|b| b.is_ascii_hexdigit()) {
+    if !is_build_id(&id) {
         return Err(Error::Invalid(format!(
             "--store-build `{id}`: expected a build id of 64 hex digits (a sha256)"
         )));
@@ -119,8 +119,13 @@ pub fn key_store_to_build(id: &str) -> Result<()> {
     })
 }
 
+/// Whether `s` is a build id: a sha256 in hex (64 hex digits).
+pub fn is_build_id(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
 /// The build id of the run store (hex), read once.
-fn executable_sha256() -> Result<&'static str> {
+fn store_build_id() -> Result<&'static str> {
     STORE_BUILD
         .get_or_init(|| {
             let exe = std::env::current_exe().map_err(|e| e.to_string())?;
@@ -321,7 +326,7 @@ impl BulkSimulator {
         };
         let text = serde_json::to_string(&(
             "bulk-run-v1",
-            executable_sha256()?,
+            store_build_id()?,
             b.test.protocol.name(),
             config.map_err(|e| Error::Invalid(format!("run store: {e}")))?,
             &b.pass_soil,
@@ -558,7 +563,7 @@ impl Simulator for BulkSimulator {
         eprintln!(
             "run store {}: keyed to build {}",
             dir.display(),
-            executable_sha256()?
+            store_build_id()?
         );
         self.store = Some(dir.to_path_buf());
         Ok(())

@@ -190,7 +190,7 @@ fn alpha(s: &str) -> std::result::Result<f64, String> {
 
 /// A build id of `--store-build`: a sha256 in hex.
 fn build_id(s: &str) -> std::result::Result<String, String> {
-    if s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit()) {
+    if super::bulk::is_build_id(s) {
         Ok(s.to_ascii_lowercase())
     } else {
         Err(format!("`{s}` is not a build id (64 hex digits)"))
