@@ -93,7 +93,7 @@ pub struct Design {
     pub score: Score,
     /// The diagnosis's gap threshold τ ([`Options::threshold`]).
     pub threshold: f64,
-    /// One parabolic step after each grid fit ([`Options::refine`]).
+    /// One parabolic step for each stage's leading candidate ([`Options::refine`]).
     pub refine: bool,
     /// Only these cases of the plan (ids as `moisture#2`, `control#1`); `None`:
     /// all. The magnitudes are drawn for the whole plan first, so a case has the
@@ -212,7 +212,7 @@ impl Design {
             truth_seeds: 4,
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
             // With the pooled score and the refinement it gets 12 of 16 effect cases
-            // right first; the 80 mm cell got at most 2 of the first 11 (docs/gap.md,
+            // right first; the 80 mm cell 5 of 16 with the same settings (docs/gap.md,
             // "The whole wide-cell bench with the fixed binary").
             cell_diameter_m: Some(WIDE_CELL_DIAMETER_M),
             holdout: None,

@@ -152,7 +152,7 @@ pub struct BenchArgs {
     /// heldout, pooled with --full).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth", value_parser = score)]
     pub score: Option<Score>,
-    /// With --bulk: one parabolic step after each grid fit, as in `gap diagnose --refine`
+    /// With --bulk: one parabolic step for each stage's leading candidate, as in `gap diagnose --refine`
     /// (always on with --full).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub refine: bool,
