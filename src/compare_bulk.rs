@@ -107,10 +107,29 @@ pub fn welch(a: &Summary, b: &Summary) -> Option<Welch> {
         });
     }
     let t = diff / se2.sqrt();
-    let df = se2 * se2 / (va * va / (a.n - 1) as f64 + vb * vb / (b.n - 1) as f64);
+    let df = welch_satterthwaite_df(&[(va, a.n), (vb, b.n)]);
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
     let p = (2.0 * (1.0 - dist.cdf(t.abs()))).clamp(0.0, 1.0);
     Some(Welch { t, df, p })
+}
+
+/// Welch–Satterthwaite effective degrees of freedom of a sum of variances of means
+/// (Satterthwaite 1946, Biometrics Bulletin 2, 110–114):
+/// ν = (Σ u_i²)² / Σ u_i⁴/(n_i − 1), each term `(u_i², n_i)` with u_i² = s_i²/n_i.
+/// A term with n_i < 2 is taken as known exactly (infinite degrees of freedom, no
+/// contribution to the denominator); `f64::INFINITY` when every term is.
+pub fn welch_satterthwaite_df(terms: &[(f64, usize)]) -> f64 {
+    let num: f64 = terms.iter().map(|t| t.0).sum();
+    let den: f64 = terms
+        .iter()
+        .filter(|t| t.1 >= 2)
+        .map(|&(v, n)| v * v / (n - 1) as f64)
+        .sum();
+    if den > 0.0 {
+        num * num / den
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Welch's test on raw samples.
@@ -698,6 +717,18 @@ mod tests {
     const A2: [f64; 15] = [
         27.1, 22.0, 20.8, 23.4, 23.4, 23.5, 25.8, 22.0, 24.8, 20.2, 21.9, 22.1, 22.9, 20.5, 24.4,
     ];
+
+    #[test]
+    fn welch_satterthwaite_df_of_equal_terms_and_of_known_terms() {
+        // Equal u² and n: ν = (2u²)² / (2u⁴/(n − 1)) = 2(n − 1).
+        assert!((welch_satterthwaite_df(&[(0.3, 4), (0.3, 4)]) - 6.0).abs() < 1e-12);
+        // One term known exactly (n < 2): ν = (u₁² + u₂²)²(n₁ − 1)/u₁⁴.
+        let nu = welch_satterthwaite_df(&[(1.0, 3), (1.0, 0)]);
+        assert!((nu - 8.0).abs() < 1e-12, "{nu}");
+        // A zero-spread replicated side adds nothing: ν = n − 1 of the other.
+        assert!((welch_satterthwaite_df(&[(2.0, 5), (0.0, 3)]) - 4.0).abs() < 1e-12);
+        assert_eq!(welch_satterthwaite_df(&[(1.0, 1), (1.0, 0)]), f64::INFINITY);
+    }
 
     #[test]
     fn welch_matches_the_worked_example() {

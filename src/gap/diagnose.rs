@@ -297,6 +297,9 @@ pub struct CandidateScore {
     pub weight: f64,
     /// Held-out z per observation (index, before, after).
     pub per_observation: Vec<(usize, f64, f64)>,
+    /// The after z of `per_observation` as normal scores (`ObsResidual::z_normal`).
+    #[serde(skip)]
+    after_z_normal: Vec<f64>,
     #[serde(skip)]
     fold_params: Vec<Vec<f64>>,
 }
@@ -383,9 +386,9 @@ pub struct Diagnosis {
     /// Held-out z per observation before / after (index, label, before, after).
     pub per_observation: Vec<(usize, String, f64, f64)>,
     /// The observations no fold holds out, z before / after the selected effects
-    /// at the first fold's fit (index, label, before, after): the verdict asks
-    /// that they show no gap either.
-    pub training_after: Vec<(usize, String, f64, f64)>,
+    /// at the first fold's fit and the after z as a normal score (index, label,
+    /// before, after, after z_normal): the verdict asks that they show no gap either.
+    pub training_after: Vec<(usize, String, f64, f64, f64)>,
     /// Selected effects with their parameters (first fold's fit).
     pub selected: Vec<(String, Vec<Fitted>)>,
     /// Verdict.
@@ -408,7 +411,8 @@ pub fn max_z_threshold(n: usize) -> f64 {
 }
 
 /// Whether residuals show a gap: RMS of z above τ, or the largest |z| above the
-/// Bonferroni bound (a gap confined to a few observations).
+/// Bonferroni bound (a gap confined to a few observations). Both bounds are for
+/// standard normal z: callers pass normal scores (`ObsResidual::z_normal`).
 pub fn has_gap(z: &[f64], threshold: f64) -> bool {
     if z.is_empty() {
         return false;
@@ -655,6 +659,7 @@ fn score(
 ) -> Result<CandidateScore> {
     let n = ctx.set.observations.len();
     let mut per = Vec::new();
+    let mut after_n = Vec::new();
     let mut fold_fits = Vec::new();
     let mut fold_params = Vec::new();
     let mut applicable = false;
@@ -695,6 +700,7 @@ fn score(
             let _ = applied;
             nll += after.z2 + after.ln_var_ratio;
             per.push((i, before, after.z));
+            after_n.push(after.z_normal);
         }
         let train_after = ctx.nll(&train, &eff)?;
         if held.len() < n {
@@ -769,6 +775,7 @@ fn score(
         aic: nll + pooled + 2.0 * c.params.len() as f64,
         weight: 0.0,
         per_observation: per,
+        after_z_normal: after_n,
         fold_params,
     })
 }
@@ -869,10 +876,14 @@ pub fn diagnose(
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let gap = has_gap(
-        &ctx.baseline.iter().map(|r| r.z).collect::<Vec<_>>(),
+        &ctx.baseline.iter().map(|r| r.z_normal).collect::<Vec<_>>(),
         opts.threshold,
     );
-    let mut held_z: Vec<f64> = held_all.iter().map(|&i| ctx.baseline[i].z).collect();
+    // Held-out normal scores at the current selection (the gap test's input).
+    let mut held_z: Vec<f64> = held_all
+        .iter()
+        .map(|&i| ctx.baseline[i].z_normal)
+        .collect();
     if !sim.supports_effects() {
         effects_note = Some(format!(
             "the model ({}) cannot switch effects on: effects need a live simulator",
@@ -941,7 +952,7 @@ pub fn diagnose(
             }
             current_aic = b.aic;
             current_rms = b.heldout_rms[1];
-            held_z = b.per_observation.iter().map(|x| x.2).collect();
+            held_z = b.after_z_normal.clone();
             selected_names.push(b.effect.clone());
             selected_scores.push(b);
         }
@@ -959,14 +970,20 @@ pub fn diagnose(
     let mut training_after = Vec::new();
     if !selected_names.is_empty() {
         for i in (0..ctx.baseline.len()).filter(|i| !held_all.contains(i)) {
-            let after = ctx.eval(i, &base[0])?.0.z;
-            training_after.push((i, ctx.baseline[i].label.clone(), ctx.baseline[i].z, after));
+            let after = ctx.eval(i, &base[0])?.0;
+            training_after.push((
+                i,
+                ctx.baseline[i].label.clone(),
+                ctx.baseline[i].z,
+                after.z,
+                after.z_normal,
+            ));
         }
     }
     let all_after: Vec<f64> = held_z
         .iter()
         .copied()
-        .chain(training_after.iter().map(|x| x.3))
+        .chain(training_after.iter().map(|x| x.4))
         .collect();
     let after_rms = if selected_names.is_empty() {
         before_rms
@@ -999,24 +1016,33 @@ pub fn diagnose(
         .map(|r| format!("largest gap {} (z = {})", r.label, super::plain(r.z, 3)))
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    let max_z = ctx.baseline.iter().map(|r| r.z.abs()).fold(0.0, f64::max);
-    let why_gap = if overall_rms > opts.threshold {
-        format!("RMS z {:.2} > τ = {:.1}", overall_rms, opts.threshold)
+    // The gap test's statistics: RMS and largest |z| of the normal scores.
+    let rms_n = (ctx.baseline.iter().map(|r| r.z_normal.powi(2)).sum::<f64>()
+        / ctx.baseline.len().max(1) as f64)
+        .sqrt();
+    let max_n = ctx
+        .baseline
+        .iter()
+        .map(|r| r.z_normal.abs())
+        .fold(0.0, f64::max);
+    let why_gap = if rms_n > opts.threshold {
+        format!("RMS z_N {:.2} > τ = {:.1}", rms_n, opts.threshold)
     } else {
         format!(
-            "RMS z {:.2}, but largest |z| {:.2} > Bonferroni bound {:.2}",
-            overall_rms,
-            max_z,
+            "RMS z_N {:.2}, but largest |z_N| {:.2} > Bonferroni bound {:.2}",
+            rms_n,
+            max_n,
             max_z_threshold(n)
         )
     };
     let verdict_line = match &verdict {
         Verdict::NoGap => format!(
-            "no gap: RMS of standardised residuals {:.2} ≤ {:.1} and largest |z| {:.2} ≤ {:.2}",
-            overall_rms,
+            "no gap: RMS of the normal scores z_N {:.2} ≤ {:.1} and largest |z_N| {:.2} ≤ {:.2} (RMS z {:.2})",
+            rms_n,
             opts.threshold,
-            ctx.baseline.iter().map(|r| r.z.abs()).fold(0.0, f64::max),
-            max_z_threshold(n)
+            max_n,
+            max_z_threshold(n),
+            overall_rms
         ),
         Verdict::Explained {
             effects,
@@ -1102,20 +1128,21 @@ pub fn diagnose(
 /// the held-out split without a gap but not the observations no fold holds out.
 fn training_gap_note(
     selected: &[String],
-    training_after: &[(usize, String, f64, f64)],
+    training_after: &[(usize, String, f64, f64, f64)],
     held_out_gap: bool,
 ) -> String {
     let worst = training_after
         .iter()
-        .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs()));
+        .max_by(|a, b| a.4.abs().total_cmp(&b.4.abs()));
     match worst {
         Some(w) if !selected.is_empty() && !held_out_gap => {
-            let z2: f64 = training_after.iter().map(|x| x.3 * x.3).sum();
+            let z2: f64 = training_after.iter().map(|x| x.4 * x.4).sum();
             format!(
-                "; {} leaves a gap on the training split: RMS z {:.2}, largest {} (z = {})",
+                "; {} leaves a gap on the training split: RMS z_N {:.2}, largest {} (z_N = {}, z = {})",
                 selected.join(" + "),
                 (z2 / training_after.len() as f64).sqrt(),
                 w.1,
+                super::plain(w.4, 3),
                 super::plain(w.3, 3)
             )
         }
@@ -1363,6 +1390,38 @@ mod tests {
     }
 
     #[test]
+    fn a_large_z_from_two_replicates_is_not_a_gap() {
+        // The model reads 0.5 below y = 10 + x. With u_meas = 0.1 stated, z = −5 at
+        // every x: a gap. With the same 0.1 from two replicates (1 degree of freedom),
+        // z is a Student t with ν = 1: P(|t| > 5) = 1 − 2 atan(5)/π = 0.1257, the
+        // normal score 1.531 (Φ⁻¹(1 − 0.1257/2)), below τ = 2 and the bound 2.39.
+        let sim = Mock(|x, _| (10.0 + x - 0.5, 0.0));
+        let run = |set: &MeasuredSet| {
+            diagnose(set, &sim, &[], &held_out_x3(), &Options::default()).unwrap()
+        };
+        let stated = run(&measured_line());
+        assert_ne!(stated.verdict.answer(), "no gap", "{}", stated.verdict_line);
+        let mut csv =
+            String::from("test,condition_name,condition_value,quantity,value,unit,seed\n");
+        for x in [1.0, 2.0, 3.0] {
+            for (seed, d) in [(1, -0.1), (2, 0.1)] {
+                csv.push_str(&format!("t,x,{x},q,{},1,{seed}\n", 10.0 + x + d));
+            }
+        }
+        let replicated = run(&measured::parse(&csv, Path::new("m.csv")).unwrap());
+        let r = &replicated.residuals[0];
+        assert!((r.z + 5.0).abs() < 1e-9 && (r.dof.unwrap() - 1.0).abs() < 1e-9);
+        assert!((r.z_normal + 1.5315).abs() < 1e-3, "{}", r.z_normal);
+        assert_eq!(
+            replicated.verdict.answer(),
+            "no gap",
+            "{}",
+            replicated.verdict_line
+        );
+        assert!(replicated.verdict_line.contains("(RMS z 5.00)"));
+    }
+
+    #[test]
     fn an_effect_that_leaves_a_training_gap_does_not_explain_the_data() {
         // The model is 1 below the data everywhere (z = −10); the effect lifts it by p
         // at x ≥ 2 only, so p = 1 fixes the held-out x = 3 and x = 2 but leaves x = 1.
@@ -1398,19 +1457,22 @@ mod tests {
         assert!(left[1].1.abs() < 1e-3, "{left:?}");
         assert!(
             d.verdict_line
-                .contains("wall_friction leaves a gap on the training split: RMS z 7.07"),
+                .contains("wall_friction leaves a gap on the training split: RMS z_N 7.07"),
             "{}",
             d.verdict_line
         );
     }
 
     /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
+    /// y = 10 + x at x = 1, 2, 3: two replicates ±0.1 each, u_meas = 0.1 stated
+    /// (= s/√2 of the replicates; stated, so z is normal: no Student-t tails).
     fn measured_line() -> MeasuredSet {
-        let mut csv =
-            String::from("test,condition_name,condition_value,quantity,value,unit,seed\n");
+        let mut csv = String::from(
+            "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty\n",
+        );
         for x in [1.0, 2.0, 3.0] {
             for (seed, d) in [(1, -0.1), (2, 0.1)] {
-                csv.push_str(&format!("t,x,{x},q,{},1,{seed}\n", 10.0 + x + d));
+                csv.push_str(&format!("t,x,{x},q,{},1,{seed},0.1\n", 10.0 + x + d));
             }
         }
         measured::parse(&csv, Path::new("m.csv")).unwrap()
@@ -1608,7 +1670,7 @@ mod tests {
         );
         assert!(
             held.verdict_line
-                .contains("moisture leaves a gap on the training split: RMS z 3.00"),
+                .contains("moisture leaves a gap on the training split: RMS z_N 3.00"),
             "{}",
             held.verdict_line
         );

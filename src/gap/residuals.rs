@@ -105,6 +105,14 @@ pub struct ObsResidual {
     pub z: f64,
     /// z² (curves: mean of the squared point residuals); the χ² contribution.
     pub z2: f64,
+    /// Welch–Satterthwaite degrees of freedom of σ when a side's spread comes from
+    /// its replicates ([`crate::compare_bulk::welch_satterthwaite_df`]); `None` when σ
+    /// is taken as known (stated or assumed uncertainties, curves).
+    pub dof: Option<f64>,
+    /// z as a standard normal score: the normal quantile with the tail probability
+    /// of z under Student's t with `dof` ([`normal_score`]); z itself without `dof`.
+    /// The gap tests use it, so that a σ from three seeds does not raise false gaps.
+    pub z_normal: f64,
     /// ln(σ²/u_meas²) ≥ 0: the normalisation term of the Gaussian −2 ln L relative
     /// to the measurement alone (0 when the simulation has no spread). It charges a
     /// simulation whose seed spread, not its mean, brings z down.
@@ -180,6 +188,8 @@ pub fn standardise(
         sigma_source: String::new(),
         z: 0.0,
         z2: 0.0,
+        dof: None,
+        z_normal: 0.0,
         ln_var_ratio: 0.0,
         segments: Vec::new(),
     };
@@ -195,28 +205,34 @@ pub fn standardise(
         let (ym, _) = mean_sd(&m);
         let (ys, _) = mean_sd(&s);
         let mut assumed = false;
-        let um = match (o.uncertainty, u_mean(&m)) {
-            (Some(u), _) => u,
-            (None, Some(u)) => u,
+        // (u, replicates behind u; 0 = taken as known) per side.
+        let (um, nm) = match (o.uncertainty, u_mean(&m)) {
+            (Some(u), _) => (u, 0),
+            (None, Some(u)) => (u, m.len()),
             (None, None) => {
                 assumed = true;
-                fallback_cv.ok_or_else(no_sigma)? * ym.abs()
+                (fallback_cv.ok_or_else(no_sigma)? * ym.abs(), 0)
             }
         };
-        let us = match u_mean(&s) {
-            Some(u) => u,
+        let (us, ns) = match u_mean(&s) {
+            Some(u) => (u, s.len()),
             None if o.uncertainty.is_none() && s.len() == 1 && m.len() == 1 => {
                 // Neither side has a spread: the simulation gets the pooled CV too.
                 assumed = true;
-                fallback_cv.unwrap_or(0.0) * ys.abs()
+                (fallback_cv.unwrap_or(0.0) * ys.abs(), 0)
             }
-            None => 0.0,
+            None => (0.0, 0),
         };
         let sigma = (um * um + us * us).sqrt();
         if sigma.is_nan() || sigma <= 0.0 {
             return Err(no_sigma());
         }
         let z = (ys - ym) / sigma;
+        let dof = Some(crate::compare_bulk::welch_satterthwaite_df(&[
+            (um * um, nm),
+            (us * us, ns),
+        ]))
+        .filter(|d| d.is_finite());
         return Ok(ObsResidual {
             measured: ym,
             simulated: ys,
@@ -230,6 +246,8 @@ pub fn standardise(
             },
             z,
             z2: z * z,
+            dof,
+            z_normal: normal_score(z, dof),
             ln_var_ratio: ln_var_ratio(um, us),
             ..base
         });
@@ -365,10 +383,26 @@ pub fn standardise(
         },
         z: mean_z.signum() * z2.sqrt(),
         z2,
+        z_normal: mean_z.signum() * z2.sqrt(),
         ln_var_ratio: ln_var_ratio(um, us),
         segments,
         ..base
     })
+}
+
+/// The standard normal score of a Student-t statistic with ν degrees of freedom:
+/// sign(t)·Φ⁻¹(F_ν(|t|)), the normal quantile with the same tail probability
+/// (the probability integral transform; from the upper tail for precision, so
+/// |z_N| ≤ |t|). t itself when ν is `None`. With σ from a few seeds z is a Welch
+/// statistic with Student-t tails (Welch 1947); this puts it on the normal scale
+/// that τ and the Bonferroni bound of the gap tests assume.
+pub fn normal_score(t: f64, dof: Option<f64>) -> f64 {
+    let Some(nu) = dof else { return t };
+    let (Ok(student), Ok(normal)) = (StudentsT::new(0.0, 1.0, nu), Normal::new(0.0, 1.0)) else {
+        return t;
+    };
+    let upper = -normal.inverse_cdf(student.sf(t.abs()));
+    t.signum() * upper.min(t.abs())
 }
 
 /// ln(σ²/u_meas²) = ln(1 + u_sim²/u_meas²), σ² = u_meas² + u_sim² (the GUM sum
@@ -542,4 +576,64 @@ pub fn trends(set: &MeasuredSet, res: &[ObsResidual]) -> Result<Vec<Trend>> {
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::gap::measured;
+
+    #[test]
+    fn a_student_t_quantile_maps_to_the_normal_quantile_of_the_same_tail() {
+        // Published t quantiles (any t table, e.g. NIST/SEMATECH e-Handbook §1.3.6.7.2):
+        // t(0.975; 5) = 2.571, t(0.975; 1) = 12.706, t(0.995; 3) = 5.841, against
+        // Φ⁻¹(0.975) = 1.95996 and Φ⁻¹(0.995) = 2.57583.
+        for (t, nu, z) in [
+            (2.570_582, 5.0, 1.959_964),
+            (12.706_205, 1.0, 1.959_964),
+            (5.840_909, 3.0, 2.575_829),
+        ] {
+            assert!((normal_score(t, Some(nu)) - z).abs() < 2e-5, "t {t}, ν {nu}");
+            assert!((normal_score(-t, Some(nu)) + z).abs() < 2e-5, "t −{t}, ν {nu}");
+        }
+        // Known σ: z unchanged; many degrees of freedom: close to z.
+        assert_eq!(normal_score(3.0, None), 3.0);
+        assert!((normal_score(3.0, Some(1e6)) - 3.0).abs() < 1e-4);
+        assert_eq!(normal_score(0.0, Some(3.0)), 0.0);
+        // Far in the tail (the t tail underflows nowhere here, the normal's would):
+        // never above |t|.
+        let far = normal_score(1e3, Some(1e4));
+        assert!(far > 30.0 && far <= 1e3, "{far}");
+    }
+
+    #[test]
+    fn replicated_sides_give_z_its_welch_satterthwaite_degrees_of_freedom() {
+        // Measured 1, 2, 3, 4 (u² = (5/3)/4 = 5/12, n 4); simulated 2, 4, 6 (u² = 4/3,
+        // n 3): ν = 1.75² / ((5/12)²/3 + (4/3)²/2) = 3.234719 (as in compare_bulk's
+        // Welch test), z = (4 − 2.5)/√1.75 = 1.133893.
+        let csv = "test,condition_name,condition_value,quantity,value,unit,seed\n\
+                   t,x,1,q,1,1,1\nt,x,1,q,2,1,2\nt,x,1,q,3,1,3\nt,x,1,q,4,1,4\n";
+        let set = measured::parse(csv, Path::new("m.csv")).unwrap();
+        let sim = Simulated {
+            replicates: [2.0, 4.0, 6.0].map(Replicate::Scalar).to_vec(),
+            applied: Vec::new(),
+        };
+        let r = standardise(0, &set.observations[0], &sim, None).unwrap();
+        assert!((r.z - 1.133_893).abs() < 1e-6, "{}", r.z);
+        assert!((r.dof.unwrap() - 3.234_719).abs() < 1e-5, "{:?}", r.dof);
+        assert!((r.z_normal - normal_score(r.z, r.dof)).abs() < 1e-15);
+        assert!(r.z_normal < r.z);
+        // A stated uncertainty and a simulation without spread: σ is known.
+        let csv = "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty\n\
+                   t,x,1,q,1,1,1,0.5\nt,x,1,q,3,1,2,0.5\n";
+        let set = measured::parse(csv, Path::new("m.csv")).unwrap();
+        let sim = Simulated {
+            replicates: vec![Replicate::Scalar(4.0); 2],
+            applied: Vec::new(),
+        };
+        let r = standardise(0, &set.observations[0], &sim, None).unwrap();
+        assert_eq!((r.z, r.dof, r.z_normal), (4.0, None, 4.0));
+    }
 }
