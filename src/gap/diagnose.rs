@@ -700,7 +700,7 @@ fn score(
             let _ = applied;
             nll += after.z2 + after.ln_var_ratio;
             per.push((i, before, after.z));
-            after_n.push(after.z_normal);
+            after_n.push(after.gap_score());
         }
         let train_after = ctx.nll(&train, &eff)?;
         if held.len() < n {
@@ -833,13 +833,14 @@ pub fn diagnose(
         )?);
     }
     let cv = residuals::fallback_cv(set, &sims);
-    let baseline = set
+    let mut baseline = set
         .observations
         .iter()
         .zip(&sims)
         .enumerate()
         .map(|(i, (o, s))| residuals::standardise(i, o, s, cv))
         .collect::<Result<Vec<_>>>()?;
+    residuals::pool_spreads(set, &sims, &mut baseline);
     let needs_cv = baseline.iter().any(|r| r.sigma_source == "assumed cv");
     let trends = residuals::trends(set, &baseline)?;
     let overall_rms = residuals::rms_z(&baseline.iter().collect::<Vec<_>>());
@@ -876,13 +877,13 @@ pub fn diagnose(
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let gap = has_gap(
-        &ctx.baseline.iter().map(|r| r.z_normal).collect::<Vec<_>>(),
+        &ctx.baseline.iter().map(|r| r.gap_score()).collect::<Vec<_>>(),
         opts.threshold,
     );
     // Held-out normal scores at the current selection (the gap test's input).
     let mut held_z: Vec<f64> = held_all
         .iter()
-        .map(|&i| ctx.baseline[i].z_normal)
+        .map(|&i| ctx.baseline[i].gap_score())
         .collect();
     if !sim.supports_effects() {
         effects_note = Some(format!(
@@ -976,7 +977,7 @@ pub fn diagnose(
                 ctx.baseline[i].label.clone(),
                 ctx.baseline[i].z,
                 after.z,
-                after.z_normal,
+                after.gap_score(),
             ));
         }
     }
@@ -1017,13 +1018,13 @@ pub fn diagnose(
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
     // The gap test's statistics: RMS and largest |z| of the normal scores.
-    let rms_n = (ctx.baseline.iter().map(|r| r.z_normal.powi(2)).sum::<f64>()
+    let rms_n = (ctx.baseline.iter().map(|r| r.gap_score().powi(2)).sum::<f64>()
         / ctx.baseline.len().max(1) as f64)
         .sqrt();
     let max_n = ctx
         .baseline
         .iter()
-        .map(|r| r.z_normal.abs())
+        .map(|r| r.gap_score().abs())
         .fold(0.0, f64::max);
     let why_gap = if rms_n > opts.threshold {
         format!("RMS z_N {:.2} > τ = {:.1}", rms_n, opts.threshold)
@@ -1391,16 +1392,20 @@ mod tests {
 
     #[test]
     fn a_large_z_from_two_replicates_is_not_a_gap() {
-        // The model reads 0.5 below y = 10 + x. With u_meas = 0.1 stated, z = −5 at
-        // every x: a gap. With the same 0.1 from two replicates (1 degree of freedom),
-        // z is a Student t with ν = 1: P(|t| > 5) = 1 − 2 atan(5)/π = 0.1257, the
-        // normal score 1.531 (Φ⁻¹(1 − 0.1257/2)), below τ = 2 and the bound 2.39.
-        let sim = Mock(|x, _| (10.0 + x - 0.5, 0.0));
+        // The model reads 0.3 below y = 10 + x (two equal seeds, no spread). With
+        // u_meas = 0.1 stated, z = −3 at every x: a gap (RMS 3 > τ = 2). With the same
+        // 0.1 from two replicates, z is a Student t: its own ν = 1 gives
+        // P(t > 3) = 1/2 − atan(3)/π = 0.10242, z_N = 1.2679; pooled over the three
+        // conditions ν = 3 (the simulation's zero spread adds none):
+        // P(t > 3) = 1/2 − (√3/4 + π/3)/π = 0.028834, z_N = 1.8982, below τ and the
+        // Bonferroni bound Φ⁻¹(1 − 0.05/6) = 2.394.
+        let sim = Mock(|x, _| (10.0 + x - 0.3, 0.0));
         let run = |set: &MeasuredSet| {
             diagnose(set, &sim, &[], &held_out_x3(), &Options::default()).unwrap()
         };
         let stated = run(&measured_line());
         assert_ne!(stated.verdict.answer(), "no gap", "{}", stated.verdict_line);
+        assert!(stated.residuals.iter().all(|r| r.pooled.is_none()));
         let mut csv =
             String::from("test,condition_name,condition_value,quantity,value,unit,seed\n");
         for x in [1.0, 2.0, 3.0] {
@@ -1409,16 +1414,20 @@ mod tests {
             }
         }
         let replicated = run(&measured::parse(&csv, Path::new("m.csv")).unwrap());
-        let r = &replicated.residuals[0];
-        assert!((r.z + 5.0).abs() < 1e-9 && (r.dof.unwrap() - 1.0).abs() < 1e-9);
-        assert!((r.z_normal + 1.5315).abs() < 1e-3, "{}", r.z_normal);
+        for r in &replicated.residuals {
+            assert!((r.z + 3.0).abs() < 1e-9 && (r.dof.unwrap() - 1.0).abs() < 1e-9);
+            assert!((r.z_normal + 1.2679).abs() < 1e-3, "{}", r.z_normal);
+            let p = r.pooled.as_ref().unwrap();
+            assert!((p.z + 3.0).abs() < 1e-9 && (p.dof - 3.0).abs() < 1e-9, "{p:?}");
+            assert!((r.gap_score() + 1.8982).abs() < 1e-3, "{p:?}");
+        }
         assert_eq!(
             replicated.verdict.answer(),
             "no gap",
             "{}",
             replicated.verdict_line
         );
-        assert!(replicated.verdict_line.contains("(RMS z 5.00)"));
+        assert!(replicated.verdict_line.contains("(RMS z 3.00)"));
     }
 
     #[test]

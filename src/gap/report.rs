@@ -203,7 +203,7 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     let _ = writeln!(s, "# Gap diagnosis\n\n**Verdict:** {}\n", d.verdict_line);
     let _ = writeln!(
         s,
-        "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of the normal scores z_N of the standardised residuals (Student t with the Welch–Satterthwaite ν where σ comes from replicates); largest |z_N| against the 5 % Bonferroni bound\n- simulations: {}, wall time {:.2} s\n",
+        "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of the normal scores z_N of the standardised residuals (Student t with the Welch–Satterthwaite ν where σ comes from replicates); largest |z_N| against the 5 % Bonferroni bound; in the table ν and z_N are those of the spreads pooled over the conditions of each test and quantity where both sides have replicates\n- simulations: {}, wall time {:.2} s\n",
         d.measured, d.model, d.holdout, d.options.threshold, d.simulations, d.wall_time_s
     );
     if let Some(cv) = d.fallback_cv {
@@ -232,9 +232,13 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             sig(r.simulated, 4),
             sig(r.sigma, 2),
             r.sigma_source,
-            r.dof.map_or("∞".into(), |v| format!("{v:.1}")),
+            r.pooled
+                .as_ref()
+                .map(|p| p.dof)
+                .or(r.dof)
+                .map_or("∞".into(), |v| format!("{v:.1}")),
             r.z,
-            r.z_normal
+            r.gap_score()
         );
     }
     if !d.trends.is_empty() {

@@ -113,12 +113,98 @@ pub struct ObsResidual {
     /// of z under Student's t with `dof` ([`normal_score`]); z itself without `dof`.
     /// The gap tests use it, so that a σ from three seeds does not raise false gaps.
     pub z_normal: f64,
+    /// The same residual with each side's spread pooled over the conditions of its
+    /// test and quantity ([`pool_spreads`]; baseline residuals only).
+    pub pooled: Option<PooledResidual>,
     /// ln(σ²/u_meas²) ≥ 0: the normalisation term of the Gaussian −2 ln L relative
     /// to the measurement alone (0 when the simulation has no spread). It charges a
     /// simulation whose seed spread, not its mean, brings z down.
     pub ln_var_ratio: f64,
     /// Curve segments, ranked by `rms_z` (largest first).
     pub segments: Vec<SegmentResidual>,
+}
+
+/// A scalar residual whose replicate spreads are pooled over the observations of
+/// its test and quantity (all conditions): each side's s_p² is the within-group
+/// mean square of a one-way layout, Σ(n_j − 1)s_j² / Σ(n_j − 1) (Montgomery,
+/// *Design and Analysis of Experiments*, §3.3), with Σ(n_j − 1) degrees of freedom;
+/// u = s_p/√n. It assumes the seed spread does not change with the condition.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PooledResidual {
+    /// σ, σ² = s_p,meas²/n_meas + s_p,sim²/n_sim (SI).
+    pub sigma: f64,
+    /// (ȳ_sim − ȳ_meas)/σ.
+    pub z: f64,
+    /// Welch–Satterthwaite degrees of freedom of σ.
+    pub dof: f64,
+    /// z as a normal score ([`normal_score`]).
+    pub z_normal: f64,
+}
+
+impl ObsResidual {
+    /// The score the gap tests read: the pooled residual's normal score where there
+    /// is one, else `z_normal`.
+    pub fn gap_score(&self) -> f64 {
+        self.pooled.as_ref().map_or(self.z_normal, |p| p.z_normal)
+    }
+}
+
+/// Pooled variance Σ(n_j − 1)s_j² / Σ(n_j − 1) and Σ(n_j − 1) of replicate groups
+/// (groups of one value add nothing); `None` without a group of two.
+fn pooled_variance<'a>(groups: impl Iterator<Item = &'a [f64]>) -> Option<(f64, f64)> {
+    let (mut ss, mut dof) = (0.0, 0.0);
+    for g in groups.filter(|g| g.len() >= 2) {
+        let (_, sd) = mean_sd(g);
+        let k = g.len() as f64 - 1.0;
+        ss += k * sd.unwrap_or(0.0).powi(2);
+        dof += k;
+    }
+    (dof > 0.0).then(|| (ss / dof, dof))
+}
+
+/// Fills [`ObsResidual::pooled`] of the baseline residuals: for each scalar
+/// observation whose measured spread comes from its replicates and whose
+/// simulation has at least two seeds, both spreads pooled over the observations
+/// of the same test and quantity. With three seeds a side's s has 2 degrees of
+/// freedom, and one condition's seeds can sit close together by chance; pooling
+/// over the conditions gives the gap test a steadier σ and more freedom.
+pub fn pool_spreads(set: &MeasuredSet, sims: &[Simulated], baseline: &mut [ObsResidual]) {
+    let meas: Vec<Vec<f64>> = set.observations.iter().map(|o| o.scalars()).collect();
+    let sim: Vec<Vec<f64>> = sims.iter().map(|s| scalars(&s.replicates)).collect();
+    let eligible = |j: usize| {
+        let o = &set.observations[j];
+        !o.is_curve() && o.uncertainty.is_none() && meas[j].len() >= 2 && sim[j].len() >= 2
+    };
+    for i in (0..baseline.len()).filter(|&i| eligible(i)) {
+        let o = &set.observations[i];
+        let group: Vec<usize> = (0..baseline.len())
+            .filter(|&j| {
+                eligible(j)
+                    && set.observations[j].test == o.test
+                    && set.observations[j].quantity == o.quantity
+            })
+            .collect();
+        let pm = pooled_variance(group.iter().map(|&j| meas[j].as_slice()));
+        let ps = pooled_variance(group.iter().map(|&j| sim[j].as_slice()));
+        let (Some((vm, dm)), Some((vs, ds))) = (pm, ps) else {
+            continue;
+        };
+        let (um2, us2) = (vm / meas[i].len() as f64, vs / sim[i].len() as f64);
+        let sigma = (um2 + us2).sqrt();
+        if sigma.is_nan() || sigma <= 0.0 {
+            continue;
+        }
+        let r = &baseline[i];
+        let z = (r.simulated - r.measured) / sigma;
+        // Satterthwaite with each side's pooled freedom: ν = σ⁴ / (u_m⁴/ν_m + u_s⁴/ν_s).
+        let dof = (um2 + us2).powi(2) / (um2 * um2 / dm + us2 * us2 / ds);
+        baseline[i].pooled = Some(PooledResidual {
+            sigma,
+            z,
+            dof,
+            z_normal: normal_score(z, Some(dof)),
+        });
+    }
 }
 
 /// Linear interpolation of a curve's force at time `t` (clamped at the ends).
@@ -190,6 +276,7 @@ pub fn standardise(
         z2: 0.0,
         dof: None,
         z_normal: 0.0,
+        pooled: None,
         ln_var_ratio: 0.0,
         segments: Vec::new(),
     };
@@ -606,6 +693,41 @@ mod tests {
         // never above |t|.
         let far = normal_score(1e3, Some(1e4));
         assert!(far > 30.0 && far <= 1e3, "{far}");
+    }
+
+    #[test]
+    fn pooled_spreads_are_the_within_condition_mean_squares() {
+        // Measured x = 1: 1, 3 (s² = 2); x = 2: 2, 4, 6 (s² = 4) → s_p² = (2 + 2·4)/3 = 10/3,
+        // ν_m = 3. Simulated x = 1: 3, 3 (s² = 0); x = 2: 5, 7 (s² = 2) → s_p² = 1, ν_s = 2.
+        // At x = 1: u_m² = (10/3)/2, u_s² = 1/2, σ² = 13/6, z = (3 − 2)/σ,
+        // ν = σ⁴ / ((5/3)²/3 + (1/2)²/2).
+        let csv = "test,condition_name,condition_value,quantity,value,unit,seed\n\
+                   t,x,1,q,1,1,1\nt,x,1,q,3,1,2\nt,x,2,q,2,1,1\nt,x,2,q,4,1,2\nt,x,2,q,6,1,3\n\
+                   t,x,1,other,5,1,1\n";
+        let set = measured::parse(csv, Path::new("m.csv")).unwrap();
+        let sims: Vec<Simulated> = [vec![3.0, 3.0], vec![5.0, 7.0], vec![5.0, 6.0]]
+            .into_iter()
+            .map(|v| Simulated {
+                replicates: v.into_iter().map(Replicate::Scalar).collect(),
+                applied: Vec::new(),
+            })
+            .collect();
+        let mut base: Vec<ObsResidual> = (0..3)
+            .map(|i| standardise(i, &set.observations[i], &sims[i], Some(0.1)).unwrap())
+            .collect();
+        pool_spreads(&set, &sims, &mut base);
+        let x1 = base.iter().find(|r| r.label == "t/q@x=1").unwrap();
+        let p = x1.pooled.as_ref().unwrap();
+        let s2: f64 = 13.0 / 6.0;
+        assert!((p.sigma - s2.sqrt()).abs() < 1e-12, "{p:?}");
+        assert!((p.z - 1.0 / s2.sqrt()).abs() < 1e-12, "{p:?}");
+        let nu = s2 * s2 / ((5.0f64 / 3.0).powi(2) / 3.0 + 0.25 / 2.0);
+        assert!((p.dof - nu).abs() < 1e-12, "{p:?}");
+        assert_eq!(x1.gap_score(), p.z_normal);
+        // One measured value (spread assumed from the CV): not pooled.
+        let other = base.iter().find(|r| r.quantity == "other").unwrap();
+        assert!(other.pooled.is_none());
+        assert_eq!(other.gap_score(), other.z_normal);
     }
 
     #[test]
