@@ -211,9 +211,9 @@ impl Design {
             model_seeds: 3,
             truth_seeds: 4,
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
-            // With the pooled score and the refinement it gets 12 of 16 effect cases
-            // right first; the 80 mm cell 5 of 16 with the same settings (docs/gap.md,
-            // "The whole wide-cell bench with the fixed binary").
+            // With the pooled score, the refinement and the Student-t gap test it gets
+            // 13 of 16 effect cases right first; the 80 mm cell 6 of 16 with the same
+            // settings (docs/gap.md, "Gap scores with Student-t tails").
             cell_diameter_m: Some(WIDE_CELL_DIAMETER_M),
             holdout: None,
             // Independent beds per rate, as independent samples would be: with shared

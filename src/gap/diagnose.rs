@@ -877,7 +877,10 @@ pub fn diagnose(
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let gap = has_gap(
-        &ctx.baseline.iter().map(|r| r.gap_score()).collect::<Vec<_>>(),
+        &ctx.baseline
+            .iter()
+            .map(|r| r.gap_score())
+            .collect::<Vec<_>>(),
         opts.threshold,
     );
     // Held-out normal scores at the current selection (the gap test's input).
@@ -1018,7 +1021,11 @@ pub fn diagnose(
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
     // The gap test's statistics: RMS and largest |z| of the normal scores.
-    let rms_n = (ctx.baseline.iter().map(|r| r.gap_score().powi(2)).sum::<f64>()
+    let rms_n = (ctx
+        .baseline
+        .iter()
+        .map(|r| r.gap_score().powi(2))
+        .sum::<f64>()
         / ctx.baseline.len().max(1) as f64)
         .sqrt();
     let max_n = ctx
@@ -1418,7 +1425,10 @@ mod tests {
             assert!((r.z + 3.0).abs() < 1e-9 && (r.dof.unwrap() - 1.0).abs() < 1e-9);
             assert!((r.z_normal + 1.2679).abs() < 1e-3, "{}", r.z_normal);
             let p = r.pooled.as_ref().unwrap();
-            assert!((p.z + 3.0).abs() < 1e-9 && (p.dof - 3.0).abs() < 1e-9, "{p:?}");
+            assert!(
+                (p.z + 3.0).abs() < 1e-9 && (p.dof - 3.0).abs() < 1e-9,
+                "{p:?}"
+            );
             assert!((r.gap_score() + 1.8982).abs() < 1e-3, "{p:?}");
         }
         assert_eq!(

@@ -682,8 +682,14 @@ mod tests {
             (12.706_205, 1.0, 1.959_964),
             (5.840_909, 3.0, 2.575_829),
         ] {
-            assert!((normal_score(t, Some(nu)) - z).abs() < 2e-5, "t {t}, ν {nu}");
-            assert!((normal_score(-t, Some(nu)) + z).abs() < 2e-5, "t −{t}, ν {nu}");
+            assert!(
+                (normal_score(t, Some(nu)) - z).abs() < 2e-5,
+                "t {t}, ν {nu}"
+            );
+            assert!(
+                (normal_score(-t, Some(nu)) + z).abs() < 2e-5,
+                "t −{t}, ν {nu}"
+            );
         }
         // Known σ: z unchanged; many degrees of freedom: close to z.
         assert_eq!(normal_score(3.0, None), 3.0);
