@@ -107,7 +107,7 @@ pub fn welch(a: &Summary, b: &Summary) -> Option<Welch> {
         });
     }
     let t = diff / se2.sqrt();
-    let df = welch_satterthwaite_df(&[(va, a.n), (vb, b.n)]);
+    let df = welch_satterthwaite_df(&[(va, (a.n - 1) as f64), (vb, (b.n - 1) as f64)]);
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
     let p = (2.0 * (1.0 - dist.cdf(t.abs()))).clamp(0.0, 1.0);
     Some(Welch { t, df, p })
@@ -115,15 +115,15 @@ pub fn welch(a: &Summary, b: &Summary) -> Option<Welch> {
 
 /// Welch–Satterthwaite effective degrees of freedom of a sum of variances of means
 /// (Satterthwaite 1946, Biometrics Bulletin 2, 110–114):
-/// ν = (Σ u_i²)² / Σ u_i⁴/(n_i − 1), each term `(u_i², n_i)` with u_i² = s_i²/n_i.
-/// A term with n_i < 2 is taken as known exactly (infinite degrees of freedom, no
-/// contribution to the denominator); `f64::INFINITY` when every term is.
-pub fn welch_satterthwaite_df(terms: &[(f64, usize)]) -> f64 {
+/// ν = (Σ u_i²)² / Σ u_i⁴/ν_i, each term `(u_i², ν_i)` (for a mean of n_i values,
+/// u_i² = s_i²/n_i and ν_i = n_i − 1). A term known exactly has ν_i = ∞ and adds
+/// nothing to the denominator; `f64::INFINITY` when every term is known.
+pub fn welch_satterthwaite_df(terms: &[(f64, f64)]) -> f64 {
     let num: f64 = terms.iter().map(|t| t.0).sum();
     let den: f64 = terms
         .iter()
-        .filter(|t| t.1 >= 2)
-        .map(|&(v, n)| v * v / (n - 1) as f64)
+        .filter(|t| t.1 > 0.0)
+        .map(|&(v, nu)| v * v / nu)
         .sum();
     if den > 0.0 {
         num * num / den
@@ -720,14 +720,15 @@ mod tests {
 
     #[test]
     fn welch_satterthwaite_df_of_equal_terms_and_of_known_terms() {
-        // Equal u² and n: ν = (2u²)² / (2u⁴/(n − 1)) = 2(n − 1).
-        assert!((welch_satterthwaite_df(&[(0.3, 4), (0.3, 4)]) - 6.0).abs() < 1e-12);
-        // One term known exactly (n < 2): ν = (u₁² + u₂²)²(n₁ − 1)/u₁⁴.
-        let nu = welch_satterthwaite_df(&[(1.0, 3), (1.0, 0)]);
+        // Equal u² and ν: ν_eff = (2u²)² / (2u⁴/ν) = 2ν.
+        assert!((welch_satterthwaite_df(&[(0.3, 3.0), (0.3, 3.0)]) - 6.0).abs() < 1e-12);
+        // One term known exactly (ν = ∞): ν_eff = (u₁² + u₂²)² ν₁/u₁⁴.
+        let inf = f64::INFINITY;
+        let nu = welch_satterthwaite_df(&[(1.0, 2.0), (1.0, inf)]);
         assert!((nu - 8.0).abs() < 1e-12, "{nu}");
-        // A zero-spread replicated side adds nothing: ν = n − 1 of the other.
-        assert!((welch_satterthwaite_df(&[(2.0, 5), (0.0, 3)]) - 4.0).abs() < 1e-12);
-        assert_eq!(welch_satterthwaite_df(&[(1.0, 1), (1.0, 0)]), f64::INFINITY);
+        // A zero-spread replicated side adds nothing: ν_eff = ν of the other.
+        assert!((welch_satterthwaite_df(&[(2.0, 4.0), (0.0, 2.0)]) - 4.0).abs() < 1e-12);
+        assert_eq!(welch_satterthwaite_df(&[(1.0, inf), (1.0, inf)]), inf);
     }
 
     #[test]

@@ -297,7 +297,7 @@ pub struct CandidateScore {
     pub weight: f64,
     /// Held-out z per observation (index, before, after).
     pub per_observation: Vec<(usize, f64, f64)>,
-    /// The after z of `per_observation` as normal scores (`ObsResidual::z_normal`).
+    /// The after z of `per_observation` as gap scores (`ObsResidual::gap_score`).
     #[serde(skip)]
     after_z_normal: Vec<f64>,
     #[serde(skip)]
@@ -412,7 +412,7 @@ pub fn max_z_threshold(n: usize) -> f64 {
 
 /// Whether residuals show a gap: RMS of z above τ, or the largest |z| above the
 /// Bonferroni bound (a gap confined to a few observations). Both bounds are for
-/// standard normal z: callers pass normal scores (`ObsResidual::z_normal`).
+/// standard normal z: callers pass gap scores (`ObsResidual::gap_score`).
 pub fn has_gap(z: &[f64], threshold: f64) -> bool {
     if z.is_empty() {
         return false;
@@ -1482,7 +1482,6 @@ mod tests {
         );
     }
 
-    /// Measured 10 + x ± 0.1 (two seeds, u_meas = 0.1) at x = 1, 2, 3.
     /// y = 10 + x at x = 1, 2, 3: two replicates ±0.1 each, u_meas = 0.1 stated
     /// (= s/√2 of the replicates; stated, so z is normal: no Student-t tails).
     fn measured_line() -> MeasuredSet {

@@ -33,16 +33,15 @@ pub fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
 /// CV_p² = Σ(n_i − 1)CV_i² / Σ(n_i − 1) (pooled variance, Montgomery §2.4.4, on
 /// relative values). `None` when no group has two replicates.
 pub fn pooled_cv(groups: &[Vec<f64>]) -> Option<f64> {
-    let (mut num, mut den) = (0.0, 0.0);
-    for g in groups {
-        if let (m, Some(s)) = mean_sd(g)
-            && m != 0.0
-        {
-            num += (g.len() as f64 - 1.0) * (s / m).powi(2);
-            den += g.len() as f64 - 1.0;
-        }
-    }
-    (den > 0.0).then(|| (num / den).sqrt())
+    // Each group relative to its mean (sd of g/m = CV).
+    let relative: Vec<Vec<f64>> = groups
+        .iter()
+        .filter_map(|g| {
+            let (m, s) = mean_sd(g);
+            (s.is_some() && m != 0.0).then(|| g.iter().map(|x| x / m).collect())
+        })
+        .collect();
+    pooled_variance(relative.iter().map(Vec::as_slice)).map(|(v, _)| v.sqrt())
 }
 
 /// Pooled CV of the replicated scalar observations of a measured set and the
@@ -196,8 +195,8 @@ pub fn pool_spreads(set: &MeasuredSet, sims: &[Simulated], baseline: &mut [ObsRe
         }
         let r = &baseline[i];
         let z = (r.simulated - r.measured) / sigma;
-        // Satterthwaite with each side's pooled freedom: ν = σ⁴ / (u_m⁴/ν_m + u_s⁴/ν_s).
-        let dof = (um2 + us2).powi(2) / (um2 * um2 / dm + us2 * us2 / ds);
+        // Satterthwaite with each side's pooled freedom.
+        let dof = crate::compare_bulk::welch_satterthwaite_df(&[(um2, dm), (us2, ds)]);
         baseline[i].pooled = Some(PooledResidual {
             sigma,
             z,
@@ -292,23 +291,24 @@ pub fn standardise(
         let (ym, _) = mean_sd(&m);
         let (ys, _) = mean_sd(&s);
         let mut assumed = false;
-        // (u, replicates behind u; 0 = taken as known) per side.
+        // (u, degrees of freedom of u; ∞ = taken as known) per side.
+        let known = f64::INFINITY;
         let (um, nm) = match (o.uncertainty, u_mean(&m)) {
-            (Some(u), _) => (u, 0),
-            (None, Some(u)) => (u, m.len()),
+            (Some(u), _) => (u, known),
+            (None, Some(u)) => (u, m.len() as f64 - 1.0),
             (None, None) => {
                 assumed = true;
-                (fallback_cv.ok_or_else(no_sigma)? * ym.abs(), 0)
+                (fallback_cv.ok_or_else(no_sigma)? * ym.abs(), known)
             }
         };
         let (us, ns) = match u_mean(&s) {
-            Some(u) => (u, s.len()),
+            Some(u) => (u, s.len() as f64 - 1.0),
             None if o.uncertainty.is_none() && s.len() == 1 && m.len() == 1 => {
                 // Neither side has a spread: the simulation gets the pooled CV too.
                 assumed = true;
-                (fallback_cv.unwrap_or(0.0) * ys.abs(), 0)
+                (fallback_cv.unwrap_or(0.0) * ys.abs(), known)
             }
-            None => (0.0, 0),
+            None => (0.0, known),
         };
         let sigma = (um * um + us * us).sqrt();
         if sigma.is_nan() || sigma <= 0.0 {
