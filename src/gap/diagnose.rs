@@ -417,9 +417,14 @@ pub fn has_gap(z: &[f64], threshold: f64) -> bool {
     if z.is_empty() {
         return false;
     }
-    let rms = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
-    let max = z.iter().map(|z| z.abs()).fold(0.0, f64::max);
+    let (rms, max) = rms_and_max(z);
     rms > threshold || max > max_z_threshold(z.len())
+}
+
+/// RMS and largest |z| of scores (0, 0 for none): the two statistics of [`has_gap`].
+fn rms_and_max(z: &[f64]) -> (f64, f64) {
+    let rms = (z.iter().map(|z| z * z).sum::<f64>() / z.len().max(1) as f64).sqrt();
+    (rms, z.iter().map(|z| z.abs()).fold(0.0, f64::max))
 }
 
 struct Ctx<'a> {
@@ -876,13 +881,8 @@ pub fn diagnose(
     }
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
-    let gap = has_gap(
-        &ctx.baseline
-            .iter()
-            .map(|r| r.gap_score())
-            .collect::<Vec<_>>(),
-        opts.threshold,
-    );
+    let baseline_scores: Vec<f64> = ctx.baseline.iter().map(|r| r.gap_score()).collect();
+    let gap = has_gap(&baseline_scores, opts.threshold);
     // Held-out normal scores at the current selection (the gap test's input).
     let mut held_z: Vec<f64> = held_all
         .iter()
@@ -1020,19 +1020,8 @@ pub fn diagnose(
         .map(|r| format!("largest gap {} (z = {})", r.label, super::plain(r.z, 3)))
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    // The gap test's statistics: RMS and largest |z| of the normal scores.
-    let rms_n = (ctx
-        .baseline
-        .iter()
-        .map(|r| r.gap_score().powi(2))
-        .sum::<f64>()
-        / ctx.baseline.len().max(1) as f64)
-        .sqrt();
-    let max_n = ctx
-        .baseline
-        .iter()
-        .map(|r| r.gap_score().abs())
-        .fold(0.0, f64::max);
+    // The gap test's statistics on the baseline's gap scores.
+    let (rms_n, max_n) = rms_and_max(&baseline_scores);
     let why_gap = if rms_n > opts.threshold {
         format!("RMS z_N {:.2} > τ = {:.1}", rms_n, opts.threshold)
     } else {
@@ -1144,11 +1133,11 @@ fn training_gap_note(
         .max_by(|a, b| a.4.abs().total_cmp(&b.4.abs()));
     match worst {
         Some(w) if !selected.is_empty() && !held_out_gap => {
-            let z2: f64 = training_after.iter().map(|x| x.4 * x.4).sum();
+            let scores: Vec<f64> = training_after.iter().map(|x| x.4).collect();
             format!(
                 "; {} leaves a gap on the training split: RMS z_N {:.2}, largest {} (z_N = {}, z = {})",
                 selected.join(" + "),
-                (z2 / training_after.len() as f64).sqrt(),
+                rms_and_max(&scores).0,
                 w.1,
                 super::plain(w.4, 3),
                 super::plain(w.3, 3)

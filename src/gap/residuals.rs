@@ -293,7 +293,7 @@ pub fn standardise(
         let mut assumed = false;
         // (u, degrees of freedom of u; ∞ = taken as known) per side.
         let known = f64::INFINITY;
-        let (um, nm) = match (o.uncertainty, u_mean(&m)) {
+        let (um, dof_m) = match (o.uncertainty, u_mean(&m)) {
             (Some(u), _) => (u, known),
             (None, Some(u)) => (u, m.len() as f64 - 1.0),
             (None, None) => {
@@ -301,7 +301,7 @@ pub fn standardise(
                 (fallback_cv.ok_or_else(no_sigma)? * ym.abs(), known)
             }
         };
-        let (us, ns) = match u_mean(&s) {
+        let (us, dof_s) = match u_mean(&s) {
             Some(u) => (u, s.len() as f64 - 1.0),
             None if o.uncertainty.is_none() && s.len() == 1 && m.len() == 1 => {
                 // Neither side has a spread: the simulation gets the pooled CV too.
@@ -316,8 +316,8 @@ pub fn standardise(
         }
         let z = (ys - ym) / sigma;
         let dof = Some(crate::compare_bulk::welch_satterthwaite_df(&[
-            (um * um, nm),
-            (us * us, ns),
+            (um * um, dof_m),
+            (us * us, dof_s),
         ]))
         .filter(|d| d.is_finite());
         return Ok(ObsResidual {
@@ -457,6 +457,8 @@ pub fn standardise(
         });
     }
     segments.sort_by(|a, b| b.rms_z.total_cmp(&a.rms_z).then(a.index.cmp(&b.index)));
+    // Curves: σ is taken as known (pooled over K points), so z_normal = z.
+    let z = mean_z.signum() * z2.sqrt();
     Ok(ObsResidual {
         measured: rms(&fm),
         simulated: rms(&fs),
@@ -468,9 +470,9 @@ pub fn standardise(
         } else {
             "replicates".into()
         },
-        z: mean_z.signum() * z2.sqrt(),
+        z,
         z2,
-        z_normal: mean_z.signum() * z2.sqrt(),
+        z_normal: z,
         ln_var_ratio: ln_var_ratio(um, us),
         segments,
         ..base
