@@ -18,15 +18,11 @@ use super::model::Simulated;
 use crate::curve::Curve;
 use crate::error::{Error, Result};
 
-/// Sample mean and standard deviation (n − 1 in the denominator; `None` if n < 2).
+/// Sample mean and standard deviation (n − 1 in the denominator; `None` if n < 2):
+/// [`crate::protocol::mean_sd`] with the single-value case made explicit.
 pub fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, None);
-    }
-    let s2 = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, Some(s2.sqrt()))
+    let (m, sd) = crate::protocol::mean_sd(v);
+    (m, (v.len() >= 2).then_some(sd))
 }
 
 /// Pooled coefficient of variation of replicated scalar groups,
