@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use dem_xcheck::gap::diagnose::{Holdout, max_z_threshold};
+use dem_xcheck::gap::diagnose::Holdout;
+use dem_xcheck::gap::gap_test::max_z_threshold;
 use dem_xcheck::gap::measured::{self, Replicate};
 use dem_xcheck::gap::model::Simulated;
 use dem_xcheck::gap::residuals::{self, line, mean_sd, pooled_cv};

@@ -27,6 +27,7 @@ use serde::Serialize;
 
 use super::GAP_THRESHOLD;
 use super::effects::{Active, Candidate};
+use super::gap_test::{GapScore, GapTest, Groups};
 use super::measured::{MeasuredSet, condition_to_si};
 use super::model::{Query, Simulator};
 use super::residuals::{self, ObsResidual, Trend};
@@ -297,9 +298,9 @@ pub struct CandidateScore {
     pub weight: f64,
     /// Held-out z per observation (index, before, after).
     pub per_observation: Vec<(usize, f64, f64)>,
-    /// The after z of `per_observation` as gap scores (`ObsResidual::gap_score`).
+    /// The after residuals of `per_observation` as gap-test inputs.
     #[serde(skip)]
-    after_z_normal: Vec<f64>,
+    after_scores: Vec<GapScore>,
     #[serde(skip)]
     fold_params: Vec<Vec<f64>>,
 }
@@ -369,6 +370,8 @@ pub struct Diagnosis {
     pub trends: Vec<Trend>,
     /// RMS of z over every observation, baseline.
     pub overall_rms: f64,
+    /// The gap test on the baseline's normal scores (`gap_test`).
+    pub gap_test: GapTest,
     /// (2) Which effect: forward-selection stages.
     pub stages: Vec<Stage>,
     /// Why effects were not assessed, if they were not.
@@ -401,37 +404,12 @@ pub struct Diagnosis {
     pub wall_time_s: f64,
 }
 
-/// Family-wise threshold on the largest |z| of N observations: Φ⁻¹(1 − 0.05/(2N)),
-/// the two-sided 5 % Bonferroni bound (Dunn 1961, JASA 56:52).
-pub fn max_z_threshold(n: usize) -> f64 {
-    use statrs::distribution::{ContinuousCDF, Normal};
-    Normal::new(0.0, 1.0)
-        .expect("standard normal")
-        .inverse_cdf(1.0 - 0.05 / (2.0 * n.max(1) as f64))
-}
-
-/// Whether residuals show a gap: RMS of z above τ, or the largest |z| above the
-/// Bonferroni bound (a gap confined to a few observations). Both bounds are for
-/// standard normal z: callers pass gap scores (`ObsResidual::gap_score`).
-pub fn has_gap(z: &[f64], threshold: f64) -> bool {
-    if z.is_empty() {
-        return false;
-    }
-    let (rms, max) = rms_and_max(z);
-    rms > threshold || max > max_z_threshold(z.len())
-}
-
-/// RMS and largest |z| of scores (0, 0 for none): the two statistics of [`has_gap`].
-fn rms_and_max(z: &[f64]) -> (f64, f64) {
-    let rms = (z.iter().map(|z| z * z).sum::<f64>() / z.len().max(1) as f64).sqrt();
-    (rms, z.iter().map(|z| z.abs()).fold(0.0, f64::max))
-}
-
 struct Ctx<'a> {
     set: &'a MeasuredSet,
     sim: &'a dyn Simulator,
     cv: Option<f64>,
     baseline: Vec<ObsResidual>,
+    groups: Groups,
 }
 
 impl Ctx<'_> {
@@ -705,7 +683,7 @@ fn score(
             let _ = applied;
             nll += after.z2 + after.ln_var_ratio;
             per.push((i, before, after.z));
-            after_n.push(after.gap_score());
+            after_n.push(GapScore::of(&after, &ctx.groups));
         }
         let train_after = ctx.nll(&train, &eff)?;
         if held.len() < n {
@@ -780,7 +758,7 @@ fn score(
         aic: nll + pooled + 2.0 * c.params.len() as f64,
         weight: 0.0,
         per_observation: per,
-        after_z_normal: after_n,
+        after_scores: after_n,
         fold_params,
     })
 }
@@ -854,6 +832,7 @@ pub fn diagnose(
         sim,
         cv,
         baseline,
+        groups: Groups::of(set),
     };
     let held_all: Vec<usize> = {
         let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
@@ -881,12 +860,18 @@ pub fn diagnose(
     }
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
-    let baseline_scores: Vec<f64> = ctx.baseline.iter().map(|r| r.gap_score()).collect();
-    let gap = has_gap(&baseline_scores, opts.threshold);
-    // Held-out normal scores at the current selection (the gap test's input).
-    let mut held_z: Vec<f64> = held_all
+    let has_gap = |s: &[GapScore]| GapTest::of(s, &ctx.groups).gap(opts.threshold);
+    let baseline_scores: Vec<GapScore> = ctx
+        .baseline
         .iter()
-        .map(|&i| ctx.baseline[i].gap_score())
+        .map(|r| GapScore::of(r, &ctx.groups))
+        .collect();
+    let gap_test = GapTest::of(&baseline_scores, &ctx.groups);
+    let gap = gap_test.gap(opts.threshold);
+    // Held-out gap-test inputs at the current selection.
+    let mut held_z: Vec<GapScore> = held_all
+        .iter()
+        .map(|&i| GapScore::of(&ctx.baseline[i], &ctx.groups))
         .collect();
     if !sim.supports_effects() {
         effects_note = Some(format!(
@@ -895,7 +880,7 @@ pub fn diagnose(
         ));
     } else if gap {
         while selected_names.len() < opts.max_effects
-            && (stages.is_empty() || has_gap(&held_z, opts.threshold))
+            && (stages.is_empty() || has_gap(&held_z))
         {
             let mut ranking = Vec::new();
             for c in candidates
@@ -956,7 +941,7 @@ pub fn diagnose(
             }
             current_aic = b.aic;
             current_rms = b.heldout_rms[1];
-            held_z = b.after_z_normal.clone();
+            held_z = b.after_scores.clone();
             selected_names.push(b.effect.clone());
             selected_scores.push(b);
         }
@@ -972,6 +957,7 @@ pub fn diagnose(
     per_observation.sort_by_key(|x| x.0);
     // Observations no fold holds out (one fold: its training split), at fold 0's fit.
     let mut training_after = Vec::new();
+    let mut training_scores = Vec::new();
     if !selected_names.is_empty() {
         for i in (0..ctx.baseline.len()).filter(|i| !held_all.contains(i)) {
             let after = ctx.eval(i, &base[0])?.0;
@@ -982,13 +968,10 @@ pub fn diagnose(
                 after.z,
                 after.gap_score(),
             ));
+            training_scores.push(GapScore::of(&after, &ctx.groups));
         }
     }
-    let all_after: Vec<f64> = held_z
-        .iter()
-        .copied()
-        .chain(training_after.iter().map(|x| x.4))
-        .collect();
+    let all_after: Vec<GapScore> = held_z.iter().chain(&training_scores).copied().collect();
     let after_rms = if selected_names.is_empty() {
         before_rms
     } else {
@@ -999,8 +982,8 @@ pub fn diagnose(
     } else if !sim.supports_effects() {
         Verdict::GapNotAssessed
     } else if !selected_names.is_empty()
-        && !has_gap(&held_z, opts.threshold)
-        && !has_gap(&all_after, opts.threshold)
+        && !has_gap(&held_z)
+        && !has_gap(&all_after)
     {
         Verdict::Explained {
             effects: selected_names.clone(),
@@ -1020,27 +1003,9 @@ pub fn diagnose(
         .map(|r| format!("largest gap {} (z = {})", r.label, super::plain(r.z, 3)))
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
-    // The gap test's statistics on the baseline's gap scores.
-    let (rms_n, max_n) = rms_and_max(&baseline_scores);
-    let why_gap = if rms_n > opts.threshold {
-        format!("RMS z_N {:.2} > τ = {:.1}", rms_n, opts.threshold)
-    } else {
-        format!(
-            "RMS z_N {:.2}, but largest |z_N| {:.2} > Bonferroni bound {:.2}",
-            rms_n,
-            max_n,
-            max_z_threshold(n)
-        )
-    };
+    let why_gap = gap_test.reason(opts.threshold);
     let verdict_line = match &verdict {
-        Verdict::NoGap => format!(
-            "no gap: RMS of the normal scores z_N {:.2} ≤ {:.1} and largest |z_N| {:.2} ≤ {:.2} (RMS z {:.2})",
-            rms_n,
-            opts.threshold,
-            max_n,
-            max_z_threshold(n),
-            overall_rms
-        ),
+        Verdict::NoGap => format!("no gap: {why_gap} (RMS z {overall_rms:.2})"),
         Verdict::Explained {
             effects,
             confidence,
@@ -1067,7 +1032,8 @@ pub fn diagnose(
             training_gap_note(
                 &selected_names,
                 &training_after,
-                has_gap(&held_z, opts.threshold)
+                &GapTest::of(&training_scores, &ctx.groups),
+                has_gap(&held_z)
             )
         ),
         Verdict::GapNotAssessed => format!(
@@ -1101,6 +1067,7 @@ pub fn diagnose(
         residuals,
         trends,
         overall_rms,
+        gap_test,
         stages,
         effects_note,
         heldout_rms: [before_rms, after_rms],
@@ -1126,6 +1093,7 @@ pub fn diagnose(
 fn training_gap_note(
     selected: &[String],
     training_after: &[(usize, String, f64, f64, f64)],
+    training: &GapTest,
     held_out_gap: bool,
 ) -> String {
     let worst = training_after
@@ -1133,14 +1101,19 @@ fn training_gap_note(
         .max_by(|a, b| a.4.abs().total_cmp(&b.4.abs()));
     match worst {
         Some(w) if !selected.is_empty() && !held_out_gap => {
-            let scores: Vec<f64> = training_after.iter().map(|x| x.4).collect();
             format!(
-                "; {} leaves a gap on the training split: RMS z_N {:.2}, largest {} (z_N = {}, z = {})",
+                "; {} leaves a gap on the training split: RMS z_N {:.2}, largest {} (z_N = {}, z = {}){}",
                 selected.join(" + "),
-                rms_and_max(&scores).0,
+                training.rms,
                 w.1,
                 super::plain(w.4, 3),
-                super::plain(w.3, 3)
+                super::plain(w.3, 3),
+                training
+                    .levels
+                    .first()
+                    .filter(|l| l.z.abs() > training.bound)
+                    .map(|l| format!(", level of {} z_N {:.2}", l.group, l.z))
+                    .unwrap_or_default()
             )
         }
         _ => String::new(),

@@ -23,6 +23,7 @@
 //! - [`bulk`]: the bulk / tillage simulator (repose, compression, soil bin);
 //! - [`effects`]: candidate effects as plug-ins, one file each;
 //! - [`residuals`]: standardised residuals, trends, curve segments;
+//! - [`gap_test`]: is there a gap (RMS, largest score, levels per quantity);
 //! - [`diagnose`]: hold-out splits, fitting, ranking, verdict;
 //! - [`report`]: `diagnosis.json`, `diagnosis.md`, SVG plots;
 //! - [`bench`]: twin experiments with withheld effects (contact level);
@@ -39,6 +40,7 @@ pub mod bulk;
 pub mod cli;
 pub mod diagnose;
 pub mod effects;
+pub mod gap_test;
 pub mod measured;
 pub mod model;
 pub mod report;
