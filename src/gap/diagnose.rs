@@ -879,9 +879,7 @@ pub fn diagnose(
             sim.describe()
         ));
     } else if gap {
-        while selected_names.len() < opts.max_effects
-            && (stages.is_empty() || has_gap(&held_z))
-        {
+        while selected_names.len() < opts.max_effects && (stages.is_empty() || has_gap(&held_z)) {
             let mut ranking = Vec::new();
             for c in candidates
                 .iter()
@@ -981,10 +979,7 @@ pub fn diagnose(
         Verdict::NoGap
     } else if !sim.supports_effects() {
         Verdict::GapNotAssessed
-    } else if !selected_names.is_empty()
-        && !has_gap(&held_z)
-        && !has_gap(&all_after)
-    {
+    } else if !selected_names.is_empty() && !has_gap(&held_z) && !has_gap(&all_after) {
         Verdict::Explained {
             effects: selected_names.clone(),
             confidence: first_weight,

@@ -186,7 +186,12 @@ fn level_score(members: &[GapScore]) -> f64 {
     let mut sum: f64 = own.iter().map(|s| s.z).sum();
     if !pooled.is_empty() {
         let root_m = (pooled.len() as f64).sqrt();
-        let t = pooled.iter().filter_map(|s| s.pooled).map(|p| p.0).sum::<f64>() / root_m;
+        let t = pooled
+            .iter()
+            .filter_map(|s| s.pooled)
+            .map(|p| p.0)
+            .sum::<f64>()
+            / root_m;
         let nu = pooled
             .iter()
             .filter_map(|s| s.pooled)
