@@ -100,14 +100,39 @@ fn gap_cli_bench_and_diagnose() {
         "--out",
         dout.to_str().unwrap(),
     ]);
-    // A gap the recorded model cannot diagnose further: exit 1.
-    assert_eq!(dem_xcheck::gap::cli::run(&h.cmd).unwrap(), 1);
+    // No gap at the family-wise 5 % level: exit 0. The ditch width at 12 km/h
+    // (169 simulated vs 164 mm measured, σ from the assumed CV) has z = 2.61, beyond
+    // the bound of the five scores alone, Φ⁻¹(1 − 0.05/10) = 2.576, but within the
+    // bound of the family with the ditch width's level, Φ⁻¹(1 − 0.05/12) = 2.638.
+    // The report still shows the trend where the gap lies.
+    assert_eq!(dem_xcheck::gap::cli::run(&h.cmd).unwrap(), 0);
     let md = std::fs::read_to_string(dout.join("diagnosis.md")).unwrap();
     assert!(
         md.contains("simulated slope 14.5 vs measured 18.5 mm per km/h"),
         "{md}"
     );
     assert!(dout.join("diagnosis.json").is_file() && dout.join("trend_0.svg").is_file());
+    let d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dout.join("diagnosis.json")).unwrap())
+            .unwrap();
+    let t = &d["gap_test"];
+    let max = t["max"].as_f64().unwrap();
+    assert!((max - 2.614).abs() < 1e-3, "{t}");
+    assert!(
+        (t["bound"].as_f64().unwrap() - 2.638257).abs() < 1e-5,
+        "{t}"
+    );
+    assert_eq!(t["levels"][0]["group"], "tillage/ditch_width");
+    assert_eq!(t["levels"][0]["m"], 3);
+    assert_eq!(d["verdict"]["kind"], "no_gap");
+    assert!(
+        d["verdict_line"]
+            .as_str()
+            .unwrap()
+            .contains("a trend significant on its own, not in the family"),
+        "{}",
+        d["verdict_line"]
+    );
     // Bad hold-out spec: a clear error.
     let h = Harness::parse_from([
         "gap",

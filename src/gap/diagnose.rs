@@ -999,8 +999,18 @@ pub fn diagnose(
         .unwrap_or_default();
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
     let why_gap = gap_test.reason(opts.threshold);
+    let strongest_trend = trends.iter().min_by(|a, b| a.p_value.total_cmp(&b.p_value));
     let verdict_line = match &verdict {
-        Verdict::NoGap => format!("no gap: {why_gap} (RMS z {overall_rms:.2})"),
+        Verdict::NoGap => format!(
+            "no gap: {why_gap} (RMS z {overall_rms:.2}){}",
+            strongest_trend
+                .filter(|t| t.p_value < 0.05)
+                .map(|t| format!(
+                    "; a trend significant on its own, not in the family: {}",
+                    t.summary
+                ))
+                .unwrap_or_default()
+        ),
         Verdict::Explained {
             effects,
             confidence,
@@ -1034,9 +1044,7 @@ pub fn diagnose(
         Verdict::GapNotAssessed => format!(
             "gap ({}); effects not assessed (recorded model); {where_line}{}",
             why_gap,
-            trends
-                .iter()
-                .max_by(|a, b| b.p_value.total_cmp(&a.p_value))
+            strongest_trend
                 .map(|t| format!("; trend: {}", t.summary))
                 .unwrap_or_default()
         ),
