@@ -135,6 +135,37 @@ const CI_QUANTITIES: [(&str, &str); 3] = [
     ("load_transmission", "1"),
 ];
 
+/// Every compression quantity the bulk simulator returns, with its unit
+/// (docs/gap.md, "Model file").
+const COMPRESSION_QUANTITIES: [(&str, &str); 5] = [
+    ("axial_strain", "pct"),
+    ("solid_fraction", "1"),
+    ("load_transmission", "1"),
+    ("peak_strain", "pct"),
+    ("recovered_strain", "pct"),
+];
+
+/// Compression quantities by name (`--quantities`), with their units; an unknown
+/// name is an error that lists the known ones.
+pub fn quantities_named(names: &[String]) -> Result<Vec<(&'static str, &'static str)>> {
+    names
+        .iter()
+        .map(|n| {
+            COMPRESSION_QUANTITIES
+                .iter()
+                .find(|(q, _)| q == n)
+                .copied()
+                .ok_or_else(|| {
+                    let known: Vec<&str> = COMPRESSION_QUANTITIES.iter().map(|q| q.0).collect();
+                    Error::Invalid(format!(
+                        "--quantities: unknown compression quantity `{n}` (known: {})",
+                        known.join(", ")
+                    ))
+                })
+        })
+        .collect()
+}
+
 impl Design {
     /// The CI bench: rolling resistance, wall friction, bonds, one control (minutes).
     pub fn ci() -> Self {

@@ -165,6 +165,16 @@ pub struct BenchArgs {
         value_delimiter = ','
     )]
     pub cases: Option<Vec<String>>,
+    /// With --bulk: the compression quantities observed at every rate
+    /// (comma-separated; default axial_strain,solid_fraction,load_transmission;
+    /// also peak_strain, recovered_strain).
+    #[arg(
+        long,
+        requires = "bulk",
+        conflicts_with = "engine_truth",
+        value_delimiter = ','
+    )]
+    pub quantities: Option<Vec<String>>,
 }
 
 /// A finite positive number.
@@ -274,6 +284,9 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     }
                     design.refine |= a.refine;
                     design.cases = a.cases.clone();
+                    if let Some(q) = &a.quantities {
+                        design.quantities = super::bench_bulk::quantities_named(q)?;
+                    }
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
                             crate::error::Error::Invalid(format!(

@@ -203,7 +203,7 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     let _ = writeln!(s, "# Gap diagnosis\n\n**Verdict:** {}\n", d.verdict_line);
     let _ = writeln!(
         s,
-        "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of the normal scores z_N of the standardised residuals (Student t with the Welch–Satterthwaite ν where σ comes from replicates); largest |z_N| against the 5 % Bonferroni bound; in the table ν and z_N are those of the spreads pooled over the conditions of each test and quantity where both sides have replicates\n- simulations: {}, wall time {:.2} s\n",
+        "- measured: `{}`\n- model: {}\n- hold-out: `{:?}`\n- threshold τ = {} on the RMS of the normal scores z_N of the standardised residuals (Student t with the Welch–Satterthwaite ν where σ comes from replicates); largest |z_N| and the level of each quantity over its conditions (Stouffer) against one 5 % Bonferroni bound; in the table ν and z_N are those of the spreads pooled over the conditions of each test and quantity where both sides have replicates\n- simulations: {}, wall time {:.2} s\n",
         d.measured, d.model, d.holdout, d.options.threshold, d.simulations, d.wall_time_s
     );
     if let Some(cv) = d.fallback_cv {
@@ -240,6 +240,16 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
             r.z,
             r.gap_score()
         );
+    }
+    if !d.gap_test.levels.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n### Levels (Stouffer sum of z_N over the conditions; bound {:.2})\n\n| test/quantity | conditions | level z_N |\n|---|---|---|",
+            d.gap_test.bound
+        );
+        for l in &d.gap_test.levels {
+            let _ = writeln!(s, "| {} | {} | {:.2} |", l.group, l.m, l.z);
+        }
     }
     if !d.trends.is_empty() {
         let _ = writeln!(s, "\n### Trends\n");
