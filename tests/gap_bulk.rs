@@ -508,4 +508,17 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
             .to_string();
         assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
     }
+    let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
+        .unwrap();
+    assert_eq!(
+        q,
+        vec![("recovered_strain", "pct"), ("solid_fraction", "1")]
+    );
+    let msg = bench_bulk::quantities_named(&["strain".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("`strain`") && msg.contains("known: axial_strain"),
+        "{msg}"
+    );
 }
