@@ -344,6 +344,9 @@ impl<S: Simulator> Simulator for WithBaseline<S> {
     fn runs(&self) -> u64 {
         self.inner.runs()
     }
+    fn independent_conditions(&self) -> bool {
+        self.inner.independent_conditions()
+    }
     fn scopes(&self) -> Vec<super::effects::Scope> {
         self.inner.scopes()
     }

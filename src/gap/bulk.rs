@@ -554,6 +554,10 @@ impl Simulator for BulkSimulator {
     fn runs(&self) -> u64 {
         self.runs.load(Ordering::Relaxed)
     }
+    /// Shared beds (the default) repeat a seed's bed error at every condition.
+    fn independent_conditions(&self) -> bool {
+        self.beds_per_condition
+    }
     fn scopes(&self) -> Vec<Scope> {
         vec![Scope::Contact, Scope::Bulk]
     }

@@ -832,7 +832,12 @@ pub fn diagnose(
         sim,
         cv,
         baseline,
-        groups: Groups::of(set),
+        // Levels only where the conditions' errors are independent.
+        groups: if sim.independent_conditions() {
+            Groups::of(set)
+        } else {
+            Groups::none(set)
+        },
     };
     let held_all: Vec<usize> = {
         let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
@@ -1459,6 +1464,56 @@ mod tests {
             }
         }
         measured::parse(&csv, Path::new("m.csv")).unwrap()
+    }
+
+    /// [`Mock`] on shared beds: its errors are common to the conditions.
+    struct SharedBeds(Law);
+
+    impl Simulator for SharedBeds {
+        fn describe(&self) -> String {
+            "mock, shared beds".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            Mock(self.0).simulate(q, effects)
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+        fn independent_conditions(&self) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn a_shift_at_every_condition_is_a_gap_where_the_conditions_are_independent() {
+        // The model is 0.19 = 1.9 u below the data at x = 1, 2, 3, without seed spread:
+        // z = −1.9 each, RMS 1.9 ≤ τ, |z| within Φ⁻¹(1 − 0.05/6) = 2.394; the level
+        // −1.9·√3 = −3.291 is beyond the bound of 3 scores and 1 level,
+        // Φ⁻¹(1 − 0.05/8) = 2.498.
+        let law: Law = |x, _| (10.0 + x - 0.19, 0.0);
+        let run = |sim: &dyn Simulator| {
+            diagnose(
+                &measured_line(),
+                sim,
+                &[],
+                &held_out_x3(),
+                &Options::default(),
+            )
+            .unwrap()
+        };
+        let d = run(&Mock(law));
+        let t = &d.gap_test;
+        assert!((t.levels[0].z + 1.9 * 3f64.sqrt()).abs() < 1e-9, "{t:?}");
+        assert!((t.bound - 2.497705).abs() < 1e-5, "{t:?}");
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+        // Shared beds: no level, the bound of the 3 scores alone, no gap.
+        let d = run(&SharedBeds(law));
+        assert!(d.gap_test.levels.is_empty());
+        assert!((d.gap_test.bound - 2.393980).abs() < 1e-5);
+        assert_eq!(d.verdict.answer(), "no gap", "{}", d.verdict_line);
     }
 
     fn switch(n: &str) -> Candidate {

@@ -58,6 +58,15 @@ impl Groups {
             .collect();
         Self { of_obs, names }
     }
+
+    /// No groups, hence no levels: for a model whose errors are shared by the
+    /// conditions (common beds, [`super::model::Simulator::independent_conditions`]).
+    pub fn none(set: &MeasuredSet) -> Self {
+        Self {
+            of_obs: vec![None; set.observations.len()],
+            names: Vec::new(),
+        }
+    }
 }
 
 /// One observation's input to the gap test.

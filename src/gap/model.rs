@@ -56,6 +56,13 @@ pub trait Simulator: Send + Sync {
     }
     /// Number of simulations run so far.
     fn runs(&self) -> u64;
+    /// Whether the simulated errors of different conditions are independent (each
+    /// condition on its own random beds, or no seed spread at all). The gap test's
+    /// level per quantity sums scores over the conditions and needs it
+    /// ([`super::gap_test`]). Default: yes.
+    fn independent_conditions(&self) -> bool {
+        true
+    }
     /// Scopes of the effects it can switch on (the default catalogue when no
     /// catalogue file is given).
     fn scopes(&self) -> Vec<Scope> {
@@ -88,6 +95,9 @@ impl<S: Simulator + ?Sized> Simulator for &S {
     }
     fn runs(&self) -> u64 {
         (**self).runs()
+    }
+    fn independent_conditions(&self) -> bool {
+        (**self).independent_conditions()
     }
     fn scopes(&self) -> Vec<Scope> {
         (**self).scopes()
