@@ -508,6 +508,17 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
             .to_string();
         assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
     }
+    let design = Design {
+        truth_first_seed: 3,
+        ..Design::ci()
+    };
+    let msg = bench_bulk::run_design(&root(), 1, None, &design)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("first truth seed 3 is one of the model's seeds 1–3"),
+        "{msg}"
+    );
     let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
         .unwrap();
     assert_eq!(

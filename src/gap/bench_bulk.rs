@@ -76,8 +76,11 @@ pub struct Design {
     pub quantities: Vec<(&'static str, &'static str)>,
     /// Seeds of the diagnosed model (1, 2, …).
     pub model_seeds: u64,
-    /// Seeds of the truth ([`TRUTH_FIRST_SEED`], …).
+    /// Seeds of the truth (`truth_first_seed`, …).
     pub truth_seeds: u64,
+    /// First seed of the truth ([`TRUTH_FIRST_SEED`]); another value replicates the
+    /// bench on new truth beds, with the same magnitudes and the same model.
+    pub truth_first_seed: u64,
     /// Full-size inner diameter of the cell [m] (the fixture's 0.08 when `None`),
     /// at the fixture's fill height and target stress; [`SCALE`] applies to it.
     pub cell_diameter_m: Option<f64>,
@@ -183,6 +186,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
+            truth_first_seed: TRUTH_FIRST_SEED,
             cell_diameter_m: None,
             holdout: None,
             beds: Beds::Shared,
@@ -241,6 +245,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
+            truth_first_seed: TRUTH_FIRST_SEED,
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
             // With the pooled score, the refinement and the Student-t gap test it gets
             // 13 of 16 effect cases right first; the 80 mm cell 6 of 16 with the same
@@ -474,9 +479,15 @@ pub fn run_design_with(
     if let Some(dir) = store {
         model = model.with_store(dir)?;
     }
-    // Truth seed block b: seeds TRUTH_FIRST_SEED + b n … + n − 1 (n = truth seeds).
+    // Truth seed block b: seeds f + b n … + n − 1 (f = first truth seed, n = truth seeds).
+    if design.truth_first_seed <= design.model_seeds {
+        return Err(Error::Invalid(format!(
+            "bulk bench: first truth seed {} is one of the model's seeds 1–{}",
+            design.truth_first_seed, design.model_seeds
+        )));
+    }
     let truth_block = |b: u64| -> Result<BulkSimulator> {
-        let first = TRUTH_FIRST_SEED + b * design.truth_seeds;
+        let first = design.truth_first_seed + b * design.truth_seeds;
         let mut t =
             BulkSimulator::new(tests.clone(), (first..first + design.truth_seeds).collect());
         if design.beds != Beds::Shared {
