@@ -508,17 +508,27 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
             .to_string();
         assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
     }
-    let design = Design {
-        truth_first_seed: 3,
-        ..Design::ci()
-    };
-    let msg = bench_bulk::run_design(&root(), 1, None, &design)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        msg.contains("first truth seed 3 is one of the model's seeds 1–3"),
-        "{msg}"
-    );
+    for (firsts, what) in [
+        (
+            vec![3],
+            "first truth seed 3 is one of the model's seeds 1–3",
+        ),
+        // The CI bench: one control, 4 truth seeds a replicate.
+        (
+            vec![101, 104],
+            "first truth seeds 101 and 104 overlap: a replicate uses 4 seeds",
+        ),
+        (vec![], "no first truth seed"),
+    ] {
+        let design = Design {
+            truth_first_seeds: firsts,
+            ..Design::ci()
+        };
+        let msg = bench_bulk::run_design(&root(), 1, None, &design)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(what), "{msg}");
+    }
     let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
         .unwrap();
     assert_eq!(

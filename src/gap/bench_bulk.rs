@@ -76,11 +76,13 @@ pub struct Design {
     pub quantities: Vec<(&'static str, &'static str)>,
     /// Seeds of the diagnosed model (1, 2, …).
     pub model_seeds: u64,
-    /// Seeds of the truth (`truth_first_seed`, …).
+    /// Seeds of the truth (from a first seed of `truth_first_seeds`).
     pub truth_seeds: u64,
-    /// First seed of the truth ([`TRUTH_FIRST_SEED`]); another value replicates the
-    /// bench on new truth beds, with the same magnitudes and the same model.
-    pub truth_first_seed: u64,
+    /// First seed of the truth, one per replicate of the bench ([`TRUTH_FIRST_SEED`]
+    /// alone by default). Each replicate runs every case on its own truth beds, with
+    /// the same magnitudes and the same model; the report pools them, so that the
+    /// rate of right answers is not that of one draw of beds.
+    pub truth_first_seeds: Vec<u64>,
     /// Full-size inner diameter of the cell [m] (the fixture's 0.08 when `None`),
     /// at the fixture's fill height and target stress; [`SCALE`] applies to it.
     pub cell_diameter_m: Option<f64>,
@@ -186,7 +188,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
-            truth_first_seed: TRUTH_FIRST_SEED,
+            truth_first_seeds: vec![TRUTH_FIRST_SEED],
             cell_diameter_m: None,
             holdout: None,
             beds: Beds::Shared,
@@ -245,7 +247,7 @@ impl Design {
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             truth_seeds: 4,
-            truth_first_seed: TRUTH_FIRST_SEED,
+            truth_first_seeds: vec![TRUTH_FIRST_SEED],
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
             // With the pooled score, the refinement and the Student-t gap test it gets
             // 13 of 16 effect cases right first; the 80 mm cell 6 of 16 with the same
@@ -375,6 +377,32 @@ fn twin(truth: &BulkSimulator, hidden: &[Active], design: &Design) -> Result<Mea
 /// or every control would be the same data set.
 type Case = (String, Truth, (String, f64), Option<Active>, u64);
 
+/// Every first truth seed above the model's seeds, and the replicates' seed ranges
+/// (a block per control, at least one) disjoint.
+fn check_truth_seeds(design: &Design) -> Result<()> {
+    let span = design.controls.max(1) as u64 * design.truth_seeds;
+    let mut firsts = design.truth_first_seeds.clone();
+    firsts.sort_unstable();
+    if firsts.is_empty() {
+        return Err(Error::Invalid(
+            "bulk bench: no first truth seed given".into(),
+        ));
+    }
+    if let Some(f) = firsts.iter().find(|&&f| f <= design.model_seeds) {
+        return Err(Error::Invalid(format!(
+            "bulk bench: first truth seed {f} is one of the model's seeds 1–{}",
+            design.model_seeds
+        )));
+    }
+    if let Some(w) = firsts.windows(2).find(|w| w[1] < w[0] + span) {
+        return Err(Error::Invalid(format!(
+            "bulk bench: first truth seeds {} and {} overlap: a replicate uses {span} seeds ({} per control block)",
+            w[0], w[1], design.truth_seeds
+        )));
+    }
+    Ok(())
+}
+
 /// The cases of a design.
 fn plan(seed: u64, design: &Design) -> Vec<Case> {
     let mut rng = SplitMix64::new(seed);
@@ -479,15 +507,10 @@ pub fn run_design_with(
     if let Some(dir) = store {
         model = model.with_store(dir)?;
     }
-    // Truth seed block b: seeds f + b n … + n − 1 (f = first truth seed, n = truth seeds).
-    if design.truth_first_seed <= design.model_seeds {
-        return Err(Error::Invalid(format!(
-            "bulk bench: first truth seed {} is one of the model's seeds 1–{}",
-            design.truth_first_seed, design.model_seeds
-        )));
-    }
-    let truth_block = |b: u64| -> Result<BulkSimulator> {
-        let first = design.truth_first_seed + b * design.truth_seeds;
+    check_truth_seeds(design)?;
+    // Truth seed block b of the replicate from f: seeds f + b n … + n − 1 (n = truth seeds).
+    let truth_block = |f: u64, b: u64| -> Result<BulkSimulator> {
+        let first = f + b * design.truth_seeds;
         let mut t =
             BulkSimulator::new(tests.clone(), (first..first + design.truth_seeds).collect());
         if design.beds != Beds::Shared {
@@ -498,7 +521,6 @@ pub fn run_design_with(
             None => Ok(t),
         }
     };
-    let mut truths = vec![truth_block(0)?];
     let opts = Options {
         iterations: 0,
         train_alpha: design.train_alpha,
@@ -524,27 +546,38 @@ pub fn run_design_with(
         plan.retain(|c| ids.contains(&c.0));
     }
     let mut results = Vec::new();
-    for (id, t, magnitude, hidden, block) in plan {
-        let hidden: Vec<Active> = hidden.into_iter().collect();
-        while truths.len() <= block as usize {
-            truths.push(truth_block(truths.len() as u64)?);
+    let mut truths: Vec<BulkSimulator> = Vec::new();
+    let replicated = design.truth_first_seeds.len() > 1;
+    for &f in &design.truth_first_seeds {
+        let first_block = truths.len();
+        for (id, t, magnitude, hidden, block) in plan.iter().cloned() {
+            let hidden: Vec<Active> = hidden.into_iter().collect();
+            while truths.len() <= first_block + block as usize {
+                truths.push(truth_block(f, (truths.len() - first_block) as u64)?);
+            }
+            // Replicates are told apart by their first truth seed.
+            let id = if replicated { format!("{id}@t{f}") } else { id };
+            let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace(['#', '@'], "_")));
+            let set = case_dir.stage(twin(
+                &truths[first_block + block as usize],
+                &hidden,
+                design,
+            )?)?;
+            let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
+                .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
+            case_dir.keep(&d)?;
+            let r = BenchResult::of(&id, t, magnitude, &d);
+            // Progress on stderr: a full bench runs for tens of minutes.
+            eprintln!(
+                "bulk bench: {id} → {} ({}; {} simulations so far, {} read from the store, {:.0} s)",
+                r.answer,
+                if r.correct { "right" } else { "wrong" },
+                model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
+                model.stored_runs() + truths.iter().map(|t| t.stored_runs()).sum::<u64>(),
+                t0.elapsed().as_secs_f64()
+            );
+            results.push(r);
         }
-        let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace('#', "_")));
-        let set = case_dir.stage(twin(&truths[block as usize], &hidden, design)?)?;
-        let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
-            .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
-        case_dir.keep(&d)?;
-        let r = BenchResult::of(&id, t, magnitude, &d);
-        // Progress on stderr: a full bench runs for tens of minutes.
-        eprintln!(
-            "bulk bench: {id} → {} ({}; {} simulations so far, {} read from the store, {:.0} s)",
-            r.answer,
-            if r.correct { "right" } else { "wrong" },
-            model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
-            model.stored_runs() + truths.iter().map(|t| t.stored_runs()).sum::<u64>(),
-            t0.elapsed().as_secs_f64()
-        );
-        results.push(r);
     }
     Ok(summarise(
         seed,

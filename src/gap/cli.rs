@@ -132,10 +132,16 @@ pub struct BenchArgs {
     /// With --bulk: seeds of the hidden truth (default: 4).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub truth_seeds: Option<u64>,
-    /// With --bulk: the first seed of the hidden truth (default: 101); another value
-    /// replicates the bench on new truth beds with the same magnitudes.
-    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
-    pub truth_first_seed: Option<u64>,
+    /// With --bulk: the first seed of the hidden truth (default: 101); several
+    /// (comma-separated) replicate the bench on new truth beds with the same
+    /// magnitudes and pool the replicates in one report.
+    #[arg(
+        long,
+        requires = "bulk",
+        conflicts_with = "engine_truth",
+        value_delimiter = ','
+    )]
+    pub truth_first_seed: Option<Vec<u64>>,
     /// With --bulk: `shared` (one bed per seed at every rate; the CI bench's
     /// default), `truth-per-condition` (the hidden truth fills a new bed at every
     /// rate) or `per-condition` (model and truth do; the --full default).
@@ -276,7 +282,9 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     }
                     design.model_seeds = a.model_seeds.unwrap_or(design.model_seeds);
                     design.truth_seeds = a.truth_seeds.unwrap_or(design.truth_seeds);
-                    design.truth_first_seed = a.truth_first_seed.unwrap_or(design.truth_first_seed);
+                    if let Some(f) = &a.truth_first_seed {
+                        design.truth_first_seeds = f.clone();
+                    }
                     if let Some(b) = &a.beds {
                         design.beds = super::bench_bulk::Beds::parse(b)?;
                     }
