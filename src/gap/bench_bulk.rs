@@ -249,9 +249,9 @@ impl Design {
             truth_seeds: 4,
             truth_first_seeds: vec![TRUTH_FIRST_SEED],
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
-            // With the pooled score, the refinement and the Student-t gap test it gets
-            // 13 of 16 effect cases right first; the 80 mm cell 6 of 16 with the same
-            // settings (docs/gap.md, "Gap scores with Student-t tails").
+            // With the pooled score, the refinement and the Student-t gap test with its
+            // levels it gets 14, 15 and 16 of 16 effect cases right first on the truth
+            // seeds from 101, 301 and 401 (docs/gap.md, "A level test per quantity").
             cell_diameter_m: Some(WIDE_CELL_DIAMETER_M),
             holdout: None,
             // Independent beds per rate, as independent samples would be: with shared
