@@ -35,7 +35,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::bench::{BenchReport, BenchResult, CaseDir, Truth, observation, summarise};
-use super::bulk::{BulkSimulator, BulkTest, Protocol};
+use super::bulk::{BulkSimulator, BulkTest, COMPRESSION_QUANTITIES, Protocol};
 use super::diagnose::{self, Holdout, Options, Score};
 use super::effects::{Active, Candidate, by_name};
 use super::measured::{Condition, MeasuredSet};
@@ -133,21 +133,11 @@ impl Beds {
     }
 }
 
-/// The quantities of the CI bench.
+/// The quantities of the CI bench: axial strain, solid fraction, load transmission.
 const CI_QUANTITIES: [(&str, &str); 3] = [
-    ("axial_strain", "pct"),
-    ("solid_fraction", "1"),
-    ("load_transmission", "1"),
-];
-
-/// Every compression quantity the bulk simulator returns, with its unit
-/// (docs/gap.md, "Model file").
-const COMPRESSION_QUANTITIES: [(&str, &str); 5] = [
-    ("axial_strain", "pct"),
-    ("solid_fraction", "1"),
-    ("load_transmission", "1"),
-    ("peak_strain", "pct"),
-    ("recovered_strain", "pct"),
+    COMPRESSION_QUANTITIES[0],
+    COMPRESSION_QUANTITIES[1],
+    COMPRESSION_QUANTITIES[2],
 ];
 
 /// Compression quantities by name (`--quantities`), with their units; an unknown

@@ -136,6 +136,22 @@ fn store_build_id() -> Result<&'static str> {
         .map_err(|e| Error::Invalid(format!("run store: cannot identify the executable: {e}")))
 }
 
+/// The compression quantities the simulator returns, with their units in the data
+/// file (docs/gap.md, "Model file").
+pub const COMPRESSION_QUANTITIES: [(&str, &str); 5] = [
+    ("axial_strain", "pct"),
+    ("solid_fraction", "1"),
+    ("load_transmission", "1"),
+    ("peak_strain", "pct"),
+    ("recovered_strain", "pct"),
+];
+
+/// The names of [`COMPRESSION_QUANTITIES`].
+const COMPRESSION_NAMES: [&str; 5] = {
+    let q = COMPRESSION_QUANTITIES;
+    [q[0].0, q[1].0, q[2].0, q[3].0, q[4].0]
+};
+
 impl Protocol {
     fn name(&self) -> &'static str {
         match self {
@@ -164,13 +180,7 @@ impl Protocol {
     fn quantities(&self) -> &'static [&'static str] {
         match self {
             Protocol::Repose(_) => &["aor", "heap_height"],
-            Protocol::Compression(_) => &[
-                "axial_strain",
-                "solid_fraction",
-                "load_transmission",
-                "peak_strain",
-                "recovered_strain",
-            ],
+            Protocol::Compression(_) => &COMPRESSION_NAMES,
             Protocol::Tillage(_) => &["ditch_width", "draught", "disturbed_width"],
         }
     }
