@@ -1042,7 +1042,10 @@ pub fn diagnose(
             training_gap_note(
                 &selected_names,
                 &training_after,
-                &GapTest::of(&training_scores, &ctx.groups),
+                [
+                    &GapTest::of(&training_scores, &ctx.groups),
+                    &GapTest::of(&all_after, &ctx.groups)
+                ],
                 has_gap(&held_z)
             )
         ),
@@ -1097,11 +1100,14 @@ pub fn diagnose(
 }
 
 /// "; E leaves a gap on the training split: …" when the selected effects leave
-/// the held-out split without a gap but not the observations no fold holds out.
+/// the held-out split without a gap but not the observations no fold holds out:
+/// the training split's RMS and largest score, and the largest level beyond its
+/// bound of the test the verdict applies (`[training, held-out and training]`),
+/// which may need both splits' conditions.
 fn training_gap_note(
     selected: &[String],
     training_after: &[(usize, String, f64, f64, f64)],
-    training: &GapTest,
+    [training, both]: [&GapTest; 2],
     held_out_gap: bool,
 ) -> String {
     let worst = training_after
@@ -1116,11 +1122,13 @@ fn training_gap_note(
                 w.1,
                 super::plain(w.4, 3),
                 super::plain(w.3, 3),
-                training
-                    .levels
+                both.levels
                     .first()
-                    .filter(|l| l.z.abs() > training.bound)
-                    .map(|l| format!(", level of {} z_N {:.2}", l.group, l.z))
+                    .filter(|l| l.z.abs() > both.bound)
+                    .map(|l| format!(
+                        ", level of {} over {} conditions of both splits z_N {:.2} > {:.2}",
+                        l.group, l.m, l.z, both.bound
+                    ))
                     .unwrap_or_default()
             )
         }
@@ -1729,5 +1737,49 @@ mod tests {
             "{}",
             pooled.verdict_line
         );
+    }
+
+    /// Three scores of 1.6 in one (test, quantity) group: the training split's two
+    /// have the level 1.6·2/√2 = 2.263, within their bound Φ⁻¹(1 − 0.05/6) = 2.394;
+    /// with the held-out one the level is 1.6·√3 = 2.771, beyond Φ⁻¹(1 − 0.05/8) =
+    /// 2.498, and the note names it.
+    #[test]
+    fn the_training_note_names_a_level_only_both_splits_exceed() {
+        let groups = Groups {
+            of_obs: vec![Some(0); 3],
+            names: vec!["compression/axial_strain".into()],
+        };
+        let score = |z| GapScore {
+            z,
+            group: Some(0),
+            pooled: None,
+        };
+        let training = GapTest::of(&[score(1.6), score(1.6)], &groups);
+        let both = GapTest::of(&[score(1.6), score(1.6), score(1.6)], &groups);
+        assert!((training.levels[0].z - 1.6 * 2f64.sqrt()).abs() < 1e-12);
+        assert!(
+            (training.bound - 2.393980).abs() < 1e-5,
+            "{}",
+            training.bound
+        );
+        assert!((both.bound - 2.497705).abs() < 1e-5, "{}", both.bound);
+        let after = [1, 2].map(|i| (i, format!("axial strain #{i}"), 2.5, 1.6, 1.6));
+        let note = |held_out_gap| {
+            training_gap_note(
+                &["rate_dependence".into()],
+                &after,
+                [&training, &both],
+                held_out_gap,
+            )
+        };
+        assert!(
+            note(false).ends_with(
+                ", level of compression/axial_strain over 3 conditions of both splits z_N 2.77 > 2.50"
+            ),
+            "{}",
+            note(false)
+        );
+        assert!(note(false).contains("RMS z_N 1.60"), "{}", note(false));
+        assert_eq!(note(true), "");
     }
 }

@@ -42,20 +42,21 @@ pub struct Groups {
 impl Groups {
     /// Groups in order of first appearance.
     pub fn of(set: &MeasuredSet) -> Self {
-        let mut names: Vec<String> = Vec::new();
+        let mut keys: Vec<(&str, &str)> = Vec::new();
         let of_obs = set
             .observations
             .iter()
             .map(|o| {
                 (!o.is_curve()).then(|| {
-                    let name = format!("{}/{}", o.test, o.quantity);
-                    names.iter().position(|n| *n == name).unwrap_or_else(|| {
-                        names.push(name);
-                        names.len() - 1
+                    let key = (o.test.as_str(), o.quantity.as_str());
+                    keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+                        keys.push(key);
+                        keys.len() - 1
                     })
                 })
             })
             .collect();
+        let names = keys.iter().map(|(t, q)| format!("{t}/{q}")).collect();
         Self { of_obs, names }
     }
 

@@ -160,7 +160,7 @@ fn pooled_variance<'a>(groups: impl Iterator<Item = &'a [f64]>) -> Option<(f64, 
 /// Fills [`ObsResidual::pooled`] of the baseline residuals: for each scalar
 /// observation whose measured spread comes from its replicates and whose
 /// simulation has at least two seeds, both spreads pooled over the observations
-/// of the same test and quantity. With three seeds a side's s has 2 degrees of
+/// of the same test and quantity ([`super::gap_test::Groups`]). With three seeds a side's s has 2 degrees of
 /// freedom, and one condition's seeds can sit close together by chance; pooling
 /// over the conditions gives the gap test a steadier σ and more freedom.
 pub fn pool_spreads(set: &MeasuredSet, sims: &[Simulated], baseline: &mut [ObsResidual]) {
@@ -170,14 +170,10 @@ pub fn pool_spreads(set: &MeasuredSet, sims: &[Simulated], baseline: &mut [ObsRe
         let o = &set.observations[j];
         !o.is_curve() && o.uncertainty.is_none() && meas[j].len() >= 2 && sim[j].len() >= 2
     };
+    let groups = super::gap_test::Groups::of(set);
     for i in (0..baseline.len()).filter(|&i| eligible(i)) {
-        let o = &set.observations[i];
         let group: Vec<usize> = (0..baseline.len())
-            .filter(|&j| {
-                eligible(j)
-                    && set.observations[j].test == o.test
-                    && set.observations[j].quantity == o.quantity
-            })
+            .filter(|&j| eligible(j) && groups.of_obs[j] == groups.of_obs[i])
             .collect();
         let pm = pooled_variance(group.iter().map(|&j| meas[j].as_slice()));
         let ps = pooled_variance(group.iter().map(|&j| sim[j].as_slice()));
