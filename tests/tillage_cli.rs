@@ -99,4 +99,17 @@ fn bad_configuration_names_file_field_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("bad.toml"), "{e}");
+    // A steady-ditch check with one section has an empty half.
+    let one = text
+        .replace("tool_depth_m = 0.3", "tool_depth_m = 0.06")
+        .replace(
+            "cross_sections = 5",
+            "cross_sections = 5\nsteady_sections = 1",
+        );
+    std::fs::write(&p, &one).unwrap();
+    let e = config::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.toml") && e.contains("tillage.steady_sections") && e.contains(">= 2"),
+        "{e}"
+    );
 }

@@ -44,6 +44,7 @@ struct RawTillage {
     ditch_threshold_m: f64,
     disturbed_threshold_m: Option<f64>,
     cross_sections: Option<usize>,
+    steady_sections: Option<usize>,
     tracer_regions: Option<usize>,
     record_every_s: Option<f64>,
     coarse_graining: Option<f64>,
@@ -101,6 +102,9 @@ pub struct TillageConfig {
     pub disturbed_threshold_m: f64,
     /// Random cross-sections for the ditch width (paper 5).
     pub cross_sections: usize,
+    /// Stratified cross-sections of the steady-ditch check (default 20: the half
+    /// means of the paper's 5 sections rest on 2 and 3 readings).
+    pub steady_sections: usize,
     /// Tracer regions along the tool path (paper 10).
     pub tracer_regions: usize,
     /// Sampling interval of forces and tracer curves [s].
@@ -181,6 +185,7 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
             t.disturbed_threshold_m.unwrap_or(0.005),
         )?,
         cross_sections: t.cross_sections.unwrap_or(5),
+        steady_sections: t.steady_sections.unwrap_or(20),
         tracer_regions: t.tracer_regions.unwrap_or(10),
         record_every_s: c.positive(&f("record_every_s"), t.record_every_s.unwrap_or(5e-4))?,
         coarse_graining: c.positive(&f("coarse_graining"), t.coarse_graining.unwrap_or(1.0))?,
@@ -228,6 +233,16 @@ pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
             &f("cross_sections"),
             "cross_sections, tracer_regions and speeds_kmh must not be empty",
             ">= 1",
+        ));
+    }
+    if cfg.steady_sections < 2 {
+        return Err(c.err(
+            &f("steady_sections"),
+            format!(
+                "{} leaves a half of the measured section empty",
+                cfg.steady_sections
+            ),
+            ">= 2",
         ));
     }
     Ok(cfg)

@@ -438,12 +438,13 @@ pub struct PassMetrics {
     /// Largest drift of the running mean of the draught over the second half of the
     /// measured section, relative to its final value.
     pub draught_running_mean_drift: f64,
-    /// Ditch widths of the sections in the first / second half: (mean, sd) each.
+    /// Ditch widths of the steady-check sections (`steady_sections` of them, not the
+    /// reported ones) in the first / second half: (mean, sd) each.
     pub ditch_halves_m: ((f64, f64), (f64, f64)),
     /// Steady-state criterion: running-mean drift < 10 %.
     pub steady_draught: bool,
-    /// Steady-state criterion: the half means differ by at most the sum of their sds
-    /// (or the ditch threshold when a half has one section).
+    /// Steady-state criterion ([`ditch_halves`] on the steady-check sections): the half
+    /// means differ by at most the sum of their sds.
     pub steady_ditch: bool,
     /// Disturbed width (y-extent of particles of the measured section that moved more
     /// than the disturbed threshold) [m].
@@ -463,6 +464,39 @@ pub struct PassResult {
     pub wall_time_s: f64,
     /// Particle-steps per second.
     pub particle_steps_per_s: f64,
+}
+
+/// Steady-ditch criterion on sections (x, width) [m]: the mean widths of the
+/// sections below and above `mid` differ by at most the sum of their sds (by at
+/// most the sd of all sections when a half has one section; never less than
+/// `threshold`; false when a half has none). Returns the halves' (mean, sd) and
+/// the verdict.
+fn ditch_halves(
+    sections: &[(f64, f64)],
+    mid: f64,
+    threshold: f64,
+) -> (((f64, f64), (f64, f64)), bool) {
+    let half = |first: bool| -> Vec<f64> {
+        sections
+            .iter()
+            .filter(|s| (s.0 < mid) == first)
+            .map(|s| s.1)
+            .collect()
+    };
+    let (w1, w2) = (half(true), half(false));
+    let (h1, h2) = (mean_sd(&w1), mean_sd(&w2));
+    let steady = if w1.is_empty() || w2.is_empty() {
+        false
+    } else {
+        let tol = if w1.len() > 1 && w2.len() > 1 {
+            (h1.1 + h2.1).max(threshold)
+        } else {
+            let all: Vec<f64> = sections.iter().map(|s| s.1).collect();
+            mean_sd(&all).1.max(threshold)
+        };
+        (h1.0 - h2.0).abs() <= tol
+    };
+    ((h1, h2), steady)
 }
 
 /// Cross-section positions: `n` random x in the measured section (seeded; the same
@@ -742,28 +776,18 @@ pub fn run_pass(
         .collect();
     let widths: Vec<f64> = sections.iter().map(|s| s.ditch_width_m).collect();
     let (wm, wsd) = mean_sd(&widths);
-    let mid = 0.5 * (a + b);
-    let w1: Vec<f64> = sections
-        .iter()
-        .filter(|s| s.x_m < mid)
-        .map(|s| s.ditch_width_m)
+    // Steady-ditch check on its own, denser set of sections (same seed).
+    let check: Vec<(f64, f64)> = cross_sections(&g, cfg.steady_sections, bed.seed)
+        .into_iter()
+        .map(|x| {
+            let z0 = profile_mean(&profile(&bed.system, &g, x), &g);
+            (
+                x,
+                measure::ditch_width(&profile(sys, &g, x), z0, g.ditch_threshold_m, 0.0),
+            )
+        })
         .collect();
-    let w2: Vec<f64> = sections
-        .iter()
-        .filter(|s| s.x_m >= mid)
-        .map(|s| s.ditch_width_m)
-        .collect();
-    let (h1, h2) = (mean_sd(&w1), mean_sd(&w2));
-    let steady_ditch = if w1.is_empty() || w2.is_empty() {
-        false
-    } else {
-        let tol = if w1.len() > 1 && w2.len() > 1 {
-            (h1.1 + h2.1).max(g.ditch_threshold_m)
-        } else {
-            wsd.max(g.ditch_threshold_m)
-        };
-        (h1.0 - h2.0).abs() <= tol
-    };
+    let ((h1, h2), steady_ditch) = ditch_halves(&check, 0.5 * (a + b), g.ditch_threshold_m);
     // Disturbed width over the particles of the measured section.
     let sel: Vec<usize> = (0..before.len())
         .filter(|&i| before[i].x[0] >= a && before[i].x[0] <= b)
@@ -925,5 +949,30 @@ mod tests {
             let w = measure::ditch_width(&p, 0.2, g.ditch_threshold_m, 0.0);
             assert!((w - 0.055).abs() <= 0.0011, "{x}: {w}");
         }
+    }
+
+    /// Half means 0.11 ± 0.01414 m on both sides: steady; a second half at 0.06 m
+    /// differs by 0.05 m > 0.01414 + 0.01414: not steady; one section in a half: the
+    /// sd of all sections; an empty half: not steady.
+    #[test]
+    fn ditch_halves_compare_the_half_means_with_their_spread() {
+        let s = |w: [f64; 4]| [0.1, 0.2, 0.3, 0.4].into_iter().zip(w).collect::<Vec<_>>();
+        let ((h1, h2), steady) = ditch_halves(&s([0.10, 0.12, 0.10, 0.12]), 0.25, 0.01);
+        assert!((h1.0 - 0.11).abs() < 1e-12 && (h2.0 - 0.11).abs() < 1e-12);
+        assert!((h1.1 - 0.02f64.sqrt() / 10.0).abs() < 1e-12, "{h1:?}");
+        assert!(steady);
+        assert!(!ditch_halves(&s([0.10, 0.12, 0.05, 0.07]), 0.25, 0.01).1);
+        // A threshold above the difference keeps it steady.
+        assert!(ditch_halves(&s([0.10, 0.12, 0.05, 0.07]), 0.25, 0.06).1);
+        // One section below 0.15: tolerance = sd of all four, 0.02217 ≥ 0.11 − 0.10;
+        // with 0.05 first, 0.03697 < 0.11 − 0.05.
+        let ((a, b), steady) = ditch_halves(&s([0.10, 0.12, 0.08, 0.13]), 0.15, 0.01);
+        assert!(
+            (a.0 - 0.10).abs() < 1e-12 && (b.0 - 0.11).abs() < 1e-12,
+            "{a:?} {b:?}"
+        );
+        assert!(steady);
+        assert!(!ditch_halves(&s([0.05, 0.12, 0.08, 0.13]), 0.15, 0.01).1);
+        assert!(!ditch_halves(&s([0.10, 0.12, 0.08, 0.13]), 0.05, 0.01).1);
     }
 }
