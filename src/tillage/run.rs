@@ -466,16 +466,15 @@ pub struct PassResult {
     pub particle_steps_per_s: f64,
 }
 
+/// (mean, sd) of the ditch widths of the first and the second half [m].
+type Halves = ((f64, f64), (f64, f64));
+
 /// Steady-ditch criterion on sections (x, width) [m]: the mean widths of the
 /// sections below and above `mid` differ by at most the sum of their sds (by at
 /// most the sd of all sections when a half has one section; never less than
 /// `threshold`; false when a half has none). Returns the halves' (mean, sd) and
 /// the verdict.
-fn ditch_halves(
-    sections: &[(f64, f64)],
-    mid: f64,
-    threshold: f64,
-) -> (((f64, f64), (f64, f64)), bool) {
+fn ditch_halves(sections: &[(f64, f64)], mid: f64, threshold: f64) -> (Halves, bool) {
     let half = |first: bool| -> Vec<f64> {
         sections
             .iter()
