@@ -64,7 +64,8 @@ fn ditch_width_and_draught_rise_with_speed_in_every_bed() {
             assert_eq!(m.particles_after, m.particles_in_bin_after, "seed {seed}");
             assert_eq!(m.sections.len(), 15);
             // Not asserted: the steady-ditch criterion (half means within their sds),
-            // which at this length fails in 3 of 16 passes of seeds 1–8 (docs/tillage.md).
+            // which at this length failed in 3 of 16 passes of seeds 1–8 on the 15 reported
+            // sections (before the 20-section check; docs/tillage.md).
             // The ditch is at least the tool's width and inside the bin.
             let w = m.ditch_width_mean_m;
             assert!(
