@@ -443,7 +443,7 @@ pub struct PassMetrics {
     pub ditch_halves_m: ((f64, f64), (f64, f64)),
     /// Steady-state criterion: running-mean drift < 10 %.
     pub steady_draught: bool,
-    /// Steady-state criterion ([`ditch_halves`] on the steady-check sections): the half
+    /// Steady-state criterion (`ditch_halves` on the steady-check sections): the half
     /// means differ by at most the sum of their sds.
     pub steady_ditch: bool,
     /// Disturbed width (y-extent of particles of the measured section that moved more
