@@ -440,7 +440,7 @@ pub struct PassMetrics {
     pub draught_running_mean_drift: f64,
     /// Ditch widths of the steady-check sections (`steady_sections` of them, not the
     /// reported ones) in the first / second half: (mean, sd) each.
-    pub ditch_halves_m: ((f64, f64), (f64, f64)),
+    pub ditch_halves_m: Halves,
     /// Steady-state criterion: running-mean drift < 10 %.
     pub steady_draught: bool,
     /// Steady-state criterion (`ditch_halves` on the steady-check sections): the half
@@ -467,7 +467,7 @@ pub struct PassResult {
 }
 
 /// (mean, sd) of the ditch widths of the first and the second half [m].
-type Halves = ((f64, f64), (f64, f64));
+pub type Halves = ((f64, f64), (f64, f64));
 
 /// Steady-ditch criterion on sections (x, width) [m]: the mean widths of the
 /// sections below and above `mid` differ by at most the sum of their sds (by at
@@ -758,33 +758,26 @@ pub fn run_pass(
     }
     // Ditch widths.
     let xs = cross_sections(&g, cfg.cross_sections, bed.seed);
-    let sections: Vec<Section> = xs
-        .iter()
-        .map(|&x| {
-            let before_p = profile(&bed.system, &g, x);
-            let after_p = profile(sys, &g, x);
-            let z0 = profile_mean(&before_p, &g);
-            Section {
-                x_m: x,
-                z0_m: z0,
-                ditch_width_m: measure::ditch_width(&after_p, z0, g.ditch_threshold_m, 0.0),
-                before: before_p,
-                after: after_p,
-            }
-        })
-        .collect();
+    // A cross-section at x: the bed's profile gives the undisturbed surface z0.
+    let read = |x: f64| {
+        let before_p = profile(&bed.system, &g, x);
+        let after_p = profile(sys, &g, x);
+        let z0 = profile_mean(&before_p, &g);
+        Section {
+            x_m: x,
+            z0_m: z0,
+            ditch_width_m: measure::ditch_width(&after_p, z0, g.ditch_threshold_m, 0.0),
+            before: before_p,
+            after: after_p,
+        }
+    };
+    let sections: Vec<Section> = xs.iter().map(|&x| read(x)).collect();
     let widths: Vec<f64> = sections.iter().map(|s| s.ditch_width_m).collect();
     let (wm, wsd) = mean_sd(&widths);
     // Steady-ditch check on its own, denser set of sections (same seed).
     let check: Vec<(f64, f64)> = cross_sections(&g, cfg.steady_sections, bed.seed)
         .into_iter()
-        .map(|x| {
-            let z0 = profile_mean(&profile(&bed.system, &g, x), &g);
-            (
-                x,
-                measure::ditch_width(&profile(sys, &g, x), z0, g.ditch_threshold_m, 0.0),
-            )
-        })
+        .map(|x| (x, read(x).ditch_width_m))
         .collect();
     let ((h1, h2), steady_ditch) = ditch_halves(&check, 0.5 * (a + b), g.ditch_threshold_m);
     // Disturbed width over the particles of the measured section.
