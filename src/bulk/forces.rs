@@ -596,15 +596,17 @@ fn pair_rows_batched(
     };
     let mut lanes = batch::Batch::default();
     let mut index = [0usize; batch::LANES];
+    let mut probes = [Probe::default(); GROUP];
     let ctx = (law, inter, packed, dt);
     let mut pass = (&mut lanes, &mut index, &mut out);
     match visit {
         Visit::Near(near, base) => {
-            for m in 0..near.len() {
-                let ahead = near
-                    .get(m + PREFETCH_AHEAD)
-                    .map_or(usize::MAX, |&k| k as usize - base);
-                visit_pair(near[m] as usize - base, ahead, &mut rows, &mut pass, ctx);
+            let key = |m: usize| near.get(m).map(|&k| k as usize - base);
+            for start in (0..near.len()).step_by(GROUP) {
+                let group = start..near.len().min(start + GROUP);
+                let mut seen = |_: usize, _: &Probe| {};
+                let pass = (&mut pass, &mut probes);
+                visit_group(group, &key, &mut rows, pass, ctx, &mut seen);
             }
         }
         Visit::Refresh(base, gap, list) => {
@@ -613,10 +615,15 @@ fn pair_rows_batched(
             list.clear();
             list.resize(len, 0);
             let mut taken = 0;
-            for k in 0..len {
-                let (dist2, sum) = visit_pair(k, k + PREFETCH_AHEAD, &mut rows, &mut pass, ctx);
+            let key = |k: usize| (k < len).then_some(k);
+            let mut seen = |k: usize, p: &Probe| {
                 list[taken] = (base + k) as u32;
-                taken += usize::from(dist2 < near::reach2(sum, gap));
+                taken += usize::from(p.dist2 < near::reach2(p.sum, gap));
+            };
+            for start in (0..len).step_by(GROUP) {
+                let group = start..len.min(start + GROUP);
+                let pass = (&mut pass, &mut probes);
+                visit_group(group, &key, &mut rows, pass, ctx, &mut seen);
             }
             list.truncate(taken);
         }
@@ -632,24 +639,75 @@ type Pass<'p, F> = (
     &'p mut F,
 );
 
-/// Pair `k` of a batched pass (prefetching pair `ahead`): pushed to the lanes when
-/// touching, forgotten when apart; returns its squared centre distance [m²] and
-/// radii sum [m].
-#[inline(always)]
-fn visit_pair<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
+/// Pairs whose touching tests a batched pass makes before it pushes any of them:
+/// the test (true for 56–67 % of the settle bed's pairs) is then a bit of a mask,
+/// not a branch the processor cannot predict; one loop exit per group is.
+const GROUP: usize = 64;
+const _: () = assert!(GROUP <= u64::BITS as usize, "the touching mask is a u64");
+
+/// The touching test of one pair of a group.
+#[derive(Debug, Clone, Copy, Default)]
+struct Probe {
+    /// Pair index.
     k: usize,
-    ahead: usize,
+    /// Centre of j minus centre of i [m].
+    d: DVec3,
+    /// |d|² [m²].
+    dist2: f64,
+    /// Radii sum [m].
+    sum: f64,
+}
+
+/// The positions of the set bits of `mask`, lowest first.
+fn set_bits(mut mask: u64) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let s = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            s
+        })
+    })
+}
+
+/// Visits the pairs `key(m)` for `m` in `group` (at most [`GROUP`]; `key` of a later
+/// `m` is prefetched): tests each for touching, calling `seen` with its probe, then
+/// pushes the touching ones to the lanes in pair order (the order of the sums) and
+/// forgets the apart ones.
+#[inline(always)]
+fn visit_group<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
+    group: std::ops::Range<usize>,
+    key: &impl Fn(usize) -> Option<usize>,
     rows: &mut PairRows<'_>,
-    (lanes, index, out): &mut Pass<'_, F>,
+    (pass, probes): (&mut Pass<'_, F>, &mut [Probe; GROUP]),
     ctx: (&ContactLaw, &Interactions, &[Packed], f64),
-) -> (f64, f64) {
+    seen: &mut impl FnMut(usize, &Probe),
+) {
     let (_, inter, packed, _) = ctx;
-    prefetch_row(packed, rows.pairs, rows.states, &[], ahead);
-    let (i, j) = rows.pairs[k];
-    let (a, b) = (&packed[i as usize], &packed[j as usize]);
-    let d = b.x - a.x;
-    let (dist2, sum) = (d.length_squared(), a.r + b.r);
-    if dist2 < sum * sum {
+    let n = group.len();
+    debug_assert!((1..=GROUP).contains(&n));
+    let mut touching = 0u64;
+    for (s, m) in group.enumerate() {
+        let ahead = key(m + PREFETCH_AHEAD).unwrap_or(usize::MAX);
+        prefetch_row(packed, rows.pairs, rows.states, &[], ahead);
+        let Some(k) = key(m) else { break };
+        let (i, j) = rows.pairs[k];
+        let (a, b) = (&packed[i as usize], &packed[j as usize]);
+        let d = b.x - a.x;
+        let p = Probe {
+            k,
+            d,
+            dist2: d.length_squared(),
+            sum: a.r + b.r,
+        };
+        seen(k, &p);
+        touching |= u64::from(p.dist2 < p.sum * p.sum) << s;
+        probes[s] = p;
+    }
+    let (lanes, index, out) = pass;
+    for s in set_bits(touching) {
+        let Probe { k, d, dist2, sum } = probes[s];
+        let (i, j) = rows.pairs[k];
+        let (a, b) = (&packed[i as usize], &packed[j as usize]);
         let geometry = batch::Geometry {
             d,
             dist2,
@@ -662,14 +720,15 @@ fn visit_pair<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
         if lanes.is_full() {
             finish_batch(lanes, index, rows, ctx, *out);
         }
-    } else {
+    }
+    for s in set_bits(!touching & (u64::MAX >> (64 - n))) {
+        let k = probes[s].k;
         if rows.touching[k] {
             forget(&mut rows.states[k], None);
             rows.outs[k] = PairLoad::default();
         }
         rows.touching[k] = false;
     }
-    (dist2, sum)
 }
 
 /// Per-particle sums filled in contact order. The contacts of one particle as i
