@@ -601,12 +601,12 @@ fn pair_rows_batched(
     let mut pass = (&mut lanes, &mut index, &mut out);
     match visit {
         Visit::Near(near, base) => {
-            let key = |m: usize| near.get(m).map(|&k| k as usize - base);
+            let key = |m: usize| near[m] as usize - base;
+            let mut seen = |_: usize, _: &Probe| {};
             for start in (0..near.len()).step_by(GROUP) {
-                let group = start..near.len().min(start + GROUP);
-                let mut seen = |_: usize, _: &Probe| {};
+                let visits = (start..near.len().min(start + GROUP), near.len());
                 let pass = (&mut pass, &mut probes);
-                visit_group(group, &key, &mut rows, pass, ctx, &mut seen);
+                visit_group(visits, &key, &mut rows, pass, ctx, &mut seen);
             }
         }
         Visit::Refresh(base, gap, list) => {
@@ -615,15 +615,15 @@ fn pair_rows_batched(
             list.clear();
             list.resize(len, 0);
             let mut taken = 0;
-            let key = |k: usize| (k < len).then_some(k);
+            let key = |k: usize| k;
             let mut seen = |k: usize, p: &Probe| {
                 list[taken] = (base + k) as u32;
                 taken += usize::from(p.dist2 < near::reach2(p.sum, gap));
             };
             for start in (0..len).step_by(GROUP) {
-                let group = start..len.min(start + GROUP);
+                let visits = (start..len.min(start + GROUP), len);
                 let pass = (&mut pass, &mut probes);
-                visit_group(group, &key, &mut rows, pass, ctx, &mut seen);
+                visit_group(visits, &key, &mut rows, pass, ctx, &mut seen);
             }
             list.truncate(taken);
         }
@@ -669,14 +669,14 @@ fn set_bits(mut mask: u64) -> impl Iterator<Item = usize> {
     })
 }
 
-/// Visits the pairs `key(m)` for `m` in `group` (at most [`GROUP`]; `key` of a later
-/// `m` is prefetched): tests each for touching, calling `seen` with its probe, then
-/// pushes the touching ones to the lanes in pair order (the order of the sums) and
-/// forgets the apart ones.
+/// Visits the pairs `key(m)` for `m` in `group` (at most [`GROUP`] of the pass's
+/// `total` visits; the pair of a later visit is prefetched): tests each for
+/// touching, calling `seen` with its probe, then pushes the touching ones to the
+/// lanes in pair order (the order of the sums) and forgets the apart ones.
 #[inline(always)]
 fn visit_group<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
-    group: std::ops::Range<usize>,
-    key: &impl Fn(usize) -> Option<usize>,
+    (group, total): (std::ops::Range<usize>, usize),
+    key: &impl Fn(usize) -> usize,
     rows: &mut PairRows<'_>,
     (pass, probes): (&mut Pass<'_, F>, &mut [Probe; GROUP]),
     ctx: (&ContactLaw, &Interactions, &[Packed], f64),
@@ -687,9 +687,14 @@ fn visit_group<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
     debug_assert!((1..=GROUP).contains(&n));
     let mut touching = 0u64;
     for (s, m) in group.enumerate() {
-        let ahead = key(m + PREFETCH_AHEAD).unwrap_or(usize::MAX);
+        let later = m + PREFETCH_AHEAD;
+        let ahead = if later < total {
+            key(later)
+        } else {
+            usize::MAX
+        };
         prefetch_row(packed, rows.pairs, rows.states, &[], ahead);
-        let Some(k) = key(m) else { break };
+        let k = key(m);
         let (i, j) = rows.pairs[k];
         let (a, b) = (&packed[i as usize], &packed[j as usize]);
         let d = b.x - a.x;
@@ -1613,6 +1618,17 @@ mod tests {
         let held = p.force.iter().zip(&p.mass);
         let held = held.filter(|&(f, &m)| (*f - g * m).length() > 0.5 * (g * m).length());
         assert!(held.count() > n / 2, "contacts must carry the bed");
+    }
+
+    #[test]
+    fn set_bits_lists_the_mask_lowest_first() {
+        let bits = |m: u64| set_bits(m).collect::<Vec<_>>();
+        assert_eq!(bits(0), Vec::<usize>::new());
+        assert_eq!(bits(0b1010_0001), vec![0, 5, 7]);
+        assert_eq!(bits(1 << 63), vec![63]);
+        assert_eq!(bits(u64::MAX), (0..64).collect::<Vec<_>>());
+        // The apart mask of a last group of n < 64 visits keeps bits 0..n only.
+        assert_eq!(bits(!0b101 & (u64::MAX >> (64 - 3))), vec![1]);
     }
 
     /// The near list taken in the pass of the pair stage (its two parts, on one
