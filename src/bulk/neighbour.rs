@@ -276,10 +276,16 @@ pub fn pairs_into(x: &[DVec3], r: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) 
         .par_chunks(512)
         .map(|chunk| {
             let mut found = Vec::with_capacity(chunk.len() * 8);
-            let mut js: Vec<u32> = Vec::new();
             for &i in chunk {
-                partners(&grid, &bins, i, x[i as usize], r[i as usize], skin, &mut js);
-                found.extend(js.iter().map(|&j| (i, j)));
+                partners(
+                    &grid,
+                    &bins,
+                    i,
+                    x[i as usize],
+                    r[i as usize],
+                    skin,
+                    &mut found,
+                );
             }
             found
         })
@@ -289,33 +295,48 @@ pub fn pairs_into(x: &[DVec3], r: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) 
     }
 }
 
-/// The partners j > i of particle i (centre `xi`, radius `ri`) with surface gap
-/// below `skin`, ascending, into `js`.
-fn partners(grid: &Grid, bins: &Binned, i: u32, xi: DVec3, ri: f64, skin: f64, js: &mut Vec<u32>) {
+/// Appends the pairs (i, j) of particle i (centre `xi`, radius `ri`) with j > i and
+/// a surface gap below `skin` to `out`, ascending in j.
+fn partners(
+    grid: &Grid,
+    bins: &Binned,
+    i: u32,
+    xi: DVec3,
+    ri: f64,
+    skin: f64,
+    out: &mut Vec<(u32, u32)>,
+) {
     let c = grid.coord(xi);
     let dims = grid.dims;
     let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(dims[2] - 1));
     let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(dims[1] - 1));
     let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims[0] - 1));
-    js.clear();
-    let mut len = 0;
-    for cz in z0..=z1 {
-        for cy in y0..=y1 {
-            // Cells (x0..=x1, cy, cz) are contiguous in the cell index.
-            let k0 = bins.start[grid.index([x0, cy, cz])] as usize;
-            let k1 = bins.start[grid.index([x1, cy, cz]) + 1] as usize;
-            js.resize(len + (k1 - k0), 0);
-            // Branch-free: every candidate is written, the count advances on a hit.
-            for k in k0..k1 {
-                let cut = ri + bins.r[k] + skin;
-                let hit = (bins.id[k] > i) & ((bins.x[k] - xi).length_squared() < cut * cut);
-                js[len] = bins.id[k];
-                len += usize::from(hit);
-            }
+    // Cells (x0..=x1, cy, cz) are contiguous in the cell index: up to nine runs.
+    let mut runs = [(0usize, 0usize); 9];
+    let mut candidates = 0;
+    for (r, (cz, cy)) in (z0..=z1)
+        .flat_map(|z| (y0..=y1).map(move |y| (z, y)))
+        .enumerate()
+    {
+        let k0 = bins.start[grid.index([x0, cy, cz])] as usize;
+        let k1 = bins.start[grid.index([x1, cy, cz]) + 1] as usize;
+        runs[r] = (k0, k1);
+        candidates += k1 - k0;
+    }
+    let first = out.len();
+    out.resize(first + candidates, (i, 0));
+    let mut len = first;
+    // Branch-free: every candidate is written, the count advances on a hit.
+    for &(k0, k1) in &runs {
+        for k in k0..k1 {
+            let cut = ri + bins.r[k] + skin;
+            let hit = (bins.id[k] > i) & ((bins.x[k] - xi).length_squared() < cut * cut);
+            out[len] = (i, bins.id[k]);
+            len += usize::from(hit);
         }
     }
-    js.truncate(len);
-    js.sort_unstable();
+    out.truncate(len);
+    out[first..].sort_unstable();
 }
 
 /// Sorted (particle, wall, primitive) keys of active walls within the skin.
