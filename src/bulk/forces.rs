@@ -602,7 +602,7 @@ fn pair_rows_batched(
     match visit {
         Visit::Near(near, base) => {
             let key = |m: usize| near[m] as usize - base;
-            let mut seen = |_: usize, _: &Probe| {};
+            let mut seen = |_: &Probe| {};
             for start in (0..near.len()).step_by(GROUP) {
                 let visits = (start..near.len().min(start + GROUP), near.len());
                 let pass = (&mut pass, &mut probes);
@@ -616,8 +616,8 @@ fn pair_rows_batched(
             list.resize(len, 0);
             let mut taken = 0;
             let key = |k: usize| k;
-            let mut seen = |k: usize, p: &Probe| {
-                list[taken] = (base + k) as u32;
+            let mut seen = |p: &Probe| {
+                list[taken] = (base + p.k) as u32;
                 taken += usize::from(p.dist2 < near::reach2(p.sum, gap));
             };
             for start in (0..len).step_by(GROUP) {
@@ -680,7 +680,7 @@ fn visit_group<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
     rows: &mut PairRows<'_>,
     (pass, probes): (&mut Pass<'_, F>, &mut [Probe; GROUP]),
     ctx: (&ContactLaw, &Interactions, &[Packed], f64),
-    seen: &mut impl FnMut(usize, &Probe),
+    seen: &mut impl FnMut(&Probe),
 ) {
     let (_, inter, packed, _) = ctx;
     let n = group.len();
@@ -704,7 +704,7 @@ fn visit_group<F: FnMut(usize, PairLoad, &mut PairRows<'_>)>(
             dist2: d.length_squared(),
             sum: a.r + b.r,
         };
-        seen(k, &p);
+        seen(&p);
         touching |= u64::from(p.dist2 < p.sum * p.sum) << s;
         probes[s] = p;
     }
