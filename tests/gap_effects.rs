@@ -132,6 +132,16 @@ fn catalogue_file_errors_name_the_file_and_line() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("lo < hi"), "{e}");
+    let e = effects::parse_catalogue(
+        "[[effect]]\nname = \"wall_friction\"\nbounds = { mu_w = [-0.2, 0.5] }\n",
+        Path::new("e.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("e.toml:2") && e.contains("physical limits [0, ∞]"),
+        "{e}"
+    );
     let ok = effects::parse_catalogue(
         "[[effect]]\nname = \"wall_adhesion\"\nbounds = { fraction = [0, 0.5] }\n",
         Path::new("e.toml"),

@@ -183,6 +183,10 @@ pub struct BenchResult {
     pub correct: bool,
     /// Akaike weight of the answer (effects only).
     pub confidence: Option<f64>,
+    /// Whether the answer names its effects confidently
+    /// ([`Verdict::confident`]: weight ≥ [`CONFIDENT_WEIGHT`], no fit at the
+    /// edge of its range).
+    pub confident: bool,
     /// Held-out shrink of the RMS z [%].
     pub shrink_pct: f64,
     /// Held-out shrink of the discrepancy above noise [%] (`Diagnosis::discrepancy_shrink_pct`).
@@ -225,9 +229,10 @@ impl CaseDir {
 }
 
 impl BenchResult {
-    /// A wrong answer that names an effect with weight ≥ [`CONFIDENT_WEIGHT`].
+    /// A wrong answer that names an effect confidently (weight ≥
+    /// [`CONFIDENT_WEIGHT`], no fit at the edge of its range).
     pub fn confidently_wrong(&self) -> bool {
-        !self.correct && self.confidence.is_some_and(|w| w >= CONFIDENT_WEIGHT)
+        !self.correct && self.confident
     }
 }
 
@@ -515,6 +520,7 @@ impl BenchResult {
                 Verdict::Explained { confidence, .. } => Some(*confidence),
                 _ => None,
             },
+            confident: d.verdict.confident(),
             answer,
             shrink_pct: d.shrink_pct,
             discrepancy_shrink_pct: d.discrepancy_shrink_pct,
@@ -636,7 +642,7 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },
@@ -656,14 +662,26 @@ impl BenchReport {
 mod tests {
     use super::*;
 
-    fn result(correct: bool, confidence: Option<f64>) -> BenchResult {
+    fn explained(confidence: f64, at_edge: &[&str]) -> Verdict {
+        Verdict::Explained {
+            effects: vec!["moisture".into()],
+            confidence,
+            at_edge: at_edge.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+
+    fn result(correct: bool, verdict: Option<Verdict>) -> BenchResult {
         BenchResult {
             id: "x".into(),
             truth: Truth::Control,
             magnitude: ("none".into(), 0.0),
             answer: "moisture".into(),
             correct,
-            confidence,
+            confidence: match &verdict {
+                Some(Verdict::Explained { confidence, .. }) => Some(*confidence),
+                _ => None,
+            },
+            confident: verdict.is_some_and(|v| v.confident()),
             shrink_pct: 0.0,
             discrepancy_shrink_pct: 0.0,
             heldout_rms: [1.0, 1.0],
@@ -674,9 +692,17 @@ mod tests {
 
     #[test]
     fn only_wrong_answers_with_a_weight_of_a_half_or_more_are_confident() {
-        assert!(result(false, Some(0.5)).confidently_wrong());
-        assert!(!result(false, Some(0.29)).confidently_wrong());
+        assert!(result(false, Some(explained(0.5, &[]))).confidently_wrong());
+        assert!(!result(false, Some(explained(0.29, &[]))).confidently_wrong());
         assert!(!result(false, None).confidently_wrong()); // "no gap" / "unexplained"
-        assert!(!result(true, Some(0.99)).confidently_wrong());
+        assert!(!result(true, Some(explained(0.99, &[]))).confidently_wrong());
+    }
+
+    #[test]
+    fn a_fit_at_the_edge_of_its_range_is_not_confident() {
+        let edge = ["rate_dependence.c = 0.3 (edge of [-0.3, 0.3])"];
+        assert!(!result(false, Some(explained(1.0, &edge))).confidently_wrong());
+        assert!(!explained(1.0, &edge).confident());
+        assert!(explained(1.0, &[]).confident());
     }
 }

@@ -243,6 +243,10 @@ pub struct Fitted {
     pub bounds: [f64; 2],
     /// Whether it ended on a bound (within 1 % of the range).
     pub at_bound: bool,
+    /// The search bound it ended on, if that bound is not a physical limit
+    /// ([`ParamSpec::edge`](super::effects::ParamSpec::edge)): the answer is
+    /// then not confident.
+    pub edge: Option<f64>,
 }
 
 /// The fit of one fold.
@@ -330,6 +334,9 @@ pub enum Verdict {
         effects: Vec<String>,
         /// Akaike weight of the first effect at the first stage.
         confidence: f64,
+        /// The selected effects' parameters fitted at the edge of their search
+        /// range, as `effect.param = value (edge of [lo, hi])`.
+        at_edge: Vec<String>,
     },
     /// No candidate explains the gap.
     Unexplained {
@@ -349,6 +356,41 @@ impl Verdict {
             Verdict::Unexplained { .. } | Verdict::GapNotAssessed => "unexplained".into(),
         }
     }
+
+    /// Whether the answer names effects confidently: an Akaike weight of at least
+    /// [`CONFIDENT_WEIGHT`] and no selected parameter at the edge of its range.
+    pub fn confident(&self) -> bool {
+        match self {
+            Verdict::Explained {
+                confidence,
+                at_edge,
+                ..
+            } => *confidence >= CONFIDENT_WEIGHT && at_edge.is_empty(),
+            _ => false,
+        }
+    }
+}
+
+/// The selected fits that sit at the edge of their search range, one line each
+/// (every fold's fit: one at the edge is enough).
+fn edge_fits(selected: &[CandidateScore]) -> Vec<String> {
+    let mut out = Vec::new();
+    for c in selected {
+        for p in c.folds.iter().flat_map(|f| &f.params) {
+            let line = format!(
+                "{}.{} = {} (edge of [{}, {}])",
+                c.effect,
+                p.name,
+                super::plain(p.value, 3),
+                super::plain(p.bounds[0], 3),
+                super::plain(p.bounds[1], 3)
+            );
+            if p.edge.is_some() && !out.contains(&line) {
+                out.push(line);
+            }
+        }
+    }
+    out
 }
 
 /// Everything `diagnosis.json` holds.
@@ -706,6 +748,7 @@ fn score(
                         bounds: [s.lo, s.hi],
                         at_bound: (v - s.lo).abs() <= 0.01 * (s.hi - s.lo)
                             || (s.hi - v).abs() <= 0.01 * (s.hi - s.lo),
+                        edge: s.edge(*v),
                     })
                     .collect(),
                 train_rms: [(tb / nt).sqrt(), (ta / nt).sqrt()],
@@ -988,6 +1031,7 @@ pub fn diagnose(
         Verdict::Explained {
             effects: selected_names.clone(),
             confidence: first_weight,
+            at_edge: edge_fits(&selected_scores),
         }
     } else {
         let best = stages
@@ -1019,14 +1063,20 @@ pub fn diagnose(
         Verdict::Explained {
             effects,
             confidence,
+            at_edge,
         } => format!(
             "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
             confidence,
             if *confidence < CONFIDENT_WEIGHT {
-                ", not confident: the alternatives together are more likely"
+                ", not confident: the alternatives together are more likely".to_string()
+            } else if !at_edge.is_empty() {
+                format!(
+                    ", not confident: {} at the edge of the catalogue's range, the data may ask for more or for another effect",
+                    at_edge.join(", ")
+                )
             } else {
-                ""
+                String::new()
             },
             before_rms,
             after_rms,
@@ -1303,6 +1353,58 @@ mod tests {
         let (refined, refined_rms) = fitted(true);
         assert!((refined - 0.3).abs() < 1e-12, "{refined}");
         assert!(refined_rms < 1e-9, "{refined_rms}");
+    }
+
+    #[test]
+    fn a_fit_at_the_edge_of_its_search_range_is_not_confident() {
+        // The model is 1 below the data; the effect lifts it by p/2, p ∈ [0, 2]:
+        // p = 2, the upper bound, fits exactly. As a search bound the answer is
+        // right but not confident; as a physical limit (a fraction that cannot
+        // exceed 2, say) it is confident.
+        let sim = Mock(|x, on| {
+            (
+                10.0 + x - 1.0 + on("wall_friction").unwrap_or(0.0) / 2.0,
+                0.0,
+            )
+        });
+        let run = |spec: ParamSpec| {
+            let cand = Candidate {
+                effect: by_name("wall_friction").unwrap(),
+                params: vec![spec],
+            };
+            diagnose(
+                &measured_line(),
+                &sim,
+                &[cand],
+                &held_out_x3(),
+                &Options::default(),
+            )
+            .unwrap()
+        };
+        let search = run(ParamSpec::new("p", 0.0, 2.0, "1"));
+        assert_eq!(search.verdict.answer(), "wall_friction");
+        let Verdict::Explained {
+            confidence,
+            at_edge,
+            ..
+        } = &search.verdict
+        else {
+            panic!("{}", search.verdict_line)
+        };
+        assert!(*confidence > 0.99, "{confidence}");
+        assert_eq!(
+            at_edge,
+            &["wall_friction.p = 2 (edge of [0, 2])".to_string()]
+        );
+        assert!(!search.verdict.confident());
+        assert!(
+            search.verdict_line.contains("not confident"),
+            "{}",
+            search.verdict_line
+        );
+        let limit = run(ParamSpec::new("p", 0.0, 2.0, "1").limited(Some(0.0), Some(2.0)));
+        assert!(limit.verdict.confident(), "{}", limit.verdict_line);
+        assert!(!limit.verdict_line.contains("not confident"));
     }
 
     #[test]

@@ -315,7 +315,11 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
                                 "{} = {}{}",
                                 p.name,
                                 sig(p.value, 3),
-                                if p.at_bound { " (at bound)" } else { "" }
+                                match (p.edge, p.at_bound) {
+                                    (Some(_), _) => " (at the edge of its range)",
+                                    (None, true) => " (at a physical limit)",
+                                    _ => "",
+                                }
                             )
                         })
                         .collect::<Vec<_>>()

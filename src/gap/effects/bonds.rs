@@ -32,7 +32,7 @@ impl Effect for Bonds {
         Bulk
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("strength_pa", 1e4, 3e5, "Pa")]
+        vec![ParamSpec::new("strength_pa", 1e4, 3e5, "Pa").limited(Some(0.0), None)]
     }
     fn apply_bulk(&self, s: &mut BulkSetup, p: &[f64]) -> bool {
         let c = &mut s.common;

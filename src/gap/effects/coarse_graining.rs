@@ -23,7 +23,7 @@ impl Effect for CoarseGraining {
         order = 95
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("k", 1.0, 2.0, "1")]
+        vec![ParamSpec::new("k", 1.0, 2.0, "1").limited(Some(1.0), None)]
     }
     fn apply_bulk(&self, s: &mut BulkSetup, p: &[f64]) -> bool {
         if p[0] <= 1.0 {

@@ -36,16 +36,49 @@ pub struct ParamSpec {
     pub hi: f64,
     /// Unit.
     pub unit: String,
+    /// Physical limits of the parameter (`None`: unbounded on that side), which
+    /// the search bounds must respect. A fit on a bound that is not one of them
+    /// sits at the edge of what the catalogue allows ([`ParamSpec::edge`]).
+    pub limits: [Option<f64>; 2],
 }
 
 impl ParamSpec {
-    /// A parameter `name` in [lo, hi] with its unit.
+    /// A parameter `name` in [lo, hi] with its unit, without physical limits.
     pub fn new(name: &str, lo: f64, hi: f64, unit: &str) -> Self {
         Self {
             name: name.into(),
             lo,
             hi,
             unit: unit.into(),
+            limits: [None, None],
+        }
+    }
+
+    /// The same with physical limits (e.g. a fraction in [0, 1], μ ≥ 0).
+    pub fn limited(mut self, lo: Option<f64>, hi: Option<f64>) -> Self {
+        self.limits = [lo, hi];
+        self
+    }
+
+    /// Whether search bounds [lo, hi] lie within the physical limits.
+    pub fn within_limits(&self, lo: f64, hi: f64) -> bool {
+        self.limits[0].is_none_or(|l| lo >= l) && self.limits[1].is_none_or(|u| hi <= u)
+    }
+
+    /// The search bound `v` sits on (within 1 % of the range), if that bound is
+    /// not a physical limit: the data ask for at least as much as the catalogue
+    /// allows, and the fit's optimum may lie beyond it (a misspecified model
+    /// drives its parameters to the edge of their range: Brynjarsdóttir &
+    /// O'Hagan 2014).
+    pub fn edge(&self, v: f64) -> Option<f64> {
+        let tol = 0.01 * (self.hi - self.lo);
+        let search = |b: f64, limit: Option<f64>| (v - b).abs() <= tol && limit != Some(b);
+        if search(self.lo, self.limits[0]) {
+            Some(self.lo)
+        } else if search(self.hi, self.limits[1]) {
+            Some(self.hi)
+        } else {
+            None
         }
     }
 }
@@ -298,6 +331,16 @@ pub fn parse_catalogue(text: &str, path: &Path) -> Result<Vec<Candidate>> {
                     r.name
                 )));
             }
+            if !spec.within_limits(*lo, *hi) {
+                let side = |l: Option<f64>, inf: &str| l.map_or(inf.to_string(), |x| x.to_string());
+                return Err(Error::Invalid(format!(
+                    "{}:{line}: effect `{}`: bounds of `{p}` must lie within its physical limits [{}, {}]",
+                    path.display(),
+                    r.name,
+                    side(spec.limits[0], "−∞"),
+                    side(spec.limits[1], "∞")
+                )));
+            }
             spec.lo = *lo;
             spec.hi = *hi;
         }
@@ -311,5 +354,48 @@ pub(crate) fn eepa_mut(law: &mut ContactLaw) -> Option<&mut crate::contact::norm
     match &mut law.normal {
         crate::contact::NormalLaw::Eepa(e) => Some(e),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bound_is_an_edge_unless_it_is_a_physical_limit() {
+        let w = ParamSpec::new("fraction", 0.0, 1.0, "1").limited(Some(0.0), Some(1.0));
+        assert_eq!(w.edge(0.0), None); // w = 0 is LIGGGHTS's law, not a cut-off search
+        assert_eq!(w.edge(0.995), None);
+        let mu = ParamSpec::new("mu_w", 0.1, 1.0, "1").limited(Some(0.0), None);
+        assert_eq!(mu.edge(0.1), Some(0.1));
+        assert_eq!(mu.edge(0.105), Some(0.1)); // within 1 % of the range (0.009)
+        assert_eq!(mu.edge(0.11), None);
+        assert_eq!(mu.edge(1.0), Some(1.0));
+        let c = ParamSpec::new("c", -0.3, 0.3, "1");
+        assert_eq!(c.edge(0.3), Some(0.3));
+        assert_eq!(c.edge(0.0), None);
+    }
+
+    #[test]
+    fn search_bounds_must_lie_within_the_physical_limits() {
+        let f = ParamSpec::new("fines_fraction", 0.3, 0.9, "1").limited(Some(0.0), Some(1.0));
+        assert!(f.within_limits(0.0, 1.0));
+        assert!(!f.within_limits(-0.1, 0.9));
+        assert!(!f.within_limits(0.3, 1.2));
+        assert!(ParamSpec::new("c", -0.1, 0.1, "1").within_limits(-5.0, 5.0));
+    }
+
+    #[test]
+    fn every_default_range_lies_within_its_limits() {
+        for c in catalogue_of(&[Scope::Contact, Scope::Bulk]) {
+            for p in &c.params {
+                assert!(
+                    p.within_limits(p.lo, p.hi),
+                    "{}.{}",
+                    c.effect.name(),
+                    p.name
+                );
+            }
+        }
     }
 }

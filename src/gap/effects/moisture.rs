@@ -28,7 +28,7 @@ impl Effect for Moisture {
         Bulk
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("volume_m3", 0.0, 2e-11, "m3")]
+        vec![ParamSpec::new("volume_m3", 0.0, 2e-11, "m3").limited(Some(0.0), None)]
     }
     fn apply_law(&self, law: &mut ContactLaw, p: &[f64]) -> bool {
         if p[0].is_nan() || p[0] <= 0.0 || law.capillary.is_some() {

@@ -26,7 +26,7 @@ impl Effect for ParticleShape {
         Bulk
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("aspect_ratio", 1.2, 2.0, "1")]
+        vec![ParamSpec::new("aspect_ratio", 1.2, 2.0, "1").limited(Some(1.0), None)]
     }
     fn apply_bulk(&self, s: &mut BulkSetup, p: &[f64]) -> bool {
         let a = p[0].min(2.0);

@@ -22,7 +22,7 @@ impl Effect for RollingResistance {
         Bulk
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("mu_r", 0.0, 0.5, "1")]
+        vec![ParamSpec::new("mu_r", 0.0, 0.5, "1").limited(Some(0.0), None)]
     }
     fn apply_law(&self, law: &mut ContactLaw, p: &[f64]) -> bool {
         if law.rolling.model != RollingModel::None {

@@ -59,8 +59,8 @@ impl Effect for SizeDistribution {
     );
     fn params(&self) -> Vec<ParamSpec> {
         vec![
-            ParamSpec::new("width", 0.5, 1.5, "1"),
-            ParamSpec::new("fines_fraction", 0.3, 0.9, "1"),
+            ParamSpec::new("width", 0.5, 1.5, "1").limited(Some(0.0), None),
+            ParamSpec::new("fines_fraction", 0.3, 0.9, "1").limited(Some(0.0), Some(1.0)),
         ]
     }
     fn apply_bulk(&self, s: &mut BulkSetup, p: &[f64]) -> bool {

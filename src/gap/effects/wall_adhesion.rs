@@ -24,7 +24,7 @@ impl Effect for WallAdhesion {
         Contact
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("fraction", 0.0, 1.0, "1")]
+        vec![ParamSpec::new("fraction", 0.0, 1.0, "1").limited(Some(0.0), Some(1.0))]
     }
     fn order(&self) -> u32 {
         20

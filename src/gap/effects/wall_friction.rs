@@ -22,7 +22,7 @@ impl Effect for WallFriction {
         Bulk
     );
     fn params(&self) -> Vec<ParamSpec> {
-        vec![ParamSpec::new("mu_w", 0.1, 1.0, "1")]
+        vec![ParamSpec::new("mu_w", 0.1, 1.0, "1").limited(Some(0.0), None)]
     }
     fn apply_bulk(&self, s: &mut BulkSetup, p: &[f64]) -> bool {
         s.common.wall_law.tangential.friction = p[0].max(0.0);
