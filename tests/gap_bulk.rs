@@ -509,10 +509,7 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
         assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
     }
     for (firsts, what) in [
-        (
-            vec![3],
-            "first truth seed 3 is one of the model's seeds 1–3",
-        ),
+        (vec![3], "truth seeds 3–6 overlap the model's seeds 1–3"),
         // The CI bench: one control, 4 truth seeds a replicate.
         (
             vec![101, 104],
@@ -529,6 +526,18 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
             .to_string();
         assert!(msg.contains(what), "{msg}");
     }
+    // Model seeds 103–105 lie in the truth seeds 101–104 of the CI bench.
+    let design = Design {
+        model_first_seed: 103,
+        ..Design::ci()
+    };
+    let msg = bench_bulk::run_design(&root(), 1, None, &design)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("truth seeds 101–104 overlap the model's seeds 103–105"),
+        "{msg}"
+    );
     let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
         .unwrap();
     assert_eq!(

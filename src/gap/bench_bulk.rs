@@ -74,8 +74,12 @@ pub struct Design {
     pub out_of_catalogue: bool,
     /// Compression quantities observed at every rate, with their units.
     pub quantities: Vec<(&'static str, &'static str)>,
-    /// Seeds of the diagnosed model (1, 2, …).
+    /// Seeds of the diagnosed model (`model_first_seed`, …).
     pub model_seeds: u64,
+    /// First seed of the diagnosed model (1 by default). The model's seed error is
+    /// shared by every case and every truth replicate of a bench; another first
+    /// seed draws it again.
+    pub model_first_seed: u64,
     /// Seeds of the truth (from a first seed of `truth_first_seeds`).
     pub truth_seeds: u64,
     /// First seed of the truth, one per replicate of the bench ([`TRUTH_FIRST_SEED`]
@@ -177,6 +181,7 @@ impl Design {
             out_of_catalogue: false,
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
+            model_first_seed: 1,
             truth_seeds: 4,
             truth_first_seeds: vec![TRUTH_FIRST_SEED],
             cell_diameter_m: None,
@@ -236,6 +241,7 @@ impl Design {
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
+            model_first_seed: 1,
             truth_seeds: 4,
             truth_first_seeds: vec![TRUTH_FIRST_SEED],
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
@@ -367,8 +373,8 @@ fn twin(truth: &BulkSimulator, hidden: &[Active], design: &Design) -> Result<Mea
 /// or every control would be the same data set.
 type Case = (String, Truth, (String, f64), Option<Active>, u64);
 
-/// Every first truth seed above the model's seeds, and the replicates' seed ranges
-/// (a block per control, at least one) disjoint.
+/// The model's seeds and every replicate's truth seeds (a block per control, at
+/// least one) disjoint.
 fn check_truth_seeds(design: &Design) -> Result<()> {
     let span = design.controls.max(1) as u64 * design.truth_seeds;
     let mut firsts = design.truth_first_seeds.clone();
@@ -378,10 +384,15 @@ fn check_truth_seeds(design: &Design) -> Result<()> {
             "bulk bench: no first truth seed given".into(),
         ));
     }
-    if let Some(f) = firsts.iter().find(|&&f| f <= design.model_seeds) {
+    let m0 = design.model_first_seed;
+    let m1 = m0.saturating_add(design.model_seeds - 1);
+    if let Some(f) = firsts
+        .iter()
+        .find(|&&f| f <= m1 && m0 <= f.saturating_add(span - 1))
+    {
         return Err(Error::Invalid(format!(
-            "bulk bench: first truth seed {f} is one of the model's seeds 1–{}",
-            design.model_seeds
+            "bulk bench: truth seeds {f}–{} overlap the model's seeds {m0}–{m1}",
+            f.saturating_add(span - 1)
         )));
     }
     if let Some(w) = firsts.windows(2).find(|w| w[1] < w[0] + span) {
@@ -490,7 +501,11 @@ pub fn run_design_with(
         }
     }
     let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
-    let mut model = BulkSimulator::new(tests.clone(), (1..=design.model_seeds).collect());
+    let first = design.model_first_seed;
+    let mut model = BulkSimulator::new(
+        tests.clone(),
+        (first..first.saturating_add(design.model_seeds)).collect(),
+    );
     if design.beds == Beds::PerCondition {
         model = model.with_beds_per_condition();
     }

@@ -129,6 +129,11 @@ pub struct BenchArgs {
     /// With --bulk: seeds of the diagnosed model (default: 3).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub model_seeds: Option<u64>,
+    /// With --bulk: the first seed of the diagnosed model (default: 1); another
+    /// first seed draws the model's seed error again, which every case and truth
+    /// replicate of one bench shares.
+    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
+    pub model_first_seed: Option<u64>,
     /// With --bulk: seeds of the hidden truth (default: 4).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub truth_seeds: Option<u64>,
@@ -281,6 +286,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                         design.holdout = Some(super::diagnose::Holdout::parse(h)?);
                     }
                     design.model_seeds = a.model_seeds.unwrap_or(design.model_seeds);
+                    design.model_first_seed = a.model_first_seed.unwrap_or(design.model_first_seed);
                     design.truth_seeds = a.truth_seeds.unwrap_or(design.truth_seeds);
                     if let Some(f) = &a.truth_first_seed {
                         design.truth_first_seeds = f.clone();
