@@ -106,38 +106,27 @@ fn all_variant_options_together_reproduce_the_liggghts_variant() {
     }
 }
 
+/// The error of a catalogue file `e.toml` with this text.
+fn catalogue_error(text: &str) -> String {
+    effects::parse_catalogue(text, Path::new("e.toml"))
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn catalogue_file_errors_name_the_file_and_line() {
-    let e = effects::parse_catalogue(
-        "[[effect]]\nname = \"particle_colour\"\n",
-        Path::new("e.toml"),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = catalogue_error("[[effect]]\nname = \"particle_colour\"\n");
     assert!(
         e.contains("e.toml:2") && e.contains("unknown effect `particle_colour`"),
         "{e}"
     );
-    let e = effects::parse_catalogue(
-        "[[effect]]\nname = \"wall_adhesion\"\nbounds = { w = [0, 1] }\n",
-        Path::new("e.toml"),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = catalogue_error("[[effect]]\nname = \"wall_adhesion\"\nbounds = { w = [0, 1] }\n");
     assert!(e.contains("has no parameter `w`"), "{e}");
-    let e = effects::parse_catalogue(
-        "[[effect]]\nname = \"wall_adhesion\"\nbounds = { fraction = [1, 0] }\n",
-        Path::new("e.toml"),
-    )
-    .unwrap_err()
-    .to_string();
+    let e =
+        catalogue_error("[[effect]]\nname = \"wall_adhesion\"\nbounds = { fraction = [1, 0] }\n");
     assert!(e.contains("lo < hi"), "{e}");
-    let e = effects::parse_catalogue(
-        "[[effect]]\nname = \"wall_friction\"\nbounds = { mu_w = [-0.2, 0.5] }\n",
-        Path::new("e.toml"),
-    )
-    .unwrap_err()
-    .to_string();
+    let e =
+        catalogue_error("[[effect]]\nname = \"wall_friction\"\nbounds = { mu_w = [-0.2, 0.5] }\n");
     assert!(
         e.contains("e.toml:2") && e.contains("physical limits [0, ∞]"),
         "{e}"
