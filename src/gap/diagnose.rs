@@ -377,6 +377,9 @@ fn edge_fits(selected: &[CandidateScore]) -> Vec<String> {
     let mut out = Vec::new();
     for c in selected {
         for p in c.folds.iter().flat_map(|f| &f.params) {
+            if p.edge.is_none() {
+                continue;
+            }
             let line = format!(
                 "{}.{} = {} (edge of [{}, {}])",
                 c.effect,
@@ -385,7 +388,7 @@ fn edge_fits(selected: &[CandidateScore]) -> Vec<String> {
                 super::plain(p.bounds[0], 3),
                 super::plain(p.bounds[1], 3)
             );
-            if p.edge.is_some() && !out.contains(&line) {
+            if !out.contains(&line) {
                 out.push(line);
             }
         }
@@ -746,8 +749,7 @@ fn score(
                         name: s.name.clone(),
                         value: *v,
                         bounds: [s.lo, s.hi],
-                        at_bound: (v - s.lo).abs() <= 0.01 * (s.hi - s.lo)
-                            || (s.hi - v).abs() <= 0.01 * (s.hi - s.lo),
+                        at_bound: s.bound_at(*v).is_some(),
                         edge: s.edge(*v),
                     })
                     .collect(),

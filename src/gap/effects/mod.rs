@@ -65,21 +65,21 @@ impl ParamSpec {
         self.limits[0].is_none_or(|l| lo >= l) && self.limits[1].is_none_or(|u| hi <= u)
     }
 
-    /// The search bound `v` sits on (within 1 % of the range), if that bound is
-    /// not a physical limit: the data ask for at least as much as the catalogue
-    /// allows, and the fit's optimum may lie beyond it (a misspecified model
-    /// drives its parameters to the edge of their range: Brynjarsdóttir &
-    /// O'Hagan 2014).
-    pub fn edge(&self, v: f64) -> Option<f64> {
+    /// The bound `v` sits on (within 1 % of the range), if any.
+    pub fn bound_at(&self, v: f64) -> Option<f64> {
         let tol = 0.01 * (self.hi - self.lo);
-        let search = |b: f64, limit: Option<f64>| (v - b).abs() <= tol && limit != Some(b);
-        if search(self.lo, self.limits[0]) {
-            Some(self.lo)
-        } else if search(self.hi, self.limits[1]) {
-            Some(self.hi)
-        } else {
-            None
-        }
+        [self.lo, self.hi]
+            .into_iter()
+            .find(|b| (v - b).abs() <= tol)
+    }
+
+    /// The search bound `v` sits on, if that bound is not a physical limit: the
+    /// data ask for at least as much as the catalogue allows, and the fit's
+    /// optimum may lie beyond it (a misspecified model drives its parameters to
+    /// the edge of their range: Brynjarsdóttir & O'Hagan 2014).
+    pub fn edge(&self, v: f64) -> Option<f64> {
+        self.bound_at(v)
+            .filter(|b| !self.limits.contains(&Some(*b)))
     }
 }
 
