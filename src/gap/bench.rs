@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::diagnose::{self, Diagnosis, Holdout, Options, Verdict};
+use super::diagnose::{self, Diagnosis, Holdout, Options};
 use super::effects::{Active, Candidate, Effect, EffectRef, PairPost, ParamSpec, Scope};
 use super::measured::{self, Condition, MeasuredSet, Observation, Replicate};
 use super::model::{PairSimulator, Query, Simulator};
@@ -184,7 +184,7 @@ pub struct BenchResult {
     /// Akaike weight of the answer (effects only).
     pub confidence: Option<f64>,
     /// Whether the answer names its effects confidently
-    /// ([`Verdict::confident`]: weight ≥ [`CONFIDENT_WEIGHT`], no fit at the
+    /// ([`Verdict::confident`](super::diagnose::Verdict::confident): weight ≥ [`CONFIDENT_WEIGHT`], no fit at the
     /// edge of its range).
     pub confident: bool,
     /// Held-out shrink of the RMS z [%].
@@ -516,10 +516,7 @@ impl BenchResult {
             correct: answer == truth.expected(),
             truth,
             magnitude,
-            confidence: match &d.verdict {
-                Verdict::Explained { confidence, .. } => Some(*confidence),
-                _ => None,
-            },
+            confidence: d.verdict.weight(),
             confident: d.verdict.confident(),
             answer,
             shrink_pct: d.shrink_pct,
@@ -661,6 +658,7 @@ impl BenchReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gap::diagnose::Verdict;
 
     fn explained(confidence: f64, at_edge: &[&str]) -> Verdict {
         Verdict::Explained {
@@ -677,10 +675,7 @@ mod tests {
             magnitude: ("none".into(), 0.0),
             answer: "moisture".into(),
             correct,
-            confidence: match &verdict {
-                Some(Verdict::Explained { confidence, .. }) => Some(*confidence),
-                _ => None,
-            },
+            confidence: verdict.as_ref().and_then(Verdict::weight),
             confident: verdict.is_some_and(|v| v.confident()),
             shrink_pct: 0.0,
             discrepancy_shrink_pct: 0.0,

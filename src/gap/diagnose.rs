@@ -357,6 +357,14 @@ impl Verdict {
         }
     }
 
+    /// The Akaike weight of the answer (effects only).
+    pub fn weight(&self) -> Option<f64> {
+        match self {
+            Verdict::Explained { confidence, .. } => Some(*confidence),
+            _ => None,
+        }
+    }
+
     /// Whether the answer names effects confidently: an Akaike weight of at least
     /// [`CONFIDENT_WEIGHT`] and no selected parameter at the edge of its range.
     pub fn confident(&self) -> bool {
