@@ -528,7 +528,7 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
     }
     // Model seeds 103–105 lie in the truth seeds 101–104 of the CI bench.
     let design = Design {
-        model_first_seed: 103,
+        model_first_seeds: vec![1, 103],
         ..Design::ci()
     };
     let msg = bench_bulk::run_design(&root(), 1, None, &design)
@@ -538,6 +538,23 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
         msg.contains("truth seeds 101–104 overlap the model's seeds 103–105"),
         "{msg}"
     );
+    // Two draws of the model's three seeds from 1 and 3 share seed 3.
+    for (models, what) in [
+        (
+            vec![3, 1],
+            "first model seeds 1 and 3 overlap: a draw uses 3 seeds",
+        ),
+        (vec![], "no first model seed"),
+    ] {
+        let design = Design {
+            model_first_seeds: models,
+            ..Design::ci()
+        };
+        let msg = bench_bulk::run_design(&root(), 1, None, &design)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(what), "{msg}");
+    }
     let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
         .unwrap();
     assert_eq!(

@@ -651,6 +651,41 @@ impl BenchReport {
             self.simulations,
             self.wall_time_s
         ));
+        s.push_str(&self.replicate_lines());
+        s
+    }
+
+    /// Per draw of a replicated bench (the `@m…@t…` tail of the case ids): effect
+    /// cases right first, controls and out-of-catalogue cases answered right,
+    /// confident wrong answers. Empty when the bench has one draw.
+    fn replicate_lines(&self) -> String {
+        let mut draws: BTreeMap<&str, [usize; 7]> = BTreeMap::new();
+        for r in &self.results {
+            let Some((_, draw)) = r.id.split_once('@') else {
+                continue;
+            };
+            let n = draws.entry(draw).or_default();
+            let k = match r.truth {
+                Truth::Effect(_) => 0,
+                Truth::Control => 2,
+                Truth::OutOfCatalogue(_) => 4,
+            };
+            n[k] += usize::from(r.correct);
+            n[k + 1] += 1;
+            n[6] += usize::from(r.confidently_wrong());
+        }
+        if draws.is_empty() {
+            return String::new();
+        }
+        let mut s = String::from(
+            "\ndraw          effect cases right first  controls → no gap  out-of-catalogue → unexplained  confident wrong\n",
+        );
+        for (draw, n) in draws {
+            s.push_str(&format!(
+                "@{draw:12} {:>6} of {:<17} {:>4} of {:<10} {:>4} of {:<24} {}\n",
+                n[0], n[1], n[2], n[3], n[4], n[5], n[6]
+            ));
+        }
         s
     }
 }
@@ -699,5 +734,48 @@ mod tests {
         assert!(!result(false, Some(explained(1.0, &edge))).confidently_wrong());
         assert!(!explained(1.0, &edge).confident());
         assert!(explained(1.0, &[]).confident());
+    }
+
+    #[test]
+    fn a_replicated_bench_counts_each_draw_on_its_own_line() {
+        let case = |id: &str, truth: Truth, correct: bool, w: Option<f64>| BenchResult {
+            id: id.into(),
+            truth,
+            answer: "wall_friction".into(),
+            ..result(correct, w.map(|w| explained(w, &[])))
+        };
+        let friction = || Truth::Effect("wall_friction".into());
+        let results = vec![
+            case("wall_friction#1@m1@t101", friction(), true, Some(0.9)),
+            case("control#1@m1@t101", Truth::Control, false, Some(0.8)),
+            case("wall_friction#1@m51@t101", friction(), false, None),
+            case("control#1@m51@t101", Truth::Control, true, None),
+        ];
+        let catalogue = crate::gap::bench_bulk::catalogue();
+        let report = summarise(1, &catalogue, results, 0, Instant::now());
+        let lines = report.replicate_lines();
+        // Per draw: effect cases right of all, controls, out of catalogue, confident wrong.
+        let rows: Vec<String> = lines
+            .lines()
+            .filter(|l| l.starts_with('@'))
+            .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                "@m1@t101 1 of 1 0 of 1 0 of 0 1",
+                "@m51@t101 0 of 1 1 of 1 0 of 0 0"
+            ],
+            "{lines}"
+        );
+        assert!(report.text().contains(&lines));
+        let single = summarise(
+            1,
+            &catalogue,
+            vec![case("wall_friction#1", friction(), true, None)],
+            0,
+            Instant::now(),
+        );
+        assert_eq!(single.replicate_lines(), "");
     }
 }

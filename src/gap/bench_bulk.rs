@@ -74,12 +74,13 @@ pub struct Design {
     pub out_of_catalogue: bool,
     /// Compression quantities observed at every rate, with their units.
     pub quantities: Vec<(&'static str, &'static str)>,
-    /// Seeds of the diagnosed model (`model_first_seed`, …).
+    /// Seeds of the diagnosed model (from a first seed of `model_first_seeds`).
     pub model_seeds: u64,
-    /// First seed of the diagnosed model (1 by default). The model's seed error is
-    /// shared by every case and every truth replicate of a bench; another first
-    /// seed draws it again.
-    pub model_first_seed: u64,
+    /// First seed of the diagnosed model, one per draw of its seeds (1 alone by
+    /// default). The model's seed error is shared by every case and every truth
+    /// replicate of one draw; each further first seed runs the whole bench, with
+    /// every truth replicate, against a new draw, and the report pools them.
+    pub model_first_seeds: Vec<u64>,
     /// Seeds of the truth (from a first seed of `truth_first_seeds`).
     pub truth_seeds: u64,
     /// First seed of the truth, one per replicate of the bench ([`TRUTH_FIRST_SEED`]
@@ -181,7 +182,7 @@ impl Design {
             out_of_catalogue: false,
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
-            model_first_seed: 1,
+            model_first_seeds: vec![1],
             truth_seeds: 4,
             truth_first_seeds: vec![TRUTH_FIRST_SEED],
             cell_diameter_m: None,
@@ -241,7 +242,7 @@ impl Design {
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
-            model_first_seed: 1,
+            model_first_seeds: vec![1],
             truth_seeds: 4,
             truth_first_seeds: vec![TRUTH_FIRST_SEED],
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
@@ -373,29 +374,41 @@ fn twin(truth: &BulkSimulator, hidden: &[Active], design: &Design) -> Result<Mea
 /// or every control would be the same data set.
 type Case = (String, Truth, (String, f64), Option<Active>, u64);
 
-/// The model's seeds and every replicate's truth seeds (a block per control, at
-/// least one) disjoint.
-fn check_truth_seeds(design: &Design) -> Result<()> {
+/// Every draw of the model's seeds and every replicate's truth seeds (a block
+/// per control, at least one) disjoint.
+fn check_seeds(design: &Design) -> Result<()> {
     let span = design.controls.max(1) as u64 * design.truth_seeds;
+    let last = |f: u64, n: u64| f.saturating_add(n - 1);
     let mut firsts = design.truth_first_seeds.clone();
     firsts.sort_unstable();
-    if firsts.is_empty() {
-        return Err(Error::Invalid(
-            "bulk bench: no first truth seed given".into(),
-        ));
+    let mut models = design.model_first_seeds.clone();
+    models.sort_unstable();
+    for (seeds, what) in [(&firsts, "truth"), (&models, "model")] {
+        if seeds.is_empty() {
+            return Err(Error::Invalid(format!(
+                "bulk bench: no first {what} seed given"
+            )));
+        }
     }
-    let m0 = design.model_first_seed;
-    let m1 = m0.saturating_add(design.model_seeds - 1);
-    if let Some(f) = firsts
-        .iter()
-        .find(|&&f| f <= m1 && m0 <= f.saturating_add(span - 1))
+    for &m0 in &models {
+        let m1 = last(m0, design.model_seeds);
+        if let Some(f) = firsts.iter().find(|&&f| f <= m1 && m0 <= last(f, span)) {
+            return Err(Error::Invalid(format!(
+                "bulk bench: truth seeds {f}–{} overlap the model's seeds {m0}–{m1}",
+                last(*f, span)
+            )));
+        }
+    }
+    if let Some(w) = models
+        .windows(2)
+        .find(|w| w[1] <= last(w[0], design.model_seeds))
     {
         return Err(Error::Invalid(format!(
-            "bulk bench: truth seeds {f}–{} overlap the model's seeds {m0}–{m1}",
-            f.saturating_add(span - 1)
+            "bulk bench: first model seeds {} and {} overlap: a draw uses {} seeds",
+            w[0], w[1], design.model_seeds
         )));
     }
-    if let Some(w) = firsts.windows(2).find(|w| w[1] < w[0] + span) {
+    if let Some(w) = firsts.windows(2).find(|w| w[1] <= last(w[0], span)) {
         return Err(Error::Invalid(format!(
             "bulk bench: first truth seeds {} and {} overlap: a replicate uses {span} seeds ({} per control block)",
             w[0], w[1], design.truth_seeds
@@ -501,18 +514,21 @@ pub fn run_design_with(
         }
     }
     let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
-    let first = design.model_first_seed;
-    let mut model = BulkSimulator::new(
-        tests.clone(),
-        (first..first.saturating_add(design.model_seeds)).collect(),
-    );
-    if design.beds == Beds::PerCondition {
-        model = model.with_beds_per_condition();
-    }
-    if let Some(dir) = store {
-        model = model.with_store(dir)?;
-    }
-    check_truth_seeds(design)?;
+    check_seeds(design)?;
+    // The diagnosed model from first seed m: seeds m … m + n − 1 (n = model seeds).
+    let model_draw = |m: u64| -> Result<BulkSimulator> {
+        let mut model = BulkSimulator::new(
+            tests.clone(),
+            (m..m.saturating_add(design.model_seeds)).collect(),
+        );
+        if design.beds == Beds::PerCondition {
+            model = model.with_beds_per_condition();
+        }
+        match store {
+            Some(dir) => model.with_store(dir),
+            None => Ok(model),
+        }
+    };
     // Truth seed block b of the replicate from f: seeds f + b n … + n − 1 (n = truth seeds).
     let truth_block = |f: u64, b: u64| -> Result<BulkSimulator> {
         let first = f + b * design.truth_seeds;
@@ -550,45 +566,86 @@ pub fn run_design_with(
         }
         plan.retain(|c| ids.contains(&c.0));
     }
+    // Truth simulators by (replicate, block), made once: every model draw
+    // diagnoses the same measured data.
+    let mut truths: BTreeMap<(u64, u64), BulkSimulator> = BTreeMap::new();
+    let mut models: Vec<BulkSimulator> = Vec::new();
+    let runs = |models: &[BulkSimulator], truths: &BTreeMap<(u64, u64), BulkSimulator>| {
+        let all = || models.iter().chain(truths.values());
+        (
+            all().map(BulkSimulator::runs).sum::<u64>(),
+            all().map(BulkSimulator::stored_runs).sum::<u64>(),
+        )
+    };
     let mut results = Vec::new();
-    let mut truths: Vec<BulkSimulator> = Vec::new();
-    let replicated = design.truth_first_seeds.len() > 1;
-    for &f in &design.truth_first_seeds {
-        let first_block = truths.len();
-        for (id, t, magnitude, hidden, block) in plan.iter().cloned() {
-            let hidden: Vec<Active> = hidden.into_iter().collect();
-            while truths.len() <= first_block + block as usize {
-                truths.push(truth_block(f, (truths.len() - first_block) as u64)?);
+    for &m in &design.model_first_seeds {
+        models.push(model_draw(m)?);
+        for &f in &design.truth_first_seeds {
+            for (id, t, magnitude, hidden, block) in plan.iter().cloned() {
+                let hidden: Vec<Active> = hidden.into_iter().collect();
+                let truth = match truths.entry((f, block)) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        e.insert(truth_block(f, block)?)
+                    }
+                };
+                let id = replicate_id(&id, design, m, f);
+                let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace(['#', '@'], "_")));
+                let set = case_dir.stage(twin(truth, &hidden, design)?)?;
+                let model = models.last().expect("a model draw");
+                let d = diagnose::diagnose(&set, model, catalogue, &split, &opts)
+                    .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
+                case_dir.keep(&d)?;
+                let r = BenchResult::of(&id, t, magnitude, &d);
+                let (done, stored) = runs(&models, &truths);
+                // Progress on stderr: a full bench runs for tens of minutes.
+                eprintln!(
+                    "bulk bench: {id} → {} ({}; {done} simulations so far, {stored} read from the store, {:.0} s)",
+                    r.answer,
+                    if r.correct { "right" } else { "wrong" },
+                    t0.elapsed().as_secs_f64()
+                );
+                results.push(r);
             }
-            // Replicates are told apart by their first truth seed.
-            let id = if replicated { format!("{id}@t{f}") } else { id };
-            let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace(['#', '@'], "_")));
-            let set = case_dir.stage(twin(
-                &truths[first_block + block as usize],
-                &hidden,
-                design,
-            )?)?;
-            let d = diagnose::diagnose(&set, &model, catalogue, &split, &opts)
-                .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
-            case_dir.keep(&d)?;
-            let r = BenchResult::of(&id, t, magnitude, &d);
-            // Progress on stderr: a full bench runs for tens of minutes.
-            eprintln!(
-                "bulk bench: {id} → {} ({}; {} simulations so far, {} read from the store, {:.0} s)",
-                r.answer,
-                if r.correct { "right" } else { "wrong" },
-                model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
-                model.stored_runs() + truths.iter().map(|t| t.stored_runs()).sum::<u64>(),
-                t0.elapsed().as_secs_f64()
-            );
-            results.push(r);
         }
     }
-    Ok(summarise(
-        seed,
-        catalogue,
-        results,
-        model.runs() + truths.iter().map(|t| t.runs()).sum::<u64>(),
-        t0,
-    ))
+    let (done, _) = runs(&models, &truths);
+    Ok(summarise(seed, catalogue, results, done, t0))
+}
+
+/// A case's id in a replicated bench: `@m<first model seed>` when the model's
+/// seeds are drawn more than once, `@t<first truth seed>` when the truth's are
+/// (`moisture#2@m51@t301`).
+fn replicate_id(id: &str, design: &Design, m: u64, f: u64) -> String {
+    let mut id = id.to_string();
+    if design.model_first_seeds.len() > 1 {
+        id.push_str(&format!("@m{m}"));
+    }
+    if design.truth_first_seeds.len() > 1 {
+        id.push_str(&format!("@t{f}"));
+    }
+    id
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_case_id_names_the_draws_that_are_replicated() {
+        let mut design = Design::ci();
+        assert_eq!(replicate_id("moisture#2", &design, 1, 101), "moisture#2");
+        design.truth_first_seeds = vec![101, 301];
+        assert_eq!(
+            replicate_id("moisture#2", &design, 1, 301),
+            "moisture#2@t301"
+        );
+        design.model_first_seeds = vec![1, 51];
+        assert_eq!(
+            replicate_id("control#1", &design, 51, 301),
+            "control#1@m51@t301"
+        );
+        design.truth_first_seeds = vec![101];
+        assert_eq!(replicate_id("control#1", &design, 51, 101), "control#1@m51");
+    }
 }

@@ -131,9 +131,15 @@ pub struct BenchArgs {
     pub model_seeds: Option<u64>,
     /// With --bulk: the first seed of the diagnosed model (default: 1); another
     /// first seed draws the model's seed error again, which every case and truth
-    /// replicate of one bench shares.
-    #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
-    pub model_first_seed: Option<u64>,
+    /// replicate of one draw shares; several (comma-separated) run the bench
+    /// against each draw and pool the draws in one report.
+    #[arg(
+        long,
+        requires = "bulk",
+        conflicts_with = "engine_truth",
+        value_delimiter = ','
+    )]
+    pub model_first_seed: Option<Vec<u64>>,
     /// With --bulk: seeds of the hidden truth (default: 4).
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub truth_seeds: Option<u64>,
@@ -286,7 +292,9 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                         design.holdout = Some(super::diagnose::Holdout::parse(h)?);
                     }
                     design.model_seeds = a.model_seeds.unwrap_or(design.model_seeds);
-                    design.model_first_seed = a.model_first_seed.unwrap_or(design.model_first_seed);
+                    if let Some(m) = &a.model_first_seed {
+                        design.model_first_seeds = m.clone();
+                    }
                     design.truth_seeds = a.truth_seeds.unwrap_or(design.truth_seeds);
                     if let Some(f) = &a.truth_first_seed {
                         design.truth_first_seeds = f.clone();
