@@ -31,6 +31,7 @@
 //! asks the (shared, cached) model for the same runs.
 
 use std::collections::BTreeMap;
+use std::collections::btree_map::Entry;
 use std::path::Path;
 use std::time::Instant;
 
@@ -584,10 +585,8 @@ pub fn run_design_with(
             for (id, t, magnitude, hidden, block) in plan.iter().cloned() {
                 let hidden: Vec<Active> = hidden.into_iter().collect();
                 let truth = match truths.entry((f, block)) {
-                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        e.insert(truth_block(f, block)?)
-                    }
+                    Entry::Occupied(e) => e.into_mut(),
+                    Entry::Vacant(e) => e.insert(truth_block(f, block)?),
                 };
                 let id = replicate_id(&id, design, m, f);
                 let case_dir = CaseDir::new(out, &format!("bulk_{}", id.replace(['#', '@'], "_")));
