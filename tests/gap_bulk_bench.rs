@@ -53,6 +53,15 @@ fn bulk_bench_finds_the_withheld_bulk_effects() {
     assert_eq!(wall.answer, "wall_friction", "{}", r.text());
     assert!(wall.shrink_pct >= 70.0, "{}", r.text());
     assert!(r.right_first >= 0.9, "{}", r.text());
+    // The three effects move the data well beyond the truth's seed spread, so the
+    // oracle model (the truth's own seeds without the effect) sees each; a control
+    // has no signal to see.
+    for x in &r.results {
+        let visible = x.signal.map(|s| s.visible);
+        let expected = (x.truth != Truth::Control).then_some(true);
+        assert_eq!(visible, expected, "{}: {}", x.id, r.text());
+    }
+    assert_eq!((r.visible_effect_cases, r.visible_right), (3, 3));
     // The data sets are in the data format, readable without the bench.
     for x in &r.results {
         let f = d

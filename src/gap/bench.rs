@@ -197,6 +197,21 @@ pub struct BenchResult {
     pub verdict_line: String,
     /// Simulations run by the diagnosis.
     pub simulations: u64,
+    /// The hidden effect's signal: the gap test of the case's data against the
+    /// truth's own seeds without the effect (an oracle model, free of the error
+    /// of the diagnosed model's seed draw). `None` for controls and where the
+    /// bench does not compute it (the contact bench).
+    pub signal: Option<Signal>,
+}
+
+/// The hidden effect's gap seen by an oracle model ([`BenchResult::signal`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Signal {
+    /// RMS of the normal scores z_N of the case's data against the oracle.
+    pub rms_z: f64,
+    /// Whether the gap test sees a gap against the oracle: if not, the effect
+    /// moves the data by no more than the truth's own seed spread.
+    pub visible: bool,
 }
 
 /// A bench case's folder under `out`: its data set is written there in the data
@@ -264,6 +279,11 @@ pub struct BenchReport {
     pub mean_shrink_pct: f64,
     /// Smallest held-out discrepancy shrink over the correctly diagnosed effect cases [%].
     pub min_discrepancy_shrink_pct: f64,
+    /// Effect cases whose hidden effect an oracle model sees
+    /// ([`BenchResult::signal`]), and how many of them are right first.
+    pub visible_effect_cases: usize,
+    /// Of [`BenchReport::visible_effect_cases`], the right ones.
+    pub visible_right: usize,
     /// Simulations (twins and diagnoses).
     pub simulations: u64,
     /// Wall time [s].
@@ -524,6 +544,7 @@ impl BenchResult {
             heldout_rms: d.heldout_rms,
             verdict_line: d.verdict_line.clone(),
             simulations: d.simulations,
+            signal: None,
         }
     }
 }
@@ -561,6 +582,10 @@ pub fn summarise(
         .filter(|r| matches!(r.truth, Truth::Effect(_)))
         .collect();
     let right = effect_cases.iter().filter(|r| r.correct).count();
+    let visible: Vec<&&BenchResult> = effect_cases
+        .iter()
+        .filter(|r| r.signal.is_some_and(|s| s.visible))
+        .collect();
     let good: Vec<f64> = effect_cases
         .iter()
         .filter(|r| r.correct)
@@ -584,6 +609,8 @@ pub fn summarise(
             .filter(|r| r.correct)
             .map(|r| r.discrepancy_shrink_pct)
             .fold(f64::INFINITY, f64::min),
+        visible_effect_cases: visible.len(),
+        visible_right: visible.iter().filter(|r| r.correct).count(),
         results,
         rows,
         columns,
@@ -620,10 +647,13 @@ impl BenchReport {
             }
             s.push('\n');
         }
-        s.push_str("\ncase                      magnitude                          answer           ok  held-out RMS z       shrink  discrepancy shrink\n");
+        s.push_str("\ncase                      magnitude                          answer           ok  held-out RMS z       shrink  discrepancy shrink  oracle gap\n");
         for r in &self.results {
+            let oracle = r.signal.map_or("–".into(), |g| {
+                format!("{} {:.2}", if g.visible { "yes" } else { "no" }, g.rms_z)
+            });
             s.push_str(&format!(
-                "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %  {:>6.1} %\n",
+                "{:25} {:34} {:16} {:3} {:>7.2} → {:<8.2} {:>6.1} %  {:>6.1} %            {oracle}\n",
                 r.id,
                 format!(
                     "{} = {}",
@@ -651,6 +681,12 @@ impl BenchReport {
             self.simulations,
             self.wall_time_s
         ));
+        if self.results.iter().any(|r| r.signal.is_some()) {
+            s.push_str(&format!(
+                "effect cases whose gap an oracle model sees (the truth's own seeds without the effect): {}, of them right first: {}\n",
+                self.visible_effect_cases, self.visible_right
+            ));
+        }
         s.push_str(&self.replicate_lines());
         s
     }
@@ -717,6 +753,7 @@ mod tests {
             heldout_rms: [1.0, 1.0],
             verdict_line: String::new(),
             simulations: 0,
+            signal: None,
         }
     }
 
@@ -777,5 +814,39 @@ mod tests {
             Instant::now(),
         );
         assert_eq!(single.replicate_lines(), "");
+    }
+
+    #[test]
+    fn effect_cases_an_oracle_sees_are_counted_apart() {
+        let case = |correct: bool, visible: Option<bool>| BenchResult {
+            truth: Truth::Effect("wall_friction".into()),
+            answer: "wall_friction".into(),
+            signal: visible.map(|visible| Signal {
+                rms_z: if visible { 2.5 } else { 0.7 },
+                visible,
+            }),
+            ..result(correct, None)
+        };
+        let results = vec![
+            case(true, Some(true)),
+            case(false, Some(true)),
+            case(false, Some(false)),
+            case(true, None),
+        ];
+        let r = summarise(
+            1,
+            &crate::gap::bench_bulk::catalogue(),
+            results,
+            0,
+            Instant::now(),
+        );
+        assert_eq!((r.visible_effect_cases, r.visible_right), (2, 1));
+        assert_eq!(r.right_first, 0.5);
+        let text = r.text();
+        assert!(
+            text.contains("yes 2.50") && text.contains("no 0.70"),
+            "{text}"
+        );
+        assert!(text.contains("an oracle model sees (the truth's own seeds without the effect): 2, of them right first: 1"), "{text}");
     }
 }

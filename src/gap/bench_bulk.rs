@@ -35,7 +35,7 @@ use std::collections::btree_map::Entry;
 use std::path::Path;
 use std::time::Instant;
 
-use super::bench::{BenchReport, BenchResult, CaseDir, Truth, observation, summarise};
+use super::bench::{BenchReport, BenchResult, CaseDir, Signal, Truth, observation, summarise};
 use super::bulk::{BulkSimulator, BulkTest, COMPRESSION_QUANTITIES, Protocol};
 use super::diagnose::{self, Holdout, Options, Score};
 use super::effects::{Active, Candidate, by_name};
@@ -595,7 +595,10 @@ pub fn run_design_with(
                 let d = diagnose::diagnose(&set, model, catalogue, &split, &opts)
                     .map_err(|e| Error::Invalid(format!("bulk bench case {id}: {e}")))?;
                 case_dir.keep(&d)?;
-                let r = BenchResult::of(&id, t, magnitude, &d);
+                let mut r = BenchResult::of(&id, t, magnitude, &d);
+                if !hidden.is_empty() {
+                    r.signal = Some(signal(&set, truth, design.threshold)?);
+                }
                 let (done, stored) = runs(&models, &truths);
                 // Progress on stderr: a full bench runs for tens of minutes.
                 eprintln!(
@@ -610,6 +613,18 @@ pub fn run_design_with(
     }
     let (done, _) = runs(&models, &truths);
     Ok(summarise(seed, catalogue, results, done, t0))
+}
+
+/// The hidden effect's [`Signal`]: the diagnosis's gap test of the case's data
+/// against its own truth seeds without the effect (`truth`, no effect applied),
+/// an oracle model that shares the truth's beds and has no seed error of its own
+/// draw. Where it sees no gap, no diagnosis can be asked to.
+fn signal(set: &MeasuredSet, truth: &BulkSimulator, tau: f64) -> Result<Signal> {
+    let g = diagnose::gap_test(set, truth)?;
+    Ok(Signal {
+        rms_z: g.rms,
+        visible: g.gap(tau),
+    })
 }
 
 /// A case's id in a replicated bench: `@m<first model seed>` when the model's

@@ -843,6 +843,64 @@ fn akaike_weights(ranking: &mut [CandidateScore], none_aic: f64) -> f64 {
 /// of the set).
 pub const CONFIDENT_WEIGHT: f64 = 0.5;
 
+/// The data against the model without effects: the fallback CV for observations
+/// without a spread, the standardised residuals (spreads pooled over a
+/// quantity's rates, [`residuals::pool_spreads`]) and the level groups.
+struct Baseline {
+    cv: Option<f64>,
+    residuals: Vec<ObsResidual>,
+    groups: Groups,
+}
+
+fn baseline(set: &MeasuredSet, sim: &dyn Simulator) -> Result<Baseline> {
+    let sims = set
+        .observations
+        .iter()
+        .map(|o| {
+            sim.simulate(
+                &Query {
+                    test: &o.test,
+                    condition: o.condition.as_ref(),
+                    quantity: &o.quantity,
+                },
+                &[],
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let cv = residuals::fallback_cv(set, &sims);
+    let mut residuals = set
+        .observations
+        .iter()
+        .zip(&sims)
+        .enumerate()
+        .map(|(i, (o, s))| residuals::standardise(i, o, s, cv))
+        .collect::<Result<Vec<_>>>()?;
+    residuals::pool_spreads(set, &sims, &mut residuals);
+    // Levels only where the conditions' errors are independent.
+    let groups = if sim.independent_conditions() {
+        Groups::of(set)
+    } else {
+        Groups::none(set)
+    };
+    Ok(Baseline {
+        cv,
+        residuals,
+        groups,
+    })
+}
+
+/// The gap test ("Where the gap lies") of the data against the model without
+/// effects, as [`diagnose`] reads it before any fit.
+pub fn gap_test(set: &MeasuredSet, sim: &dyn Simulator) -> Result<GapTest> {
+    let b = baseline(set, sim)?;
+    let scores: Vec<GapScore> = b
+        .residuals
+        .iter()
+        .map(|r| GapScore::of(r, &b.groups))
+        .collect();
+    Ok(GapTest::of(&scores, &b.groups))
+}
+
 /// Runs the whole diagnosis.
 pub fn diagnose(
     set: &MeasuredSet,
@@ -854,29 +912,11 @@ pub fn diagnose(
     let t0 = Instant::now();
     let runs0 = sim.runs();
     let folds = holdout.folds(set)?;
-    let n = set.observations.len();
-    // Baseline simulations; the pooled CV for observations without a spread.
-    let mut sims = Vec::with_capacity(n);
-    for (i, o) in set.observations.iter().enumerate() {
-        let _ = i;
-        sims.push(sim.simulate(
-            &Query {
-                test: &o.test,
-                condition: o.condition.as_ref(),
-                quantity: &o.quantity,
-            },
-            &[],
-        )?);
-    }
-    let cv = residuals::fallback_cv(set, &sims);
-    let mut baseline = set
-        .observations
-        .iter()
-        .zip(&sims)
-        .enumerate()
-        .map(|(i, (o, s))| residuals::standardise(i, o, s, cv))
-        .collect::<Result<Vec<_>>>()?;
-    residuals::pool_spreads(set, &sims, &mut baseline);
+    let Baseline {
+        cv,
+        residuals: baseline,
+        groups,
+    } = baseline(set, sim)?;
     let needs_cv = baseline.iter().any(|r| r.sigma_source == "assumed cv");
     let trends = residuals::trends(set, &baseline)?;
     let overall_rms = residuals::rms_z(&baseline.iter().collect::<Vec<_>>());
@@ -885,12 +925,7 @@ pub fn diagnose(
         sim,
         cv,
         baseline,
-        // Levels only where the conditions' errors are independent.
-        groups: if sim.independent_conditions() {
-            Groups::of(set)
-        } else {
-            Groups::none(set)
-        },
+        groups,
     };
     let held_all: Vec<usize> = {
         let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
