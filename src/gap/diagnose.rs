@@ -893,12 +893,13 @@ fn baseline(set: &MeasuredSet, sim: &dyn Simulator) -> Result<Baseline> {
 /// effects, as [`diagnose`] reads it before any fit.
 pub fn gap_test(set: &MeasuredSet, sim: &dyn Simulator) -> Result<GapTest> {
     let b = baseline(set, sim)?;
-    let scores: Vec<GapScore> = b
-        .residuals
-        .iter()
-        .map(|r| GapScore::of(r, &b.groups))
-        .collect();
-    Ok(GapTest::of(&scores, &b.groups))
+    Ok(test_of(&b.residuals, &b.groups))
+}
+
+/// The gap test of residuals (their normal scores, [`GapScore::of`]).
+fn test_of(residuals: &[ObsResidual], groups: &Groups) -> GapTest {
+    let scores: Vec<GapScore> = residuals.iter().map(|r| GapScore::of(r, groups)).collect();
+    GapTest::of(&scores, groups)
 }
 
 /// Runs the whole diagnosis.
@@ -954,12 +955,7 @@ pub fn diagnose(
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let has_gap = |s: &[GapScore]| GapTest::of(s, &ctx.groups).gap(opts.threshold);
-    let baseline_scores: Vec<GapScore> = ctx
-        .baseline
-        .iter()
-        .map(|r| GapScore::of(r, &ctx.groups))
-        .collect();
-    let gap_test = GapTest::of(&baseline_scores, &ctx.groups);
+    let gap_test = test_of(&ctx.baseline, &ctx.groups);
     let gap = gap_test.gap(opts.threshold);
     // Held-out gap-test inputs at the current selection.
     let mut held_z: Vec<GapScore> = held_all
