@@ -55,6 +55,13 @@ pub const RATES_M_S: [f64; 2] = [0.02, 0.05];
 /// First seed of the truth's replicates (four of them).
 pub const TRUTH_FIRST_SEED: u64 = 101;
 
+/// First seeds of the full bench's draws of the model's seeds (three each).
+pub const FULL_MODEL_FIRST_SEEDS: [u64; 2] = [1, 51];
+
+/// First seeds of the full bench's truth replicates (four seeds a control block,
+/// two blocks each).
+pub const FULL_TRUTH_FIRST_SEEDS: [u64; 3] = [TRUTH_FIRST_SEED, 301, 401];
+
 /// Platen rates of the full bench [m/s]: one above the rate effect's reference
 /// (50 mm/s) in training, the fastest held out.
 pub const FULL_RATES_M_S: [f64; 3] = [0.02, 0.1, 0.2];
@@ -205,7 +212,9 @@ impl Design {
     /// coefficient's bounds are widened to ±0.3 so that 100–200 mm/s show it
     /// (λp × 1.1–1.4). Drawn in [0.5, 0.8] with bounds ±1 it was no better
     /// (docs/gap.md, 2026-12-18). Model and truth fill a new bed at every rate
-    /// ([`Beds::PerCondition`]).
+    /// ([`Beds::PerCondition`]). Every case runs on three truth replicates against
+    /// two draws of the model's seeds ([`FULL_TRUTH_FIRST_SEEDS`],
+    /// [`FULL_MODEL_FIRST_SEEDS`]), pooled in one report.
     pub fn full() -> Self {
         let truths: Vec<(&'static str, Vec<(f64, f64)>)> = vec![
             ("rolling_resistance", vec![(0.2, 0.45)]),
@@ -243,9 +252,13 @@ impl Design {
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
-            model_first_seeds: vec![1],
+            // Two draws of the model's seeds and three of the truth's, pooled: one draw
+            // of either is one sample of its seed error, which all cases of the draw
+            // share (model seeds 1–3: 45 of 48 right first; 51–53: 34 of 48; docs/gap.md,
+            // "Two draws of the model's seeds").
+            model_first_seeds: FULL_MODEL_FIRST_SEEDS.to_vec(),
             truth_seeds: 4,
-            truth_first_seeds: vec![TRUTH_FIRST_SEED],
+            truth_first_seeds: FULL_TRUTH_FIRST_SEEDS.to_vec(),
             // Twice the fixture's cell: the seed spread is 3–4× smaller at 4× the cost.
             // With the pooled score, the refinement and the Student-t gap test with its
             // levels it gets 14, 15 and 16 of 16 effect cases right first on the truth
