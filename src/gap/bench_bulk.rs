@@ -78,8 +78,9 @@ pub struct Design {
     pub magnitudes: usize,
     /// Controls (no hidden effect).
     pub controls: usize,
-    /// Whether to add the out-of-catalogue case (λp raised by Δ).
-    pub out_of_catalogue: bool,
+    /// The range of Δ of the out-of-catalogue case (λp raised by Δ), or `None`
+    /// for no such case.
+    pub out_of_catalogue: Option<(f64, f64)>,
     /// Compression quantities observed at every rate, with their units.
     pub quantities: Vec<(&'static str, &'static str)>,
     /// Seeds of the diagnosed model (from a first seed of `model_first_seeds`).
@@ -187,7 +188,7 @@ impl Design {
             ],
             magnitudes: 1,
             controls: 1,
-            out_of_catalogue: false,
+            out_of_catalogue: None,
             quantities: CI_QUANTITIES.to_vec(),
             model_seeds: 3,
             model_first_seeds: vec![1],
@@ -247,7 +248,10 @@ impl Design {
             truths,
             magnitudes: 2,
             controls: 2,
-            out_of_catalogue: true,
+            // Δ in [0.08, 0.15] (the contact bench's range) moved the data by less
+            // than the truth's seed spread: the oracle saw it on none of the three
+            // replicates (docs/gap.md, "Two draws of the model's seeds").
+            out_of_catalogue: Some((0.2, 0.3)),
             // Adding the peak and recovered strain (same runs) made it worse: 5 of 14
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
@@ -475,10 +479,10 @@ fn plan(seed: u64, design: &Design) -> Vec<Case> {
             m as u64,
         ));
     }
-    if design.out_of_catalogue {
+    if let Some((lo, hi)) = design.out_of_catalogue {
         let e: super::effects::EffectRef = &super::bench::PLASTICITY_SHIFT;
         let s = &e.params()[0];
-        let v = rng.range(s.lo, s.hi);
+        let v = rng.range(lo, hi);
         out.push((
             format!("{}#1", e.name()),
             Truth::OutOfCatalogue(e.name().into()),
