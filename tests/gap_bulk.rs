@@ -508,6 +508,11 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
             .to_string();
         assert!(msg.contains(who) && msg.contains("at least 2"), "{msg}");
     }
+    let error = |design: Design| {
+        bench_bulk::run_design(&root(), 1, None, &design)
+            .unwrap_err()
+            .to_string()
+    };
     for (firsts, what) in [
         (vec![3], "truth seeds 3–6 overlap the model's seeds 1–3"),
         // The CI bench: one control, 4 truth seeds a replicate.
@@ -517,42 +522,29 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
         ),
         (vec![], "no first truth seed"),
     ] {
-        let design = Design {
+        let msg = error(Design {
             truth_first_seeds: firsts,
             ..Design::ci()
-        };
-        let msg = bench_bulk::run_design(&root(), 1, None, &design)
-            .unwrap_err()
-            .to_string();
+        });
         assert!(msg.contains(what), "{msg}");
     }
-    // Model seeds 103–105 lie in the truth seeds 101–104 of the CI bench.
-    let design = Design {
-        model_first_seeds: vec![1, 103],
-        ..Design::ci()
-    };
-    let msg = bench_bulk::run_design(&root(), 1, None, &design)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        msg.contains("truth seeds 101–104 overlap the model's seeds 103–105"),
-        "{msg}"
-    );
-    // Two draws of the model's three seeds from 1 and 3 share seed 3.
     for (models, what) in [
+        // Model seeds 103–105 lie in the truth seeds 101–104 of the CI bench.
+        (
+            vec![1, 103],
+            "truth seeds 101–104 overlap the model's seeds 103–105",
+        ),
+        // Two draws of the model's three seeds from 1 and 3 share seed 3.
         (
             vec![3, 1],
             "first model seeds 1 and 3 overlap: a draw uses 3 seeds",
         ),
         (vec![], "no first model seed"),
     ] {
-        let design = Design {
+        let msg = error(Design {
             model_first_seeds: models,
             ..Design::ci()
-        };
-        let msg = bench_bulk::run_design(&root(), 1, None, &design)
-            .unwrap_err()
-            .to_string();
+        });
         assert!(msg.contains(what), "{msg}");
     }
     let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])

@@ -130,10 +130,9 @@ pub struct BenchArgs {
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub model_seeds: Option<u64>,
     /// With --bulk: the first seed of the diagnosed model (default: 1; with --full:
-    /// 1,51); another
-    /// first seed draws the model's seed error again, which every case and truth
-    /// replicate of one draw shares; several (comma-separated) run the bench
-    /// against each draw and pool the draws in one report.
+    /// 1,51); another first seed draws the model's seed error again, which every
+    /// case and truth replicate of one draw shares; several (comma-separated) run
+    /// the bench against each draw and pool the draws in one report.
     #[arg(
         long,
         requires = "bulk",
@@ -145,9 +144,8 @@ pub struct BenchArgs {
     #[arg(long, requires = "bulk", conflicts_with = "engine_truth")]
     pub truth_seeds: Option<u64>,
     /// With --bulk: the first seed of the hidden truth (default: 101; with --full:
-    /// 101,301,401); several
-    /// (comma-separated) replicate the bench on new truth beds with the same
-    /// magnitudes and pool the replicates in one report.
+    /// 101,301,401); several (comma-separated) replicate the bench on new truth
+    /// beds with the same magnitudes and pool the replicates in one report.
     #[arg(
         long,
         requires = "bulk",
