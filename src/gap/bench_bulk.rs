@@ -533,32 +533,31 @@ pub fn run_design_with(
     }
     let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
     check_seeds(design)?;
-    // The diagnosed model from first seed m: seeds m … m + n − 1 (n = model seeds).
-    let model_draw = |m: u64| -> Result<BulkSimulator> {
-        let mut model = BulkSimulator::new(
-            tests.clone(),
-            (m..m.saturating_add(design.model_seeds)).collect(),
-        );
-        if design.beds == Beds::PerCondition {
-            model = model.with_beds_per_condition();
+    // A simulator of the bench's tests at `seeds`, keeping its runs in the store.
+    let simulator = |seeds: Vec<u64>, beds_per_condition: bool| -> Result<BulkSimulator> {
+        let mut s = BulkSimulator::new(tests.clone(), seeds);
+        if beds_per_condition {
+            s = s.with_beds_per_condition();
         }
         match store {
-            Some(dir) => model.with_store(dir),
-            None => Ok(model),
+            Some(dir) => s.with_store(dir),
+            None => Ok(s),
         }
     };
+    // The diagnosed model from first seed m: seeds m … m + n − 1 (n = model seeds).
+    let model_draw = |m: u64| {
+        simulator(
+            (m..m.saturating_add(design.model_seeds)).collect(),
+            design.beds == Beds::PerCondition,
+        )
+    };
     // Truth seed block b of the replicate from f: seeds f + b n … + n − 1 (n = truth seeds).
-    let truth_block = |f: u64, b: u64| -> Result<BulkSimulator> {
+    let truth_block = |f: u64, b: u64| {
         let first = f + b * design.truth_seeds;
-        let mut t =
-            BulkSimulator::new(tests.clone(), (first..first + design.truth_seeds).collect());
-        if design.beds != Beds::Shared {
-            t = t.with_beds_per_condition();
-        }
-        match store {
-            Some(dir) => t.with_store(dir),
-            None => Ok(t),
-        }
+        simulator(
+            (first..first + design.truth_seeds).collect(),
+            design.beds != Beds::Shared,
+        )
     };
     let opts = Options {
         iterations: 0,
