@@ -695,20 +695,22 @@ impl BenchReport {
     /// cases right first, controls and out-of-catalogue cases answered right,
     /// confident wrong answers. Empty when the bench has one draw.
     fn replicate_lines(&self) -> String {
-        let mut draws: BTreeMap<&str, [usize; 7]> = BTreeMap::new();
+        // Per draw: [right, cases] of effect cases, controls and out-of-catalogue
+        // cases, and the confident wrong answers.
+        let mut draws: BTreeMap<&str, ([[usize; 2]; 3], usize)> = BTreeMap::new();
         for r in &self.results {
             let Some((_, draw)) = r.id.split_once('@') else {
                 continue;
             };
-            let n = draws.entry(draw).or_default();
-            let k = match r.truth {
+            let (counts, confident_wrong) = draws.entry(draw).or_default();
+            let kind = match r.truth {
                 Truth::Effect(_) => 0,
-                Truth::Control => 2,
-                Truth::OutOfCatalogue(_) => 4,
+                Truth::Control => 1,
+                Truth::OutOfCatalogue(_) => 2,
             };
-            n[k] += usize::from(r.correct);
-            n[k + 1] += 1;
-            n[6] += usize::from(r.confidently_wrong());
+            counts[kind][0] += usize::from(r.correct);
+            counts[kind][1] += 1;
+            *confident_wrong += usize::from(r.confidently_wrong());
         }
         if draws.is_empty() {
             return String::new();
@@ -716,10 +718,10 @@ impl BenchReport {
         let mut s = String::from(
             "\ndraw          effect cases right first  controls → no gap  out-of-catalogue → unexplained  confident wrong\n",
         );
-        for (draw, n) in draws {
+        for (draw, ([e, c, o], wrong)) in draws {
             s.push_str(&format!(
-                "@{draw:12} {:>6} of {:<17} {:>4} of {:<10} {:>4} of {:<24} {}\n",
-                n[0], n[1], n[2], n[3], n[4], n[5], n[6]
+                "@{draw:12} {:>6} of {:<17} {:>4} of {:<10} {:>4} of {:<24} {wrong}\n",
+                e[0], e[1], c[0], c[1], o[0], o[1]
             ));
         }
         s
