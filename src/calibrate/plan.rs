@@ -201,18 +201,8 @@ pub struct Plan {
 impl Plan {
     /// Reads and validates a plan file.
     pub fn load(path: &Path) -> Result<Plan, CaseError> {
-        let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        let mut p: Plan = toml::from_str(&text).map_err(|e| CaseError::Syntax {
-            file: path.to_path_buf(),
-            line: e
-                .span()
-                .map(|s| text[..s.start].matches('\n').count() + 1)
-                .unwrap_or(0),
-            message: e.message().trim().to_string(),
-        })?;
+        let text = crate::case::read_text(path)?;
+        let mut p: Plan = crate::case::parse_toml(&text, path)?;
         p.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let err = |field: &str, message: String, allowed: &str| CaseError::Field {
             file: path.to_path_buf(),

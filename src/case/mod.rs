@@ -4,6 +4,7 @@
 //! All quantities are SI; the unit is part of each key name (`radius_m`,
 //! `time_step_s`, `surface_energy_j_m2`, …). See `docs/case-format.md`.
 
+mod input;
 mod locate;
 pub(crate) mod raw;
 
@@ -20,6 +21,7 @@ use crate::contact::{
     PairParams, ParallelBond, Rolling, RollingModel, Tangential, TangentialModel, TangentialSpring,
 };
 use crate::error::CaseError;
+pub use input::{parse_toml, read_text};
 pub use locate::line_of;
 use raw::*;
 
@@ -165,14 +167,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 
 /// Parses and validates case text (`file` is used in messages).
 pub fn parse(text: &str, file: &Path, sha256: &str) -> Result<Case, CaseError> {
-    let raw: RawCase = toml::from_str(text).map_err(|e| CaseError::Syntax {
-        file: file.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| locate::line_of_offset(text, s.start))
-            .unwrap_or(0),
-        message: e.message().trim().to_string(),
-    })?;
+    let raw: RawCase = parse_toml(text, file)?;
     Validator {
         text,
         file,

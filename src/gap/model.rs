@@ -334,18 +334,8 @@ struct RawTest {
 /// test `protocol = "repose" | "compression" | "tillage"`, `config = "…toml"` and
 /// an optional `scale`.
 pub fn load(path: &Path) -> Result<Model> {
-    let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let raw: RawModel = toml::from_str(&text).map_err(|e| CaseError::Syntax {
-        file: path.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start].matches('\n').count() + 1)
-            .unwrap_or(0),
-        message: e.message().trim().to_string(),
-    })?;
+    let text = crate::case::read_text(path)?;
+    let raw: RawModel = crate::case::parse_toml(&text, path)?;
     let base = path.parent().unwrap_or(Path::new("."));
     let field = |f: &str, m: String, allowed: &str| CaseError::Field {
         file: path.to_path_buf(),

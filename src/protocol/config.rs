@@ -9,8 +9,8 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::bulk::Species;
-use crate::case::line_of;
 use crate::case::raw::RawLaw;
+use crate::case::{line_of, parse_toml, read_text};
 use crate::contact::{ContactLaw, Material};
 use crate::error::CaseError;
 
@@ -455,27 +455,9 @@ impl Ctx<'_> {
     }
 }
 
-fn parse_raw(text: &str, file: &Path) -> Result<RawConfig, CaseError> {
-    toml::from_str(text).map_err(|e| CaseError::Syntax {
-        file: file.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-            .unwrap_or(0),
-        message: e.message().trim().to_string(),
-    })
-}
-
-fn read(path: &Path) -> Result<String, CaseError> {
-    std::fs::read_to_string(path).map_err(|e| CaseError::Io {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
 /// Parses a compression configuration.
 pub fn parse_compression(text: &str, file: &Path) -> Result<CompressionConfig, CaseError> {
-    let raw = parse_raw(text, file)?;
+    let raw: RawConfig = parse_toml(text, file)?;
     let c = Ctx { text, file };
     let common = c.common(&raw)?;
     let r = raw.compression.as_ref().ok_or_else(|| {
@@ -532,7 +514,7 @@ pub fn parse_compression(text: &str, file: &Path) -> Result<CompressionConfig, C
 
 /// Parses a repose configuration.
 pub fn parse_repose(text: &str, file: &Path) -> Result<ReposeConfig, CaseError> {
-    let raw = parse_raw(text, file)?;
+    let raw: RawConfig = parse_toml(text, file)?;
     let c = Ctx { text, file };
     let common = c.common(&raw)?;
     let r = raw
@@ -611,10 +593,10 @@ pub fn parse_repose(text: &str, file: &Path) -> Result<ReposeConfig, CaseError> 
 
 /// Loads a compression configuration file.
 pub fn load_compression(path: &Path) -> Result<CompressionConfig, CaseError> {
-    parse_compression(&read(path)?, path)
+    parse_compression(&read_text(path)?, path)
 }
 
 /// Loads a repose configuration file.
 pub fn load_repose(path: &Path) -> Result<ReposeConfig, CaseError> {
-    parse_repose(&read(path)?, path)
+    parse_repose(&read_text(path)?, path)
 }

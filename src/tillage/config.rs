@@ -129,14 +129,7 @@ fn relative(file: &Path, p: &str) -> PathBuf {
 
 /// Parses a tillage configuration (`file` resolves the relative `soil` and STL paths).
 pub fn parse(text: &str, file: &Path) -> Result<TillageConfig, CaseError> {
-    let raw: RawFile = toml::from_str(text).map_err(|e| CaseError::Syntax {
-        file: file.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-            .unwrap_or(0),
-        message: e.message().trim().to_string(),
-    })?;
+    let raw: RawFile = crate::case::parse_toml(text, file)?;
     let c = Ctx { text, file };
     let soil_file = relative(file, &raw.soil);
     let mut common = crate::protocol::config::load_compression(&soil_file)?.common;
@@ -308,9 +301,6 @@ fn compaction(
 
 /// Loads a tillage configuration file.
 pub fn load(path: &Path) -> Result<TillageConfig, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
-        file: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let text = crate::case::read_text(path)?;
     parse(&text, path)
 }

@@ -111,19 +111,8 @@ pub fn is_bulk_config(path: &Path) -> bool {
 }
 
 fn test_of(path: &Path) -> Result<String> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Error::Case(crate::error::CaseError::Io {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        })
-    })?;
-    let v = text.parse::<toml::Table>().map_err(|e| {
-        Error::Case(crate::error::CaseError::Syntax {
-            file: path.to_path_buf(),
-            line: 0,
-            message: e.to_string(),
-        })
-    })?;
+    let text = crate::case::read_text(path)?;
+    let v: toml::Table = crate::case::parse_toml(&text, path)?;
     BULK_TABLES
         .iter()
         .find(|k| v.get(**k).is_some_and(|t| t.is_table()))
@@ -438,22 +427,8 @@ pub fn load_settle(
     path: &Path,
     seed: u64,
 ) -> Result<(String, crate::protocol::settle::SettleCase)> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Error::Case(crate::error::CaseError::Io {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        })
-    })?;
-    let raw: RawSettleFile = toml::from_str(&text).map_err(|e| {
-        Error::Case(crate::error::CaseError::Syntax {
-            file: path.to_path_buf(),
-            line: e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-                .unwrap_or(0),
-            message: e.message().trim().to_string(),
-        })
-    })?;
+    let text = crate::case::read_text(path)?;
+    let raw: RawSettleFile = crate::case::parse_toml(&text, path)?;
     let d = crate::protocol::settle::SettleCase::default();
     let r = raw.settle;
     let c = crate::protocol::settle::SettleCase {

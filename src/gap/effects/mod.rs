@@ -288,14 +288,7 @@ pub fn load_catalogue(path: &Path) -> Result<Vec<Candidate>> {
 
 /// Parses an effects catalogue; errors name the file and line.
 pub fn parse_catalogue(text: &str, path: &Path) -> Result<Vec<Candidate>> {
-    let raw: RawCatalogue = toml::from_str(text).map_err(|e| crate::error::CaseError::Syntax {
-        file: path.to_path_buf(),
-        line: e
-            .span()
-            .map(|s| text[..s.start].matches('\n').count() + 1)
-            .unwrap_or(0),
-        message: e.message().trim().to_string(),
-    })?;
+    let raw: RawCatalogue = crate::case::parse_toml(text, path)?;
     let mut out = Vec::new();
     for (i, r) in raw.effect.iter().enumerate() {
         let quoted = format!("\"{}\"", r.name);
