@@ -17,14 +17,13 @@
 //!   dt = 5e-6 s, skin 1.5 mm.
 
 use std::path::Path;
-use std::time::Instant;
 
 use glam::DVec3;
 use serde::Serialize;
 
 use super::settle::{self, BenchRun};
 use crate::bulk::insert::Xoshiro256StarStar;
-use crate::bulk::{Motion, Solver, System, Wall, diagnostics};
+use crate::bulk::{Motion, Solver, System, Wall};
 use crate::contact::normal::{Adhesion, ContactRadius, Eepa, EepaVariant, Stiffness};
 use crate::contact::{
     ContactLaw, Damping, DampingLaw, FrictionLimit, Material, NormalLaw, Rolling, Tangential,
@@ -174,33 +173,10 @@ pub fn run_native(
     bed: &[DVec3],
     threads: usize,
 ) -> Result<(BenchRun, f64), Error> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Invalid(e.to_string()))?;
     let mut s = Solver::new(system(c, bed));
-    let t = Instant::now();
-    pool.install(|| s.run(c.steps))
-        .map_err(|e| Error::Invalid(format!("dense compression: {e}")))?;
-    let loop_s = t.elapsed().as_secs_f64();
-    let d = diagnostics::Diagnostics::of(&s.system);
-    let n = s.system.particles.len();
+    let run = super::settle::timed_run(&mut s, c.steps, threads, "dense compression")?;
     let lid = s.system.walls.last().map(|w| w.force.z).unwrap_or(f64::NAN);
-    let t = &s.timers;
-    Ok((
-        BenchRun {
-            engine: "rust".into(),
-            cores: threads,
-            particles: n,
-            steps: c.steps,
-            loop_s,
-            particle_steps_per_s: n as f64 * c.steps as f64 / loop_s,
-            z_cm_m: d.z_centre_of_mass_m,
-            coordination: d.coordination,
-            stages_s: Some(t.seconds()),
-        },
-        lid,
-    ))
+    Ok((run, lid))
 }
 
 /// LIGGGHTS `read_data` file of the bed (atom_style granular: id type diameter density x y z).

@@ -160,17 +160,28 @@ pub struct BenchRun {
 
 /// Runs the case natively on a local pool of `threads`.
 pub fn run_native(c: &SettleCase, threads: usize, progress: bool) -> Result<BenchRun, Error> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Invalid(e.to_string()))?;
     let mut s = Solver::new(system(c));
     if progress {
         s.progress_every_s = Some(2.0);
     }
+    timed_run(&mut s, c.steps, threads, "settle")
+}
+
+/// Runs `s` for `steps` on a local pool of `threads`: the loop's wall time (set-up
+/// excluded) and the final state (`what` names the protocol in errors).
+pub(crate) fn timed_run(
+    s: &mut Solver,
+    steps: u64,
+    threads: usize,
+    what: &str,
+) -> Result<BenchRun, Error> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Invalid(e.to_string()))?;
     let t = Instant::now();
-    pool.install(|| s.run(c.steps))
-        .map_err(|e| Error::Invalid(format!("settle: {e}")))?;
+    pool.install(|| s.run(steps))
+        .map_err(|e| Error::Invalid(format!("{what}: {e}")))?;
     let loop_s = t.elapsed().as_secs_f64();
     let d = diagnostics::Diagnostics::of(&s.system);
     let n = s.system.particles.len();
@@ -178,9 +189,9 @@ pub fn run_native(c: &SettleCase, threads: usize, progress: bool) -> Result<Benc
         engine: "rust".into(),
         cores: threads,
         particles: n,
-        steps: c.steps,
+        steps,
         loop_s,
-        particle_steps_per_s: n as f64 * c.steps as f64 / loop_s,
+        particle_steps_per_s: n as f64 * steps as f64 / loop_s,
         z_cm_m: d.z_centre_of_mass_m,
         coordination: d.coordination,
         stages_s: Some(s.timers.seconds()),
