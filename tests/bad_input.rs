@@ -122,6 +122,16 @@ fn gap_bench_diagnosis_options_out_of_range_exit_2_naming_the_flag() {
             "nope#1",
             "--cases: no case `nope#1` in this bench",
         ),
+        (
+            "--check-quantities",
+            "spring_back",
+            "unknown compression quantity `spring_back`",
+        ),
+        (
+            "--check-quantities",
+            "axial_strain",
+            "`axial_strain` is fitted too (--quantities)",
+        ),
     ] {
         let r = Command::new(env!("CARGO_BIN_EXE_xcheck"))
             .args(["gap", "bench", "--bulk", flag, value, "--out"])

@@ -547,17 +547,21 @@ fn bad_bench_bed_and_seed_options_are_errors_that_name_them() {
         });
         assert!(msg.contains(what), "{msg}");
     }
-    let q = bench_bulk::quantities_named(&["recovered_strain".into(), "solid_fraction".into()])
-        .unwrap();
+    let q = bench_bulk::quantities_named(
+        &["recovered_strain".into(), "solid_fraction".into()],
+        "--quantities",
+    )
+    .unwrap();
     assert_eq!(
         q,
         vec![("recovered_strain", "pct"), ("solid_fraction", "1")]
     );
-    let msg = bench_bulk::quantities_named(&["strain".into()])
+    let msg = bench_bulk::quantities_named(&["strain".into()], "--check-quantities")
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("`strain`") && msg.contains("known: axial_strain"),
+        msg.starts_with("--check-quantities: unknown compression quantity `strain`")
+            && msg.contains("known: axial_strain"),
         "{msg}"
     );
 }

@@ -83,6 +83,10 @@ pub struct Design {
     pub out_of_catalogue: Option<(f64, f64)>,
     /// Compression quantities observed at every rate, with their units.
     pub quantities: Vec<(&'static str, &'static str)>,
+    /// Compression quantities observed at every rate and held out of the fit
+    /// and the ranking: an explanation must also predict them
+    /// ([`crate::gap::check`]; empty: none).
+    pub check_quantities: Vec<(&'static str, &'static str)>,
     /// Seeds of the diagnosed model (from a first seed of `model_first_seeds`).
     pub model_seeds: u64,
     /// First seed of the diagnosed model, one per draw of its seeds (1 alone by
@@ -154,9 +158,9 @@ const CI_QUANTITIES: [(&str, &str); 3] = [
     COMPRESSION_QUANTITIES[2],
 ];
 
-/// Compression quantities by name (`--quantities`), with their units; an unknown
-/// name is an error that lists the known ones.
-pub fn quantities_named(names: &[String]) -> Result<Vec<(&'static str, &'static str)>> {
+/// Compression quantities by name (the values of the option `flag`), with their
+/// units; an unknown name is an error that lists the known ones.
+pub fn quantities_named(names: &[String], flag: &str) -> Result<Vec<(&'static str, &'static str)>> {
     names
         .iter()
         .map(|n| {
@@ -167,7 +171,7 @@ pub fn quantities_named(names: &[String]) -> Result<Vec<(&'static str, &'static 
                 .ok_or_else(|| {
                     let known: Vec<&str> = COMPRESSION_QUANTITIES.iter().map(|q| q.0).collect();
                     Error::Invalid(format!(
-                        "--quantities: unknown compression quantity `{n}` (known: {})",
+                        "{flag}: unknown compression quantity `{n}` (known: {})",
                         known.join(", ")
                     ))
                 })
@@ -176,6 +180,14 @@ pub fn quantities_named(names: &[String]) -> Result<Vec<(&'static str, &'static 
 }
 
 impl Design {
+    /// The names of the check quantities.
+    pub fn check_names(&self) -> Vec<String> {
+        self.check_quantities
+            .iter()
+            .map(|q| q.0.to_string())
+            .collect()
+    }
+
     /// The CI bench: rolling resistance, wall friction, bonds, one control (minutes).
     pub fn ci() -> Self {
         Self {
@@ -190,6 +202,7 @@ impl Design {
             controls: 1,
             out_of_catalogue: None,
             quantities: CI_QUANTITIES.to_vec(),
+            check_quantities: Vec::new(),
             model_seeds: 3,
             model_first_seeds: vec![1],
             truth_seeds: 4,
@@ -255,6 +268,7 @@ impl Design {
             // Adding the peak and recovered strain (same runs) made it worse: 5 of 14
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
+            check_quantities: Vec::new(),
             model_seeds: 3,
             // Two draws of the model's seeds and three of the truth's, pooled: one draw
             // of either is one sample of its seed error, which all cases of the draw
@@ -358,7 +372,7 @@ pub fn holdout(rates: &[f64]) -> Holdout {
 fn queries(design: &Design) -> Vec<(&'static str, Option<Condition>, &'static str, &'static str)> {
     let mut q = Vec::new();
     for &v in &design.rates {
-        for &(quantity, unit) in &design.quantities {
+        for &(quantity, unit) in design.quantities.iter().chain(&design.check_quantities) {
             q.push(("compression", Some(rate(v)), quantity, unit));
         }
     }
@@ -565,6 +579,7 @@ pub fn run_design_with(
         score: design.score,
         threshold: design.threshold,
         refine: design.refine,
+        check_quantities: design.check_names(),
         ..Options::default()
     };
     let catalogue = &design.catalogue;
@@ -613,7 +628,7 @@ pub fn run_design_with(
                 case_dir.keep(&d)?;
                 let mut r = BenchResult::of(&id, t, magnitude, &d);
                 if !hidden.is_empty() {
-                    r.signal = Some(signal(&set, truth, design.threshold)?);
+                    r.signal = Some(signal(&set, truth, design)?);
                 }
                 let (done, stored) = runs(&models, &truths);
                 // Progress on stderr: a full bench runs for tens of minutes.
@@ -635,8 +650,13 @@ pub fn run_design_with(
 /// against its own truth seeds without the effect (`truth`, no effect applied),
 /// an oracle model that shares the truth's beds and has no seed error of its own
 /// draw. Where it sees no gap, no diagnosis can be asked to.
-fn signal(set: &MeasuredSet, truth: &BulkSimulator, tau: f64) -> Result<Signal> {
-    let g = diagnose::gap_test(set, truth)?;
+fn signal(set: &MeasuredSet, truth: &BulkSimulator, design: &Design) -> Result<Signal> {
+    let tau = design.threshold;
+    // The quantities the diagnosis fits, as it reads them before any fit.
+    let g = match crate::gap::check::split(set, &design.check_names())? {
+        Some([fit, _]) => diagnose::gap_test(&fit, truth)?,
+        None => diagnose::gap_test(set, truth)?,
+    };
     Ok(Signal {
         rms_z: g.rms,
         visible: g.gap(tau),

@@ -83,6 +83,11 @@ pub struct DiagnoseArgs {
     /// `pooled` (plus the training −2 ln L of the fit: every observation counts).
     #[arg(long, value_parser = score, default_value = "heldout")]
     pub score: Score,
+    /// Quantities held out of the fit and the ranking (comma-separated): an
+    /// explanation must also leave them without a gap, else the verdict is "no
+    /// candidate explains the gap".
+    #[arg(long, value_delimiter = ',')]
+    pub check_quantities: Vec<String>,
 }
 
 /// Arguments of `gap bench`.
@@ -196,6 +201,16 @@ pub struct BenchArgs {
         value_delimiter = ','
     )]
     pub quantities: Option<Vec<String>>,
+    /// With --bulk: compression quantities observed at every rate but held out of
+    /// the fit and the ranking, which an explanation must also predict
+    /// (comma-separated, e.g. recovered_strain; default none).
+    #[arg(
+        long,
+        requires = "bulk",
+        conflicts_with = "engine_truth",
+        value_delimiter = ','
+    )]
+    pub check_quantities: Option<Vec<String>>,
 }
 
 /// A finite positive number.
@@ -251,10 +266,16 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                 refine: a.refine,
                 train_alpha: a.train_alpha,
                 score: a.score,
+                check_quantities: a.check_quantities.clone(),
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
-            let charts = report::charts(&d, &set, m.simulator.as_ref())?;
+            // The residuals index the fitted observations.
+            let fitted = match super::check::split(&set, &opts.check_quantities)? {
+                Some([fit, _]) => fit,
+                None => set,
+            };
+            let charts = report::charts(&d, &fitted, m.simulator.as_ref())?;
             report::write(&d, &charts, &a.out)?;
             println!("{}", d.verdict_line);
             Ok(match d.verdict {
@@ -312,7 +333,21 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     design.refine |= a.refine;
                     design.cases = a.cases.clone();
                     if let Some(q) = &a.quantities {
-                        design.quantities = super::bench_bulk::quantities_named(q)?;
+                        design.quantities = super::bench_bulk::quantities_named(q, "--quantities")?;
+                    }
+                    if let Some(q) = &a.check_quantities {
+                        design.check_quantities =
+                            super::bench_bulk::quantities_named(q, "--check-quantities")?;
+                        if let Some(q) = design
+                            .check_quantities
+                            .iter()
+                            .find(|q| design.quantities.contains(q))
+                        {
+                            return Err(crate::error::Error::Invalid(format!(
+                                "--check-quantities: `{}` is fitted too (--quantities): a quantity is fitted or checked, not both",
+                                q.0
+                            )));
+                        }
                     }
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {

@@ -192,6 +192,9 @@ pub struct Options {
     pub train_alpha: Option<f64>,
     /// What the candidates are ranked by.
     pub score: Score,
+    /// Quantities held out of the fit and the ranking, which an explanation must
+    /// also leave without a gap ([`super::check`]); empty: none.
+    pub check_quantities: Vec<String>,
 }
 
 /// The score that ranks the candidates (lower is better).
@@ -228,6 +231,7 @@ impl Default for Options {
             refine: false,
             train_alpha: None,
             score: Score::HeldOut,
+            check_quantities: Vec::new(),
         }
     }
 }
@@ -447,6 +451,9 @@ pub struct Diagnosis {
     pub training_after: Vec<(usize, String, f64, f64, f64)>,
     /// Selected effects with their parameters (first fold's fit).
     pub selected: Vec<(String, Vec<Fitted>)>,
+    /// The check quantities before and after the selected effects (`None`: no
+    /// check quantities).
+    pub check: Option<super::check::Check>,
     /// Verdict.
     pub verdict: Verdict,
     /// One-line verdict.
@@ -457,15 +464,39 @@ pub struct Diagnosis {
     pub wall_time_s: f64,
 }
 
-struct Ctx<'a> {
+/// The data, the model and the model's residuals without effects.
+pub(super) struct Ctx<'a> {
     set: &'a MeasuredSet,
     sim: &'a dyn Simulator,
     cv: Option<f64>,
-    baseline: Vec<ObsResidual>,
-    groups: Groups,
+    /// Residuals of every observation without effects.
+    pub(super) baseline: Vec<ObsResidual>,
+    /// The observations' groups of the level test.
+    pub(super) groups: Groups,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// The baseline of `set` against `sim` ([`baseline`]).
+    pub(super) fn new(set: &'a MeasuredSet, sim: &'a dyn Simulator) -> Result<Self> {
+        let Baseline {
+            cv,
+            residuals,
+            groups,
+        } = baseline(set, sim)?;
+        Ok(Self {
+            set,
+            sim,
+            cv,
+            baseline: residuals,
+            groups,
+        })
+    }
+
+    /// The gap test of the baseline.
+    pub(super) fn gap_test(&self) -> GapTest {
+        test_of(&self.baseline, &self.groups)
+    }
+
     fn query(&self, i: usize) -> Query<'_> {
         let o = &self.set.observations[i];
         Query {
@@ -476,7 +507,7 @@ impl Ctx<'_> {
     }
 
     /// Residual of observation i with the effects on (the baseline when none applies).
-    fn eval(&self, i: usize, effects: &[Active]) -> Result<(ObsResidual, bool)> {
+    pub(super) fn eval(&self, i: usize, effects: &[Active]) -> Result<(ObsResidual, bool)> {
         if effects.is_empty() {
             return Ok((self.baseline[i].clone(), false));
         }
@@ -892,8 +923,7 @@ fn baseline(set: &MeasuredSet, sim: &dyn Simulator) -> Result<Baseline> {
 /// The gap test ("Where the gap lies") of the data against the model without
 /// effects, as [`diagnose`] reads it before any fit.
 pub fn gap_test(set: &MeasuredSet, sim: &dyn Simulator) -> Result<GapTest> {
-    let b = baseline(set, sim)?;
-    Ok(test_of(&b.residuals, &b.groups))
+    Ok(Ctx::new(set, sim)?.gap_test())
 }
 
 /// The gap test of residuals (their normal scores, [`GapScore::of`]).
@@ -902,8 +932,31 @@ fn test_of(residuals: &[ObsResidual], groups: &Groups) -> GapTest {
     GapTest::of(&scores, groups)
 }
 
-/// Runs the whole diagnosis.
+/// Runs the whole diagnosis: the fit, ranking and verdict on the observations
+/// of every quantity but the check quantities, then the check
+/// ([`super::check`]). The residuals' indices are those of the fitted
+/// observations ([`super::check::split`]).
 pub fn diagnose(
+    set: &MeasuredSet,
+    sim: &dyn Simulator,
+    candidates: &[Candidate],
+    holdout: &Holdout,
+    opts: &Options,
+) -> Result<Diagnosis> {
+    let Some([fit, checked]) = super::check::split(set, &opts.check_quantities)? else {
+        return diagnose_fitted(set, sim, candidates, holdout, opts);
+    };
+    let (t0, runs0) = (Instant::now(), sim.runs());
+    let mut d = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
+    let check = super::check::run(&checked, sim, &d)?;
+    super::check::apply(&mut d, check, opts.threshold);
+    d.simulations = sim.runs() - runs0;
+    d.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(d)
+}
+
+/// The diagnosis of every observation of `set`.
+fn diagnose_fitted(
     set: &MeasuredSet,
     sim: &dyn Simulator,
     candidates: &[Candidate],
@@ -913,21 +966,10 @@ pub fn diagnose(
     let t0 = Instant::now();
     let runs0 = sim.runs();
     let folds = holdout.folds(set)?;
-    let Baseline {
-        cv,
-        residuals: baseline,
-        groups,
-    } = baseline(set, sim)?;
-    let needs_cv = baseline.iter().any(|r| r.sigma_source == "assumed cv");
-    let trends = residuals::trends(set, &baseline)?;
-    let overall_rms = residuals::rms_z(&baseline.iter().collect::<Vec<_>>());
-    let ctx = Ctx {
-        set,
-        sim,
-        cv,
-        baseline,
-        groups,
-    };
+    let ctx = Ctx::new(set, sim)?;
+    let needs_cv = ctx.baseline.iter().any(|r| r.sigma_source == "assumed cv");
+    let trends = residuals::trends(set, &ctx.baseline)?;
+    let overall_rms = residuals::rms_z(&ctx.baseline.iter().collect::<Vec<_>>());
     let held_all: Vec<usize> = {
         let mut v: Vec<usize> = folds.iter().flatten().copied().collect();
         v.sort();
@@ -955,7 +997,7 @@ pub fn diagnose(
     let mut current_rms = before_rms;
     let mut first_weight = 0.0;
     let has_gap = |s: &[GapScore]| GapTest::of(s, &ctx.groups).gap(opts.threshold);
-    let gap_test = test_of(&ctx.baseline, &ctx.groups);
+    let gap_test = ctx.gap_test();
     let gap = gap_test.gap(opts.threshold);
     // Held-out gap-test inputs at the current selection.
     let mut held_z: Vec<GapScore> = held_all
@@ -1165,7 +1207,7 @@ pub fn diagnose(
         model: sim.describe(),
         holdout: holdout.clone(),
         options: opts.clone(),
-        fallback_cv: needs_cv.then_some(cv).flatten(),
+        fallback_cv: needs_cv.then_some(ctx.cv).flatten(),
         residuals,
         trends,
         overall_rms,
@@ -1183,6 +1225,7 @@ pub fn diagnose(
         per_observation,
         training_after,
         selected,
+        check: None,
         verdict,
         verdict_line,
         simulations: sim.runs() - runs0,

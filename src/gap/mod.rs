@@ -25,6 +25,7 @@
 //! - [`residuals`]: standardised residuals, trends, curve segments;
 //! - [`gap_test`]: is there a gap (RMS, largest score, levels per quantity);
 //! - [`diagnose`]: hold-out splits, fitting, ranking, verdict;
+//! - [`check`]: quantities held out of the fit, which an explanation must predict;
 //! - [`report`]: `diagnosis.json`, `diagnosis.md`, SVG plots;
 //! - [`bench`]: twin experiments with withheld effects (contact level);
 //! - [`bench_bulk`]: the CI-scale bulk bench on the native solver;
@@ -37,6 +38,7 @@ pub mod bench_bulk;
 pub mod bench_bulk_engine;
 pub mod bench_engine;
 pub mod bulk;
+pub mod check;
 pub mod cli;
 pub mod diagnose;
 pub mod effects;

@@ -363,6 +363,9 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
     for (_, label, b, a) in &d.per_observation {
         let _ = writeln!(s, "| {label} | {b:.2} | {a:.2} |");
     }
+    if let Some(c) = &d.check {
+        check_section(&mut s, c, d.options.threshold);
+    }
     if !charts.is_empty() {
         let _ = writeln!(s, "\n## Plots\n");
         for (name, c) in charts {
@@ -370,6 +373,29 @@ pub fn markdown(d: &Diagnosis, charts: &[(String, Chart)]) -> String {
         }
     }
     s
+}
+
+/// The check quantities before and after the selected effects.
+fn check_section(s: &mut String, c: &super::check::Check, tau: f64) {
+    let verdict = |g: &super::gap_test::GapTest| {
+        if g.gap(tau) {
+            format!("gap ({})", g.reason(tau))
+        } else {
+            format!("no gap (RMS z_N {:.2})", g.rms)
+        }
+    };
+    let _ = writeln!(
+        s,
+        "\n### Check quantities ({}: not fitted, not ranked)\n\nBefore: {}. After the selected effects (first fold's fit): {}.\n\n| observation | z before | z after | z_N after |\n|---|---|---|---|",
+        c.quantities.join(", "),
+        verdict(&c.before),
+        c.after
+            .as_ref()
+            .map_or("no effect selected".into(), verdict)
+    );
+    for (label, b, a, an) in &c.observations {
+        let _ = writeln!(s, "| {label} | {b:.2} | {a:.2} | {an:.2} |");
+    }
 }
 
 /// Writes `diagnosis.json`, `diagnosis.md` and the plots into `dir`.

@@ -1,0 +1,292 @@
+//! Check quantities: measured quantities held out of the fit and the ranking,
+//! which an explanation must also predict.
+//!
+//! The hold-out of [`super::diagnose`] splits the data by condition or test; a
+//! check splits it by quantity. The candidates are fitted and ranked without the
+//! check quantities; an answer "explained by E" then stands only if the model with
+//! E, at its first fold's fit, leaves the check quantities without a gap (the gap
+//! test of [`super::gap_test`]). This is a posterior predictive check on data the
+//! fit did not see (Gelman, Meng & Stern 1996, Stat. Sinica 6:733), the
+//! validation of a model on a quantity it was not calibrated on (Oberkampf & Roy
+//! 2010, *Verification and Validation in Scientific Computing* §12.1). Two
+//! effects that act alike on the fitted quantities but not on the check ones are
+//! told apart this way, and an effect outside the catalogue that a catalogue
+//! effect mimics on the fitted quantities reads "unexplained".
+//!
+//! A check quantity does not change a "no gap" verdict: a gap on the check
+//! quantities alone is reported in the verdict line, not diagnosed.
+
+use serde::Serialize;
+
+use super::diagnose::{Ctx, Diagnosis, Verdict, selected_effects};
+use super::gap_test::{GapScore, GapTest};
+use super::measured::MeasuredSet;
+use super::model::Simulator;
+use crate::error::{Error, Result};
+
+/// The check of a diagnosis (`check` in `diagnosis.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// Quantities held out of the fit and the ranking.
+    pub quantities: Vec<String>,
+    /// The gap test of the check observations against the model as it is.
+    pub before: GapTest,
+    /// The same with the selected effects at the first fold's fit (`None`: no
+    /// effect selected).
+    pub after: Option<GapTest>,
+    /// Per check observation: label, z before, z after, z_N after (after = before
+    /// without selected effects).
+    pub observations: Vec<(String, f64, f64, f64)>,
+}
+
+/// Splits `set` into the observations to fit and those of the check
+/// `quantities`, each in file order; `None` when there are no check quantities.
+pub fn split(set: &MeasuredSet, quantities: &[String]) -> Result<Option<[MeasuredSet; 2]>> {
+    if quantities.is_empty() {
+        return Ok(None);
+    }
+    if let Some(q) = quantities
+        .iter()
+        .find(|q| !set.observations.iter().any(|o| &o.quantity == *q))
+    {
+        return Err(Error::Invalid(format!(
+            "check quantity `{q}`: {} has no observation of it",
+            set.file.display()
+        )));
+    }
+    let (check, fit): (Vec<_>, Vec<_>) = set
+        .observations
+        .iter()
+        .cloned()
+        .partition(|o| quantities.contains(&o.quantity));
+    if fit.is_empty() {
+        return Err(Error::Invalid(format!(
+            "check quantities {}: every observation of {} is one, nothing is left to fit",
+            quantities.join(", "),
+            set.file.display()
+        )));
+    }
+    let part = |observations| MeasuredSet {
+        file: set.file.clone(),
+        observations,
+    };
+    Ok(Some([part(fit), part(check)]))
+}
+
+/// Tests the check observations `set` before and after the effects that `d`
+/// selected, at the first fold's fit.
+pub fn run(set: &MeasuredSet, sim: &dyn Simulator, d: &Diagnosis) -> Result<Check> {
+    let ctx = Ctx::new(set, sim)?;
+    let before = ctx.gap_test();
+    let effects = selected_effects(d);
+    let mut observations = Vec::new();
+    let mut scores = Vec::new();
+    for (i, b) in ctx.baseline.iter().enumerate() {
+        let after = ctx.eval(i, &effects)?.0;
+        observations.push((b.label.clone(), b.z, after.z, after.gap_score()));
+        scores.push(GapScore::of(&after, &ctx.groups));
+    }
+    Ok(Check {
+        quantities: set.observations.iter().fold(Vec::new(), |mut v, o| {
+            if !v.contains(&o.quantity) {
+                v.push(o.quantity.clone());
+            }
+            v
+        }),
+        before,
+        after: (!effects.is_empty()).then(|| GapTest::of(&scores, &ctx.groups)),
+        observations,
+    })
+}
+
+/// Applies the check to the verdict: an explanation that leaves a gap on the
+/// check quantities explains nothing ("no candidate explains the gap"); a "no
+/// gap" verdict notes a gap on the check quantities alone.
+pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
+    let worst = |after: bool| {
+        check
+            .observations
+            .iter()
+            .map(|o| (o.0.as_str(), if after { o.3 } else { o.1 }))
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map(|(l, z)| format!("largest {l} (z = {})", super::plain(z, 3)))
+            .unwrap_or_default()
+    };
+    let names = check.quantities.join(", ");
+    match (&d.verdict, &check.after) {
+        (Verdict::Explained { effects, .. }, Some(after)) if after.gap(tau) => {
+            let best_partial = d
+                .stages
+                .first()
+                .and_then(|s| s.ranking.iter().find(|c| c.effect == effects[0]))
+                .map(|c| (c.effect.clone(), c.shrink));
+            d.verdict_line = format!(
+                "no candidate explains the gap: {} fits the other quantities (held-out RMS z {:.2} → {:.2}) but leaves a gap on the check quantities ({names}): {}, {}",
+                effects.join(" + "),
+                d.heldout_rms[0],
+                d.heldout_rms[1],
+                after.reason(tau),
+                worst(true)
+            );
+            d.verdict = Verdict::Unexplained { best_partial };
+        }
+        (Verdict::NoGap, _) if check.before.gap(tau) => {
+            d.verdict_line.push_str(&format!(
+                "; the check quantities ({names}), not fitted, show a gap: {}, {}",
+                check.before.reason(tau),
+                worst(false)
+            ));
+        }
+        _ => {}
+    }
+    d.check = Some(check);
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::gap::diagnose::{Holdout, Options, diagnose};
+    use crate::gap::effects::{Active, Candidate, ParamSpec, by_name};
+    use crate::gap::measured::{self, Replicate};
+    use crate::gap::model::{Query, Simulated};
+
+    /// Model: q = 10 + x and r = 5 + x, no seed spread; the candidate adds p to q
+    /// and `r_gain`·p to r.
+    struct TwoQuantities {
+        r_gain: f64,
+    }
+
+    impl Simulator for TwoQuantities {
+        fn describe(&self) -> String {
+            "mock, two quantities".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            let x = q.condition.map_or(0.0, |c| c.value);
+            let p = effects.first().map_or(0.0, |a| a.params[0]);
+            let v = match q.quantity {
+                "q" => 10.0 + x + p,
+                _ => 5.0 + x + self.r_gain * p,
+            };
+            Ok(Simulated {
+                replicates: vec![Replicate::Scalar(v), Replicate::Scalar(v)],
+                applied: vec![true; effects.len()],
+            })
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+    }
+
+    /// Measured q = 11 + x and r = 5 + x + `r_shift` at x = 1, 2, 3, u = 0.1.
+    fn data(r_shift: f64) -> MeasuredSet {
+        let mut csv = String::from(
+            "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty\n",
+        );
+        for x in [1.0, 2.0, 3.0] {
+            for seed in [1, 2] {
+                csv.push_str(&format!("t,x,{x},q,{},1,{seed},0.1\n", 11.0 + x));
+                csv.push_str(&format!("t,x,{x},r,{},1,{seed},0.1\n", 5.0 + x + r_shift));
+            }
+        }
+        measured::parse(&csv, Path::new("m.csv")).unwrap()
+    }
+
+    fn run(set: &MeasuredSet, sim: &dyn Simulator) -> Diagnosis {
+        let cand = Candidate {
+            effect: by_name("moisture").unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let opts = Options {
+            check_quantities: vec!["r".into()],
+            ..Options::default()
+        };
+        let holdout = Holdout::Condition {
+            name: "x".into(),
+            values: vec![3.0],
+        };
+        diagnose(set, sim, &[cand], &holdout, &opts).unwrap()
+    }
+
+    #[test]
+    fn split_keeps_file_order_and_names_what_is_wrong() {
+        let set = data(0.0);
+        let [fit, check] = split(&set, &["r".into()]).unwrap().unwrap();
+        assert_eq!(fit.observations.len(), 3);
+        assert!(fit.observations.iter().all(|o| o.quantity == "q"));
+        let xs: Vec<f64> = check
+            .observations
+            .iter()
+            .map(|o| o.condition.as_ref().unwrap().value)
+            .collect();
+        assert_eq!(xs, [1.0, 2.0, 3.0]);
+        assert!(split(&set, &[]).unwrap().is_none());
+        let e = split(&set, &["s".into()]).unwrap_err().to_string();
+        assert!(
+            e.contains("check quantity `s`: m.csv has no observation of it"),
+            "{e}"
+        );
+        let e = split(&set, &["q".into(), "r".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nothing is left to fit"), "{e}");
+    }
+
+    #[test]
+    fn an_effect_that_fits_q_but_not_r_explains_nothing() {
+        // Measured q is 1 above the model (10 u), r as the model. The candidate
+        // lifts q and r alike: p = 1 fits q exactly and leaves r 1 too high, z = 10
+        // at every x.
+        let d = run(&data(0.0), &TwoQuantities { r_gain: 1.0 });
+        let c = d.check.as_ref().unwrap();
+        assert_eq!(c.quantities, ["r"]);
+        assert!(c.before.rms < 1e-9 && !c.before.gap(2.0));
+        let after = c.after.as_ref().unwrap();
+        assert!((after.rms - 10.0).abs() < 1e-3, "{}", after.rms);
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+        assert!(
+            d.verdict_line
+                .contains("moisture fits the other quantities")
+                && d.verdict_line.contains("check quantities (r)"),
+            "{}",
+            d.verdict_line
+        );
+        // The fit and the held-out shrink are those of q alone: 10 → 0.
+        assert!((d.heldout_rms[0] - 10.0).abs() < 1e-9 && d.heldout_rms[1] < 1e-3);
+    }
+
+    #[test]
+    fn an_effect_that_predicts_r_stands() {
+        // As above, with the measured r 1 above the model too: p = 1 fits both.
+        let d = run(&data(1.0), &TwoQuantities { r_gain: 1.0 });
+        assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
+        let c = d.check.as_ref().unwrap();
+        assert!((c.before.rms - 10.0).abs() < 1e-9);
+        assert!(c.after.as_ref().unwrap().rms < 1e-3);
+    }
+
+    #[test]
+    fn a_gap_on_the_check_quantities_alone_is_noted_not_diagnosed() {
+        // q as the model, r 1 above it: no gap on the fitted quantity.
+        let mut set = data(1.0);
+        for o in set.observations.iter_mut().filter(|o| o.quantity == "q") {
+            for (_, r) in &mut o.replicates {
+                if let Replicate::Scalar(v) = r {
+                    *v -= 1.0;
+                }
+            }
+        }
+        let d = run(&set, &TwoQuantities { r_gain: 1.0 });
+        assert_eq!(d.verdict, Verdict::NoGap, "{}", d.verdict_line);
+        assert!(
+            d.verdict_line
+                .contains("the check quantities (r), not fitted, show a gap: RMS z_N 10.00"),
+            "{}",
+            d.verdict_line
+        );
+    }
+}
