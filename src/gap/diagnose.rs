@@ -601,6 +601,37 @@ fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
     v
 }
 
+/// The fit's grid levels on each of `k` parameters, in coordinates scaled to
+/// [0, 1]. One parameter: 9 levels (steps of 1/8 of the range; a bulk fit is the
+/// grid alone, and 5 levels put μw = 0.1 and 0.325 around a truth of 0.18). More
+/// parameters: 3 levels each. Grid runs are shared by every case of a bench.
+fn grid_levels(k: usize) -> Vec<f64> {
+    if k == 1 {
+        (0..=8).map(|i| i as f64 / 8.0).collect()
+    } else {
+        vec![0.0, 0.5, 1.0]
+    }
+}
+
+/// Every point of the fit's grid on `k` parameters (scaled coordinates).
+pub(super) fn grid_points(k: usize) -> Vec<Vec<f64>> {
+    let levels = grid_levels(k);
+    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
+    for _ in 0..k {
+        grid = grid
+            .into_iter()
+            .flat_map(|g| {
+                levels.iter().map(move |&l| {
+                    let mut h = g.clone();
+                    h.push(l);
+                    h
+                })
+            })
+            .collect();
+    }
+    grid
+}
+
 /// Fits the candidate's parameters on `train` by maximum likelihood (grid, then
 /// Nelder–Mead on Σ (z² + ln(σ²/u_meas²))).
 fn fit(
@@ -617,27 +648,8 @@ fn fit(
             .map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo))
             .collect()
     };
-    // One parameter: 9 levels (steps of 1/8 of the range; a bulk fit is the grid
-    // alone, and 5 levels put μw = 0.1 and 0.325 around a truth of 0.18). More
-    // parameters: 3 levels each. Grid runs are shared by every case of a bench.
-    let levels: Vec<f64> = if k == 1 {
-        (0..=8).map(|i| i as f64 / 8.0).collect()
-    } else {
-        vec![0.0, 0.5, 1.0]
-    };
-    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
-    for _ in 0..k {
-        grid = grid
-            .into_iter()
-            .flat_map(|g| {
-                levels.iter().map(move |&l| {
-                    let mut h = g.clone();
-                    h.push(l);
-                    h
-                })
-            })
-            .collect();
-    }
+    let levels = grid_levels(k);
+    let grid = grid_points(k);
     let mut best = (f64::INFINITY, vec![0.5; k]);
     let mut err = None;
     let mut values = Vec::with_capacity(grid.len());
