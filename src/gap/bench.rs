@@ -738,6 +738,7 @@ mod tests {
             effects: vec!["moisture".into()],
             confidence,
             at_edge: at_edge.iter().map(|s| s.to_string()).collect(),
+            check_level: None,
         }
     }
 

@@ -13,12 +13,23 @@
 //! told apart this way, and an effect outside the catalogue that a catalogue
 //! effect mimics on the fitted quantities reads "unexplained".
 //!
+//! An effect may be right and its fit wrong: fitted on part of the data, a
+//! magnitude can absorb the seed error of the model and overshoot (a parameter
+//! driven to the edge of its range, Brynjarsdóttir & O'Hagan 2014). So where one
+//! effect is selected and the check fails at its fit, the levels of its fitting
+//! grid are tried on the training split of every quantity, the check quantities
+//! included (runs the fit has made): if one leaves no gap there, the effect is
+//! consistent with all the data at some magnitude (a goodness-of-fit test of the
+//! effect as a family, not of one estimate), and the answer stands, not
+//! confident, naming that level.
+//!
 //! A check quantity does not change a "no gap" verdict: a gap on the check
 //! quantities alone is reported in the verdict line, not diagnosed.
 
 use serde::Serialize;
 
-use super::diagnose::{Ctx, Diagnosis, Verdict, selected_effects};
+use super::diagnose::{Ctx, Diagnosis, Holdout, Verdict, grid_points, selected_effects};
+use super::effects::{Active, by_name};
 use super::gap_test::{GapScore, GapTest};
 use super::measured::MeasuredSet;
 use super::model::Simulator;
@@ -37,6 +48,11 @@ pub struct Check {
     /// Per check observation: label, z before, z after, z_N after (after = before
     /// without selected effects).
     pub observations: Vec<(String, f64, f64, f64)>,
+    /// Where the check fails at the fit of a single selected effect: the grid
+    /// level with the smallest RMS z_N among those that leave the training split
+    /// of every quantity without a gap, as `effect.param = value, …` (`None`: the
+    /// check passes at the fit, or no level does).
+    pub consistent_level: Option<String>,
 }
 
 /// Splits `set` into the observations to fit and those of the check
@@ -73,9 +89,17 @@ pub fn split(set: &MeasuredSet, quantities: &[String]) -> Result<Option<[Measure
     Ok(Some([part(fit), part(check)]))
 }
 
-/// Tests the check observations `set` before and after the effects that `d`
-/// selected, at the first fold's fit.
-pub fn run(set: &MeasuredSet, sim: &dyn Simulator, d: &Diagnosis) -> Result<Check> {
+/// Tests the check observations `set` (of the data `all`) before and after the
+/// effects that `d` selected, at the first fold's fit; where that fails, seeks a
+/// consistent grid level ([`consistent_level`]).
+pub fn run(
+    all: &MeasuredSet,
+    set: &MeasuredSet,
+    sim: &dyn Simulator,
+    d: &Diagnosis,
+    holdout: &Holdout,
+    tau: f64,
+) -> Result<Check> {
     let ctx = Ctx::new(set, sim)?;
     let before = ctx.gap_test();
     let effects = selected_effects(d);
@@ -86,6 +110,11 @@ pub fn run(set: &MeasuredSet, sim: &dyn Simulator, d: &Diagnosis) -> Result<Chec
         observations.push((b.label.clone(), b.z, after.z, after.gap_score()));
         scores.push(GapScore::of(&after, &ctx.groups));
     }
+    let after = (!effects.is_empty()).then(|| GapTest::of(&scores, &ctx.groups));
+    let consistent_level = match &after {
+        Some(a) if a.gap(tau) => consistent_level(all, sim, d, holdout, tau)?,
+        _ => None,
+    };
     Ok(Check {
         quantities: set.observations.iter().fold(Vec::new(), |mut v, o| {
             if !v.contains(&o.quantity) {
@@ -94,9 +123,66 @@ pub fn run(set: &MeasuredSet, sim: &dyn Simulator, d: &Diagnosis) -> Result<Chec
             v
         }),
         before,
-        after: (!effects.is_empty()).then(|| GapTest::of(&scores, &ctx.groups)),
+        after,
         observations,
+        consistent_level,
     })
+}
+
+/// The level of the fitting grid of the one effect `d` selected at which the
+/// first fold's training split of `all` (every quantity) shows no gap, the one
+/// with the smallest RMS z_N if several do; `None` if none does or `d` selected
+/// more or fewer than one effect.
+fn consistent_level(
+    all: &MeasuredSet,
+    sim: &dyn Simulator,
+    d: &Diagnosis,
+    holdout: &Holdout,
+    tau: f64,
+) -> Result<Option<String>> {
+    let [(name, fitted)] = d.selected.as_slice() else {
+        return Ok(None);
+    };
+    let Some(effect) = by_name(name) else {
+        return Ok(None);
+    };
+    let ctx = Ctx::new(all, sim)?;
+    let held = holdout.folds(all)?.swap_remove(0);
+    let mut train: Vec<usize> = (0..all.observations.len())
+        .filter(|i| !held.contains(i))
+        .collect();
+    if train.is_empty() {
+        // No hold-out: the fit saw every observation.
+        train = held;
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for u in grid_points(fitted.len()) {
+        let params: Vec<f64> = u
+            .iter()
+            .zip(fitted)
+            .map(|(u, f)| f.bounds[0] + u * (f.bounds[1] - f.bounds[0]))
+            .collect();
+        let on = [Active {
+            effect,
+            params: params.clone(),
+        }];
+        let mut scores = Vec::with_capacity(train.len());
+        for &i in &train {
+            scores.push(GapScore::of(&ctx.eval(i, &on)?.0, &ctx.groups));
+        }
+        let g = GapTest::of(&scores, &ctx.groups);
+        if !g.gap(tau) && best.as_ref().is_none_or(|b| g.rms < b.0) {
+            best = Some((g.rms, params));
+        }
+    }
+    Ok(best.map(|(_, params)| {
+        fitted
+            .iter()
+            .zip(params)
+            .map(|(f, v)| format!("{name}.{} = {}", f.name, super::plain(v, 3)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }))
 }
 
 /// Applies the check to the verdict: an explanation that leaves a gap on the
@@ -113,7 +199,16 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             .unwrap_or_default()
     };
     let names = check.quantities.join(", ");
-    match (&d.verdict, &check.after) {
+    match (&mut d.verdict, &check.after) {
+        (Verdict::Explained { check_level, .. }, Some(after)) if after.gap(tau) && check.consistent_level.is_some() => {
+            let level = check.consistent_level.clone().unwrap_or_default();
+            d.verdict_line.push_str(&format!(
+                "; not confident: the check quantities ({names}) disagree at the fit ({}, {}) and agree at {level} on the training split",
+                after.reason(tau),
+                worst(true)
+            ));
+            *check_level = Some(level);
+        }
         (Verdict::Explained { effects, .. }, Some(after)) if after.gap(tau) => {
             let best_partial = d
                 .stages
@@ -180,17 +275,25 @@ mod tests {
         fn runs(&self) -> u64 {
             0
         }
+        fn independent_conditions(&self) -> bool {
+            false
+        }
     }
 
     /// Measured q = 11 + x and r = 5 + x + `r_shift` at x = 1, 2, 3, u = 0.1.
     fn data(r_shift: f64) -> MeasuredSet {
+        data_u(r_shift, 0.1)
+    }
+
+    /// [`data`] with the uncertainty `u` of every value.
+    fn data_u(r_shift: f64, u: f64) -> MeasuredSet {
         let mut csv = String::from(
             "test,condition_name,condition_value,quantity,value,unit,seed,uncertainty\n",
         );
         for x in [1.0, 2.0, 3.0] {
             for seed in [1, 2] {
-                csv.push_str(&format!("t,x,{x},q,{},1,{seed},0.1\n", 11.0 + x));
-                csv.push_str(&format!("t,x,{x},r,{},1,{seed},0.1\n", 5.0 + x + r_shift));
+                csv.push_str(&format!("t,x,{x},q,{},1,{seed},{u}\n", 11.0 + x));
+                csv.push_str(&format!("t,x,{x},r,{},1,{seed},{u}\n", 5.0 + x + r_shift));
             }
         }
         measured::parse(&csv, Path::new("m.csv")).unwrap()
@@ -267,6 +370,27 @@ mod tests {
         let c = d.check.as_ref().unwrap();
         assert!((c.before.rms - 10.0).abs() < 1e-9);
         assert!(c.after.as_ref().unwrap().rms < 1e-3);
+    }
+
+    #[test]
+    fn a_fit_the_check_disputes_stands_where_another_grid_level_fits_both() {
+        // Measured q 1 above the model, r 0.5 above it, u 0.2. On q alone p = 1;
+        // there r is z = 2.5 off at every x, a gap. On the training split (x = 1,
+        // 2) the grid levels of p ∈ [0, 2] (steps of 0.25) leave: p = 0.75, q at
+        // z = −1.25 and r at 1.25; p = 1, r at 2.5 and p = 0.5, q at −2.5, beyond
+        // the bound 2.498 over four scores (Φ⁻¹(1 − 0.05/8)). Only p = 0.75 fits both.
+        let d = run(&data_u(0.5, 0.2), &TwoQuantities { r_gain: 1.0 });
+        let c = d.check.as_ref().unwrap();
+        assert!((c.after.as_ref().unwrap().rms - 2.5).abs() < 1e-3);
+        assert_eq!(c.consistent_level.as_deref(), Some("moisture.p = 0.75"));
+        assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
+        assert!(!d.verdict.confident());
+        assert!(
+            d.verdict_line
+                .contains("agree at moisture.p = 0.75 on the training split"),
+            "{}",
+            d.verdict_line
+        );
     }
 
     #[test]

@@ -341,6 +341,10 @@ pub enum Verdict {
         /// The selected effects' parameters fitted at the edge of their search
         /// range, as `effect.param = value (edge of [lo, hi])`.
         at_edge: Vec<String>,
+        /// The check quantities disagree with the fit and agree only at another
+        /// level of the effect's grid, as `effect.param = value, …`
+        /// ([`super::check`]).
+        check_level: Option<String>,
     },
     /// No candidate explains the gap.
     Unexplained {
@@ -370,14 +374,16 @@ impl Verdict {
     }
 
     /// Whether the answer names effects confidently: an Akaike weight of at least
-    /// [`CONFIDENT_WEIGHT`] and no selected parameter at the edge of its range.
+    /// [`CONFIDENT_WEIGHT`], no selected parameter at the edge of its range and no
+    /// check quantity that disputes the fit.
     pub fn confident(&self) -> bool {
         match self {
             Verdict::Explained {
                 confidence,
                 at_edge,
+                check_level,
                 ..
-            } => *confidence >= CONFIDENT_WEIGHT && at_edge.is_empty(),
+            } => *confidence >= CONFIDENT_WEIGHT && at_edge.is_empty() && check_level.is_none(),
             _ => false,
         }
     }
@@ -960,7 +966,7 @@ pub fn diagnose(
     };
     let (t0, runs0) = (Instant::now(), sim.runs());
     let mut d = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
-    let check = super::check::run(&checked, sim, &d)?;
+    let check = super::check::run(set, &checked, sim, &d, holdout, opts.threshold)?;
     super::check::apply(&mut d, check, opts.threshold);
     d.simulations = sim.runs() - runs0;
     d.wall_time_s = t0.elapsed().as_secs_f64();
@@ -1127,6 +1133,7 @@ fn diagnose_fitted(
             effects: selected_names.clone(),
             confidence: first_weight,
             at_edge: edge_fits(&selected_scores),
+            check_level: None,
         }
     } else {
         let best = stages
@@ -1159,6 +1166,7 @@ fn diagnose_fitted(
             effects,
             confidence,
             at_edge,
+            ..
         } => format!(
             "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
             effects.join(" + "),
