@@ -245,7 +245,8 @@ impl CaseDir {
 
 impl BenchResult {
     /// A wrong answer that names an effect confidently (weight ≥
-    /// [`CONFIDENT_WEIGHT`], no fit at the edge of its range).
+    /// [`CONFIDENT_WEIGHT`], no fit at the edge of its range, no check quantity
+    /// that disputes the fit: [`Verdict::confident`]).
     pub fn confidently_wrong(&self) -> bool {
         !self.correct && self.confident
     }
@@ -669,7 +670,7 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range or disputed by a check quantity): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },

@@ -268,7 +268,10 @@ impl Design {
             // Adding the peak and recovered strain (same runs) made it worse: 5 of 14
             // right against 7 (docs/gap.md).
             quantities: CI_QUANTITIES.to_vec(),
-            check_quantities: Vec::new(),
+            // The spring-back on unloading, which λp sets, checks every explanation
+            // (same runs): the λp shift that moisture mimics on the three quantities
+            // reads "unexplained" on all six draws (docs/gap.md, "Check quantities").
+            check_quantities: vec![COMPRESSION_QUANTITIES[4]],
             model_seeds: 3,
             // Two draws of the model's seeds and three of the truth's, pooled: one draw
             // of either is one sample of its seed error, which all cases of the draw

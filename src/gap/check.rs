@@ -200,7 +200,9 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
     };
     let names = check.quantities.join(", ");
     match (&mut d.verdict, &check.after) {
-        (Verdict::Explained { check_level, .. }, Some(after)) if after.gap(tau) && check.consistent_level.is_some() => {
+        (Verdict::Explained { check_level, .. }, Some(after))
+            if after.gap(tau) && check.consistent_level.is_some() =>
+        {
             let level = check.consistent_level.clone().unwrap_or_default();
             d.verdict_line.push_str(&format!(
                 "; not confident: the check quantities ({names}) disagree at the fit ({}, {}) and agree at {level} on the training split",

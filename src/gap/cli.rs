@@ -203,7 +203,7 @@ pub struct BenchArgs {
     pub quantities: Option<Vec<String>>,
     /// With --bulk: compression quantities observed at every rate but held out of
     /// the fit and the ranking, which an explanation must also predict
-    /// (comma-separated, e.g. recovered_strain; default none).
+    /// (comma-separated, or `none`; default: none, with --full recovered_strain).
     #[arg(
         long,
         requires = "bulk",
@@ -334,10 +334,16 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                     design.cases = a.cases.clone();
                     if let Some(q) = &a.quantities {
                         design.quantities = super::bench_bulk::quantities_named(q, "--quantities")?;
+                        // A default check quantity that is now fitted is fitted only.
+                        let fitted = design.quantities.clone();
+                        design.check_quantities.retain(|c| !fitted.contains(c));
                     }
                     if let Some(q) = &a.check_quantities {
-                        design.check_quantities =
-                            super::bench_bulk::quantities_named(q, "--check-quantities")?;
+                        design.check_quantities = if q == &["none"] {
+                            Vec::new()
+                        } else {
+                            super::bench_bulk::quantities_named(q, "--check-quantities")?
+                        };
                         if let Some(q) = design
                             .check_quantities
                             .iter()
