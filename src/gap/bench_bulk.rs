@@ -656,10 +656,8 @@ pub fn run_design_with(
 fn signal(set: &MeasuredSet, truth: &BulkSimulator, design: &Design) -> Result<Signal> {
     let tau = design.threshold;
     // The quantities the diagnosis fits, as it reads them before any fit.
-    let g = match crate::gap::check::split(set, &design.check_names())? {
-        Some([fit, _]) => diagnose::gap_test(&fit, truth)?,
-        None => diagnose::gap_test(set, truth)?,
-    };
+    let fitted = crate::gap::check::fitted(set, &design.check_names())?;
+    let g = diagnose::gap_test(&fitted, truth)?;
     Ok(Signal {
         rms_z: g.rms,
         visible: g.gap(tau),

@@ -26,6 +26,8 @@
 //! A check quantity does not change a "no gap" verdict: a gap on the check
 //! quantities alone is reported in the verdict line, not diagnosed.
 
+use std::borrow::Cow;
+
 use serde::Serialize;
 
 use super::diagnose::{Ctx, Diagnosis, Holdout, Verdict, grid_points, selected_effects};
@@ -87,6 +89,15 @@ pub fn split(set: &MeasuredSet, quantities: &[String]) -> Result<Option<[Measure
         observations,
     };
     Ok(Some([part(fit), part(check)]))
+}
+
+/// The observations of `set` that a diagnosis with the check `quantities` fits
+/// (the ones its residuals index): `set` itself without check quantities.
+pub fn fitted<'a>(set: &'a MeasuredSet, quantities: &[String]) -> Result<Cow<'a, MeasuredSet>> {
+    Ok(match split(set, quantities)? {
+        Some([fit, _]) => Cow::Owned(fit),
+        None => Cow::Borrowed(set),
+    })
 }
 
 /// Tests the check observations `set` (of the data `all`) before and after the

@@ -271,10 +271,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
             // The residuals index the fitted observations.
-            let fitted = match super::check::split(&set, &opts.check_quantities)? {
-                Some([fit, _]) => fit,
-                None => set,
-            };
+            let fitted = super::check::fitted(&set, &opts.check_quantities)?;
             let charts = report::charts(&d, &fitted, m.simulator.as_ref())?;
             report::write(&d, &charts, &a.out)?;
             println!("{}", d.verdict_line);
