@@ -23,8 +23,9 @@
 //! effect as a family, not of one estimate), and the answer stands, not
 //! confident, naming that level.
 //!
-//! A check quantity does not change a "no gap" verdict: a gap on the check
-//! quantities alone is reported in the verdict line, not diagnosed.
+//! A gap on the check quantities alone is a gap, not diagnosed: the verdict is
+//! "no candidate explains the gap", and the line says to fit those quantities
+//! to diagnose it.
 
 use std::borrow::Cow;
 
@@ -197,8 +198,9 @@ fn consistent_level(
 }
 
 /// Applies the check to the verdict: an explanation that leaves a gap on the
-/// check quantities explains nothing ("no candidate explains the gap"); a "no
-/// gap" verdict notes a gap on the check quantities alone.
+/// check quantities explains nothing ("no candidate explains the gap") unless
+/// another level of its grid fits every quantity (then it stands, not
+/// confident); a gap on the check quantities alone is not diagnosed.
 pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
     let worst = |after: bool| {
         check
@@ -239,11 +241,13 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             d.verdict = Verdict::Unexplained { best_partial };
         }
         (Verdict::NoGap, _) if check.before.gap(tau) => {
-            d.verdict_line.push_str(&format!(
-                "; the check quantities ({names}), not fitted, show a gap: {}, {}",
+            d.verdict_line = format!(
+                "no candidate explains the gap: a gap on the check quantities ({names}) alone, not diagnosed (they are not fitted; fit them to diagnose it): {}, {}; the fitted ones: {}",
                 check.before.reason(tau),
-                worst(false)
-            ));
+                worst(false),
+                d.verdict_line
+            );
+            d.verdict = Verdict::Unexplained { best_partial: None };
         }
         _ => {}
     }
@@ -407,7 +411,7 @@ mod tests {
     }
 
     #[test]
-    fn a_gap_on_the_check_quantities_alone_is_noted_not_diagnosed() {
+    fn a_gap_on_the_check_quantities_alone_is_a_gap_not_diagnosed() {
         // q as the model, r 1 above it: no gap on the fitted quantity.
         let mut set = data(1.0);
         for o in set.observations.iter_mut().filter(|o| o.quantity == "q") {
@@ -418,10 +422,12 @@ mod tests {
             }
         }
         let d = run(&set, &TwoQuantities { r_gain: 1.0 });
-        assert_eq!(d.verdict, Verdict::NoGap, "{}", d.verdict_line);
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(
-            d.verdict_line
-                .contains("the check quantities (r), not fitted, show a gap: RMS z_N 10.00"),
+            d.verdict_line.starts_with(
+                "no candidate explains the gap: a gap on the check quantities (r) alone, not diagnosed"
+            ) && d.verdict_line.contains("RMS z_N 10.00 > τ = 2.0")
+                && d.verdict_line.contains("the fitted ones: no gap"),
             "{}",
             d.verdict_line
         );
