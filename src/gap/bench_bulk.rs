@@ -548,6 +548,16 @@ pub fn run_design_with(
             )));
         }
     }
+    if let Some(q) = design
+        .check_quantities
+        .iter()
+        .find(|q| design.quantities.contains(q))
+    {
+        return Err(Error::Invalid(format!(
+            "--check-quantities: `{}` is fitted too (--quantities): a quantity is fitted or checked, not both",
+            q.0
+        )));
+    }
     let tests = tests_in(root, design.cell_diameter_m, design.seating)?;
     check_seeds(design)?;
     // A simulator of the bench's tests at `seeds`, keeping its runs in the store.

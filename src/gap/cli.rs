@@ -341,16 +341,6 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                         } else {
                             super::bench_bulk::quantities_named(q, "--check-quantities")?
                         };
-                        if let Some(q) = design
-                            .check_quantities
-                            .iter()
-                            .find(|q| design.quantities.contains(q))
-                        {
-                            return Err(crate::error::Error::Invalid(format!(
-                                "--check-quantities: `{}` is fitted too (--quantities): a quantity is fitted or checked, not both",
-                                q.0
-                            )));
-                        }
                     }
                     if let Some(v) = &a.seating {
                         design.seating = Seating::parse(v).ok_or_else(|| {
