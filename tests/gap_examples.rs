@@ -120,3 +120,58 @@ fn a_real_liggghts_run_is_explained_by_the_contact_radius() {
         d.verdict_line
     );
 }
+
+#[test]
+fn a_check_quantity_is_left_out_of_the_fit_and_read_on_its_own() {
+    // The seed paper against its recorded simulations, the angle of repose as a
+    // check quantity (through the CLI: the plots index the fitted observations).
+    let dir = root().join("fixtures/gap/seed-paper");
+    let out = tempfile::tempdir().unwrap();
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_xcheck"))
+        .args(["gap", "diagnose", "--measured"])
+        .arg(dir.join("measured.csv"))
+        .arg("--model")
+        .arg(dir.join("model.toml"))
+        .args([
+            "--holdout",
+            "speed_kmh=14",
+            "--check-quantities",
+            "aor",
+            "--out",
+        ])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("diagnosis.json")).unwrap())
+            .unwrap();
+    let labels: Vec<&str> = d["residuals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels.len(), 4, "{labels:?}");
+    assert!(labels.iter().all(|l| !l.contains("aor")), "{labels:?}");
+    let c = &d["check"];
+    assert_eq!(c["quantities"], serde_json::json!(["aor"]));
+    // Hand-computed: the check set's pooled CV is that of the three simulated
+    // angles 38.1, 37.66, 37.88° (s = 0.22, mean 37.88, CV 0.005808), so
+    // u_meas = 0.005808 · 37.74 = 0.2192, u_sim = 0.22/√3 = 0.1270 and
+    // z = (37.88 − 37.74)/√(0.2192² + 0.1270²) = 0.553.
+    let z = c["observations"][0][1].as_f64().unwrap();
+    assert!((z - 0.553).abs() < 2e-3, "{c}");
+    assert!(c["after"].is_null(), "{c}");
+    let md = std::fs::read_to_string(out.path().join("diagnosis.md")).unwrap();
+    assert!(
+        md.contains("### Check quantities (aor: not fitted, not ranked)"),
+        "{md}"
+    );
+}
