@@ -56,7 +56,7 @@ pub const RATES_M_S: [f64; 2] = [0.02, 0.05];
 pub const TRUTH_FIRST_SEED: u64 = 101;
 
 /// First seeds of the full bench's draws of the model's seeds (three each).
-pub const FULL_MODEL_FIRST_SEEDS: [u64; 2] = [1, 51];
+pub const FULL_MODEL_FIRST_SEEDS: [u64; 3] = [1, 51, 1001];
 
 /// First seeds of the full bench's truth replicates (four seeds a control block,
 /// two blocks each).
@@ -227,7 +227,7 @@ impl Design {
     /// (λp × 1.1–1.4). Drawn in [0.5, 0.8] with bounds ±1 it was no better
     /// (docs/gap.md, 2026-12-18). Model and truth fill a new bed at every rate
     /// ([`Beds::PerCondition`]). Every case runs on three truth replicates against
-    /// two draws of the model's seeds ([`FULL_TRUTH_FIRST_SEEDS`],
+    /// three draws of the model's seeds ([`FULL_TRUTH_FIRST_SEEDS`],
     /// [`FULL_MODEL_FIRST_SEEDS`]), pooled in one report.
     pub fn full() -> Self {
         let truths: Vec<(&'static str, Vec<(f64, f64)>)> = vec![
@@ -273,10 +273,10 @@ impl Design {
             // reads "unexplained" on all six draws (docs/gap.md, "Check quantities").
             check_quantities: vec![COMPRESSION_QUANTITIES[4]],
             model_seeds: 3,
-            // Two draws of the model's seeds and three of the truth's, pooled: one draw
+            // Three draws of the model's seeds and three of the truth's, pooled: one draw
             // of either is one sample of its seed error, which all cases of the draw
-            // share (model seeds 1–3: 45 of 48 right first; 51–53: 34 of 48; docs/gap.md,
-            // "Two draws of the model's seeds").
+            // share (model seeds 1–3: 45 of 48 right first; 51–53: 34 of 48; 1001–1003:
+            // 35 of 48; docs/gap.md, "Two draws of the model's seeds", "A third draw").
             model_first_seeds: FULL_MODEL_FIRST_SEEDS.to_vec(),
             truth_seeds: 4,
             truth_first_seeds: FULL_TRUTH_FIRST_SEEDS.to_vec(),
