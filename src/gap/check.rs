@@ -31,7 +31,9 @@ use std::borrow::Cow;
 
 use serde::Serialize;
 
-use super::diagnose::{Ctx, Diagnosis, Holdout, Verdict, grid_points, selected_effects};
+use super::diagnose::{
+    Ctx, Diagnosis, Holdout, Verdict, grid_points, grid_to_params, selected_effects,
+};
 use super::effects::{Active, by_name};
 use super::gap_test::{GapScore, GapTest};
 use super::measured::MeasuredSet;
@@ -167,13 +169,10 @@ fn consistent_level(
         // No hold-out: the fit saw every observation.
         train = held;
     }
+    let bounds: Vec<[f64; 2]> = fitted.iter().map(|f| f.bounds).collect();
     let mut best: Option<(f64, Vec<f64>)> = None;
     for u in grid_points(fitted.len()) {
-        let params: Vec<f64> = u
-            .iter()
-            .zip(fitted)
-            .map(|(u, f)| f.bounds[0] + u * (f.bounds[1] - f.bounds[0]))
-            .collect();
+        let params = grid_to_params(&u, &bounds);
         let on = [Active {
             effect,
             params: params.clone(),

@@ -619,6 +619,15 @@ fn grid_levels(k: usize) -> Vec<f64> {
     }
 }
 
+/// Parameters at the scaled coordinates `u` ∈ [0, 1]ᵏ of the search box
+/// `bounds` (lo + u (hi − lo), u clamped to the box).
+pub(super) fn grid_to_params(u: &[f64], bounds: &[[f64; 2]]) -> Vec<f64> {
+    u.iter()
+        .zip(bounds)
+        .map(|(u, [lo, hi])| lo + u.clamp(0.0, 1.0) * (hi - lo))
+        .collect()
+}
+
 /// Every point of the fit's grid on `k` parameters (scaled coordinates).
 pub(super) fn grid_points(k: usize) -> Vec<Vec<f64>> {
     let levels = grid_levels(k);
@@ -648,12 +657,8 @@ fn fit(
     (iters, refine): (usize, bool),
 ) -> Result<Vec<f64>> {
     let k = c.params.len();
-    let to_p = |u: &[f64]| -> Vec<f64> {
-        u.iter()
-            .zip(&c.params)
-            .map(|(u, s)| s.lo + u.clamp(0.0, 1.0) * (s.hi - s.lo))
-            .collect()
-    };
+    let bounds: Vec<[f64; 2]> = c.params.iter().map(|s| [s.lo, s.hi]).collect();
+    let to_p = |u: &[f64]| grid_to_params(u, &bounds);
     let levels = grid_levels(k);
     let grid = grid_points(k);
     let mut best = (f64::INFINITY, vec![0.5; k]);
