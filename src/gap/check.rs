@@ -58,6 +58,33 @@ pub struct Check {
     /// of every quantity without a gap, as `effect.param = value, …` (`None`: the
     /// check passes at the fit, or no level does).
     pub consistent_level: Option<String>,
+    /// Effects the check refuted at their fit, in order: each left the catalogue
+    /// and the diagnosis ran again without it ([`refuted`]).
+    pub refuted: Vec<Refuted>,
+}
+
+/// An effect selected first whose fit leaves a gap on the check quantities.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Refuted {
+    /// The effect.
+    pub effect: String,
+    /// The check's gap test at its first fold's fit.
+    pub after: GapTest,
+}
+
+/// The first selected effect of `d` if its fit leaves a gap on the check
+/// quantities (`check` of `d`): a posterior predictive check that fails rejects
+/// the model it checks (Gelman, Meng & Stern 1996), and the next candidate may
+/// explain both the fitted and the check quantities.
+pub fn refuted(d: &Diagnosis, check: &Check, tau: f64) -> Option<Refuted> {
+    let Verdict::Explained { effects, .. } = &d.verdict else {
+        return None;
+    };
+    let after = check.after.as_ref().filter(|a| a.gap(tau))?;
+    Some(Refuted {
+        effect: effects[0].clone(),
+        after: after.clone(),
+    })
 }
 
 /// Splits `set` into the observations to fit and those of the check
@@ -140,6 +167,7 @@ pub fn run(
         after,
         observations,
         consistent_level,
+        refuted: Vec::new(),
     })
 }
 
@@ -248,6 +276,27 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             );
             d.verdict = Verdict::Unexplained { best_partial: None };
         }
+        _ => {}
+    }
+    let list = |r: &[Refuted]| {
+        r.iter()
+            .map(|r| format!("{} (RMS z_N {:.2})", r.effect, r.after.rms))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&d.verdict, check.refuted.split_first()) {
+        (Verdict::Explained { effects, .. }, Some((r, rest))) if effects[0] == r.effect => {
+            if !rest.is_empty() {
+                d.verdict_line.push_str(&format!(
+                    "; without it, the check also refutes {} at their fits",
+                    list(rest)
+                ));
+            }
+        }
+        (Verdict::Explained { .. }, Some(_)) => d.verdict_line.push_str(&format!(
+            "; the check quantities ({names}) refuted {} at the fit first",
+            list(&check.refuted)
+        )),
         _ => {}
     }
     d.check = Some(check);
@@ -407,6 +456,86 @@ mod tests {
             "{}",
             d.verdict_line
         );
+    }
+
+    /// Model as [`TwoQuantities`]; `bonds` lifts q and r alike by p, `wall_friction`
+    /// lifts q only.
+    struct TwoEffects;
+
+    impl Simulator for TwoEffects {
+        fn describe(&self) -> String {
+            "mock, two effects".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            let r_gain = |a: &Active| f64::from(u8::from(a.effect.name() == "bonds"));
+            let lift: f64 = effects.iter().map(|a| a.params[0]).sum();
+            let r_lift: f64 = effects.iter().map(|a| r_gain(a) * a.params[0]).sum();
+            let x = q.condition.map_or(0.0, |c| c.value);
+            let v = match q.quantity {
+                "q" => 10.0 + x + lift,
+                _ => 5.0 + x + r_lift,
+            };
+            Ok(Simulated {
+                replicates: vec![Replicate::Scalar(v), Replicate::Scalar(v)],
+                applied: vec![true; effects.len()],
+            })
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+        fn independent_conditions(&self) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn an_effect_the_check_refutes_gives_way_to_the_next_that_passes() {
+        // Measured q 1 above the model, r as the model. Both effects fit q at p = 1
+        // (tied, ranked by name: bonds first); bonds then leaves r 1 too high
+        // (z = 10 at every x) and leaves the catalogue; wall friction fits q and
+        // leaves r as it was.
+        let cand = |n: &str| Candidate {
+            effect: by_name(n).unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let opts = Options {
+            check_quantities: vec!["r".into()],
+            ..Options::default()
+        };
+        let holdout = Holdout::Condition {
+            name: "x".into(),
+            values: vec![3.0],
+        };
+        let d = diagnose(
+            &data(0.0),
+            &TwoEffects,
+            &[cand("bonds"), cand("wall_friction")],
+            &holdout,
+            &opts,
+        )
+        .unwrap();
+        assert_eq!(d.verdict.answer(), "wall_friction", "{}", d.verdict_line);
+        let c = d.check.as_ref().unwrap();
+        assert_eq!(c.refuted.len(), 1);
+        assert_eq!(c.refuted[0].effect, "bonds");
+        assert!((c.refuted[0].after.rms - 10.0).abs() < 1e-3);
+        assert!(c.after.as_ref().unwrap().rms < 1e-3);
+        assert!((d.selected[0].1[0].value - 1.0).abs() < 1e-3);
+        assert!(
+            d.verdict_line.contains(
+                "the check quantities (r) refuted bonds (RMS z_N 10.00) at the fit first"
+            ),
+            "{}",
+            d.verdict_line
+        );
+        // Without the candidate that passes, both checks fail: unexplained, with
+        // bonds (the first answer) named.
+        let d = diagnose(&data(0.0), &TwoEffects, &[cand("bonds")], &holdout, &opts).unwrap();
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+        assert!(d.verdict_line.contains("bonds fits the other quantities"));
     }
 
     #[test]

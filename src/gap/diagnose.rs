@@ -970,9 +970,31 @@ pub fn diagnose(
         return diagnose_fitted(set, sim, candidates, holdout, opts);
     };
     let (t0, runs0) = (Instant::now(), sim.runs());
-    let mut d = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
-    let check = super::check::run(set, &checked, sim, &d, holdout, opts.threshold)?;
-    super::check::apply(&mut d, check, opts.threshold);
+    let tau = opts.threshold;
+    let first = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
+    let first_check = super::check::run(set, &checked, sim, &first, holdout, tau)?;
+    // An effect the check refutes at its fit leaves the catalogue, and the
+    // diagnosis runs again, until an answer passes the check (`check::refuted`).
+    let mut pool = candidates.to_vec();
+    let mut refuted = Vec::new();
+    let mut answer = None;
+    let mut next = super::check::refuted(&first, &first_check, tau);
+    while let Some(r) = next.take() {
+        pool.retain(|c| c.effect.name() != r.effect);
+        refuted.push(r);
+        let d = diagnose_fitted(&fit, sim, &pool, holdout, opts)?;
+        if !matches!(d.verdict, Verdict::Explained { .. }) {
+            break;
+        }
+        let c = super::check::run(set, &checked, sim, &d, holdout, tau)?;
+        next = super::check::refuted(&d, &c, tau);
+        if next.is_none() {
+            answer = Some((d, c));
+        }
+    }
+    let (mut d, mut check) = answer.unwrap_or((first, first_check));
+    check.refuted = refuted;
+    super::check::apply(&mut d, check, tau);
     d.simulations = sim.runs() - runs0;
     d.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(d)

@@ -396,6 +396,14 @@ fn check_section(s: &mut String, c: &super::check::Check, tau: f64) {
     for (label, b, a, an) in &c.observations {
         let _ = writeln!(s, "| {label} | {b:.2} | {a:.2} | {an:.2} |");
     }
+    for r in &c.refuted {
+        let _ = writeln!(
+            s,
+            "\nRefuted: {} left a gap on the check quantities at its fit ({}); the diagnosis ran again without it.",
+            r.effect,
+            r.after.reason(tau)
+        );
+    }
 }
 
 /// Writes `diagnosis.json`, `diagnosis.md` and the plots into `dir`.
