@@ -285,14 +285,15 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             .join(", ")
     };
     match (&d.verdict, check.refuted.split_first()) {
-        (Verdict::Explained { effects, .. }, Some((r, rest))) if effects[0] == r.effect => {
-            if !rest.is_empty() {
-                d.verdict_line.push_str(&format!(
-                    "; without it, the check also refutes {} at their fits",
-                    list(rest)
-                ));
-            }
+        (Verdict::Explained { effects, .. }, Some((r, rest)))
+            if effects[0] == r.effect && !rest.is_empty() =>
+        {
+            d.verdict_line.push_str(&format!(
+                "; without it, the check also refutes {} at their fits",
+                list(rest)
+            ));
         }
+        (Verdict::Explained { effects, .. }, Some((r, _))) if effects[0] == r.effect => {}
         (Verdict::Explained { .. }, Some(_)) => d.verdict_line.push_str(&format!(
             "; the check quantities ({names}) refuted {} at the fit first",
             list(&check.refuted)
