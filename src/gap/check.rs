@@ -61,6 +61,9 @@ pub struct Check {
     /// Effects the check refuted at their fit, in order: each left the catalogue
     /// and the diagnosis ran again without it ([`refuted`]).
     pub refuted: Vec<Refuted>,
+    /// The fitted quantities showed no gap and these did: the diagnosis fitted
+    /// them too, and checked nothing ([`fit_too`]).
+    pub fitted_too: bool,
 }
 
 /// An effect selected first whose fit leaves a gap on the check quantities.
@@ -130,6 +133,34 @@ pub fn fitted<'a>(set: &'a MeasuredSet, quantities: &[String]) -> Result<Cow<'a,
     })
 }
 
+/// The observations whose residuals `d` holds: [`fitted`], or every one of
+/// `set` where `d` fitted the check quantities too ([`Check::fitted_too`]).
+pub fn fitted_by<'a>(
+    set: &'a MeasuredSet,
+    d: &Diagnosis,
+    quantities: &[String],
+) -> Result<Cow<'a, MeasuredSet>> {
+    if d.check.as_ref().is_some_and(|c| c.fitted_too) {
+        return Ok(Cow::Borrowed(set));
+    }
+    fitted(set, quantities)
+}
+
+/// The diagnosis `d` of every quantity, made because the check quantities alone
+/// show a gap (`check`, from the diagnosis without them, which found none): a
+/// gap the fitted quantities do not see can only be diagnosed where it lies.
+pub fn fit_too(d: &mut Diagnosis, mut check: Check, tau: f64) {
+    d.verdict_line = format!(
+        "a gap on the check quantities ({}) alone ({}), so they are fitted too: {}",
+        check.quantities.join(", "),
+        check.before.reason(tau),
+        d.verdict_line
+    );
+    check.after = None;
+    check.fitted_too = true;
+    d.check = Some(check);
+}
+
 /// Tests the check observations `set` (of the data `all`) before and after the
 /// effects that `d` selected, at the first fold's fit; where that fails, seeks a
 /// consistent grid level ([`consistent_level`]).
@@ -168,6 +199,7 @@ pub fn run(
         observations,
         consistent_level,
         refuted: Vec::new(),
+        fitted_too: false,
     })
 }
 
@@ -460,7 +492,7 @@ mod tests {
     }
 
     /// Model as [`TwoQuantities`]; `bonds` lifts q and r alike by p, `wall_friction`
-    /// lifts q only.
+    /// lifts q only, `moisture` r only.
     struct TwoEffects;
 
     impl Simulator for TwoEffects {
@@ -471,8 +503,9 @@ mod tests {
             true
         }
         fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
-            let r_gain = |a: &Active| f64::from(u8::from(a.effect.name() == "bonds"));
-            let lift: f64 = effects.iter().map(|a| a.params[0]).sum();
+            let r_gain = |a: &Active| f64::from(u8::from(a.effect.name() != "wall_friction"));
+            let q_gain = |a: &Active| f64::from(u8::from(a.effect.name() != "moisture"));
+            let lift: f64 = effects.iter().map(|a| q_gain(a) * a.params[0]).sum();
             let r_lift: f64 = effects.iter().map(|a| r_gain(a) * a.params[0]).sum();
             let x = q.condition.map_or(0.0, |c| c.value);
             let v = match q.quantity {
@@ -540,7 +573,7 @@ mod tests {
     }
 
     #[test]
-    fn a_gap_on_the_check_quantities_alone_is_a_gap_not_diagnosed() {
+    fn a_gap_on_the_check_quantities_alone_is_diagnosed_with_them_fitted() {
         // q as the model, r 1 above it: no gap on the fitted quantity.
         let mut set = data(1.0);
         for o in set.observations.iter_mut().filter(|o| o.quantity == "q") {
@@ -550,15 +583,41 @@ mod tests {
                 }
             }
         }
+        // Fitted on q and r, the candidate (lifting both alike) settles at p = 0.5
+        // and leaves both 0.5 off (z = ∓5): unexplained.
         let d = run(&set, &TwoQuantities { r_gain: 1.0 });
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(
             d.verdict_line.starts_with(
-                "no candidate explains the gap: a gap on the check quantities (r) alone, not diagnosed"
-            ) && d.verdict_line.contains("RMS z_N 10.00 > τ = 2.0")
-                && d.verdict_line.contains("the fitted ones: no gap"),
+                "a gap on the check quantities (r) alone (RMS z_N 10.00 > τ = 2.0), so they are fitted too: no candidate explains the gap"
+            ),
             "{}",
             d.verdict_line
         );
+        assert!(d.check.as_ref().unwrap().fitted_too);
+        assert_eq!(
+            fitted_by(&set, &d, &["r".into()])
+                .unwrap()
+                .observations
+                .len(),
+            6
+        );
+        // An effect that lifts r alone (moisture here) explains it once r is fitted.
+        let cand = Candidate {
+            effect: by_name("moisture").unwrap(),
+            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+        };
+        let opts = Options {
+            check_quantities: vec!["r".into()],
+            ..Options::default()
+        };
+        let holdout = Holdout::Condition {
+            name: "x".into(),
+            values: vec![3.0],
+        };
+        let d = diagnose(&set, &TwoEffects, &[cand], &holdout, &opts).unwrap();
+        assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
+        assert!((d.selected[0].1[0].value - 1.0).abs() < 1e-3);
+        assert_eq!(d.residuals.len(), 6);
     }
 }

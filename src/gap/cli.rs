@@ -271,7 +271,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
             // The residuals index the fitted observations.
-            let fitted = super::check::fitted(&set, &opts.check_quantities)?;
+            let fitted = super::check::fitted_by(&set, &d, &opts.check_quantities)?;
             let charts = report::charts(&d, &fitted, m.simulator.as_ref())?;
             report::write(&d, &charts, &a.out)?;
             println!("{}", d.verdict_line);

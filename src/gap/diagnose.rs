@@ -973,6 +973,15 @@ pub fn diagnose(
     let tau = opts.threshold;
     let first = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
     let first_check = super::check::run(set, &checked, sim, &first, holdout, tau)?;
+    if first.verdict == Verdict::NoGap && first_check.before.gap(tau) {
+        let mut d = diagnose_fitted(set, sim, candidates, holdout, opts)?;
+        if d.verdict != Verdict::NoGap {
+            super::check::fit_too(&mut d, first_check, tau);
+            d.simulations = sim.runs() - runs0;
+            d.wall_time_s = t0.elapsed().as_secs_f64();
+            return Ok(d);
+        }
+    }
     // An effect the check refutes at its fit leaves the catalogue, and the
     // diagnosis runs again, until an answer passes the check (`check::refuted`).
     let mut pool = candidates.to_vec();

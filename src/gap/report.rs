@@ -384,6 +384,15 @@ fn check_section(s: &mut String, c: &super::check::Check, tau: f64) {
             format!("no gap (RMS z_N {:.2})", g.rms)
         }
     };
+    if c.fitted_too {
+        let _ = writeln!(
+            s,
+            "\n### Check quantities ({}: a gap on them alone, {}; fitted with the others, nothing checked)",
+            c.quantities.join(", "),
+            verdict(&c.before)
+        );
+        return;
+    }
     let _ = writeln!(
         s,
         "\n### Check quantities ({}: not fitted, not ranked)\n\nBefore: {}. After the selected effects (first fold's fit): {}.\n\n| observation | z before | z after | z_N after |\n|---|---|---|---|",
