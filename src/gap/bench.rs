@@ -185,7 +185,7 @@ pub struct BenchResult {
     pub confidence: Option<f64>,
     /// Whether the answer names its effects confidently
     /// ([`Verdict::confident`](super::diagnose::Verdict::confident): weight ≥ [`CONFIDENT_WEIGHT`], no fit at the
-    /// edge of its range).
+    /// edge of its range, no check quantity that disputes the fit, a clear gap).
     pub confident: bool,
     /// Held-out shrink of the RMS z [%].
     pub shrink_pct: f64,
@@ -246,7 +246,7 @@ impl CaseDir {
 impl BenchResult {
     /// A wrong answer that names an effect confidently (weight ≥
     /// [`CONFIDENT_WEIGHT`], no fit at the edge of its range, no check quantity
-    /// that disputes the fit: [`Verdict::confident`]).
+    /// that disputes the fit, a clear gap: [`Verdict::confident`]).
     pub fn confidently_wrong(&self) -> bool {
         !self.correct && self.confident
     }
@@ -670,7 +670,7 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range or disputed by a check quantity): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range, not disputed by a check quantity, on a clear gap): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },
@@ -740,6 +740,7 @@ mod tests {
             confidence,
             at_edge: at_edge.iter().map(|s| s.to_string()).collect(),
             check_level: None,
+            clear_gap: true,
         }
     }
 

@@ -345,6 +345,8 @@ pub enum Verdict {
         /// level of the effect's grid, as `effect.param = value, …`
         /// ([`super::check`]).
         check_level: Option<String>,
+        /// The gap is clear ([`GapTest::clear`]): not only the 5 % bound sees it.
+        clear_gap: bool,
     },
     /// No candidate explains the gap.
     Unexplained {
@@ -374,16 +376,22 @@ impl Verdict {
     }
 
     /// Whether the answer names effects confidently: an Akaike weight of at least
-    /// [`CONFIDENT_WEIGHT`], no selected parameter at the edge of its range and no
-    /// check quantity that disputes the fit.
+    /// [`CONFIDENT_WEIGHT`], no selected parameter at the edge of its range, no
+    /// check quantity that disputes the fit, and a clear gap.
     pub fn confident(&self) -> bool {
         match self {
             Verdict::Explained {
                 confidence,
                 at_edge,
                 check_level,
+                clear_gap,
                 ..
-            } => *confidence >= CONFIDENT_WEIGHT && at_edge.is_empty() && check_level.is_none(),
+            } => {
+                *confidence >= CONFIDENT_WEIGHT
+                    && at_edge.is_empty()
+                    && check_level.is_none()
+                    && *clear_gap
+            }
             _ => false,
         }
     }
@@ -1170,6 +1178,7 @@ fn diagnose_fitted(
             confidence: first_weight,
             at_edge: edge_fits(&selected_scores),
             check_level: None,
+            clear_gap: gap_test.clear(opts.threshold),
         }
     } else {
         let best = stages
@@ -1202,6 +1211,7 @@ fn diagnose_fitted(
             effects,
             confidence,
             at_edge,
+            clear_gap,
             ..
         } => format!(
             "gap explained by {} (Akaike weight {:.2}{}): held-out RMS z {:.2} → {:.2} ({} shrink); {where_line}",
@@ -1213,6 +1223,12 @@ fn diagnose_fitted(
                 format!(
                     ", not confident: {} at the edge of the catalogue's range, the data may ask for more or for another effect",
                     at_edge.join(", ")
+                )
+            } else if !clear_gap {
+                format!(
+                    ", not confident: the gap is marginal ({}; none beyond the {} % bound), as the model's seed error makes it once in twenty draws",
+                    gap_test.reason(opts.threshold),
+                    100.0 * super::gap_test::CLEAR_GAP_ALPHA
                 )
             } else {
                 String::new()

@@ -23,10 +23,18 @@ use super::residuals::{ObsResidual, normal_score};
 /// Family-wise threshold on the largest of N normal scores: Φ⁻¹(1 − 0.05/(2N)),
 /// the two-sided 5 % Bonferroni bound (Dunn 1961, JASA 56:52).
 pub fn max_z_threshold(n: usize) -> f64 {
+    max_z_threshold_at(n, 0.05)
+}
+
+/// The family-wise level of a clear gap ([`GapTest::clear`]).
+pub const CLEAR_GAP_ALPHA: f64 = 0.01;
+
+/// [`max_z_threshold`] at the family-wise level `alpha`: Φ⁻¹(1 − α/(2N)).
+pub fn max_z_threshold_at(n: usize, alpha: f64) -> f64 {
     use statrs::distribution::{ContinuousCDF, Normal};
     Normal::new(0.0, 1.0)
         .expect("standard normal")
-        .inverse_cdf(1.0 - 0.05 / (2.0 * n.max(1) as f64))
+        .inverse_cdf(1.0 - alpha / (2.0 * n.max(1) as f64))
 }
 
 /// The (test, quantity) groups of a measured set's scalar observations; curves
@@ -159,6 +167,16 @@ impl GapTest {
         self.n > 0 && (self.rms > tau || self.max > self.bound || self.max_level() > self.bound)
     }
 
+    /// Whether the gap is clear: RMS above τ, or the largest |z_N| or |level|
+    /// beyond the Bonferroni bound at the family-wise level [`CLEAR_GAP_ALPHA`]
+    /// (1 %) instead of 5 %. A gap that only the 5 % bound sees is one a model's
+    /// seed error makes in one draw of twenty: an effect named for it cannot be
+    /// surer than the gap it explains.
+    pub fn clear(&self, tau: f64) -> bool {
+        let bound = max_z_threshold_at(self.n + self.levels.len(), CLEAR_GAP_ALPHA);
+        self.n > 0 && (self.rms > tau || self.max > bound || self.max_level() > bound)
+    }
+
     /// Why [`GapTest::gap`] holds (or, when it does not, the statistics).
     pub fn reason(&self, tau: f64) -> String {
         let level = self.levels.first();
@@ -244,6 +262,22 @@ mod tests {
         assert!((t.rms - (13.0f64 / 4.0).sqrt()).abs() < 1e-12);
         assert!(t.gap(2.0), "{t:?}");
         assert!(t.reason(2.0).contains("level of t/q0 over 3 conditions"));
+    }
+
+    #[test]
+    fn a_gap_only_the_five_per_cent_bound_sees_is_not_clear() {
+        // One group of four scores of 1.5: level 3.0; N + G = 5 tests. The 5 % bound
+        // Φ⁻¹(1 − 0.005) = 2.5758 sees it, the 1 % bound Φ⁻¹(1 − 0.001) = 3.0902
+        // does not; RMS 1.5 < 2.
+        let s = [known(1.5, 0); 4];
+        let t = GapTest::of(&s, &groups(1));
+        assert!((t.levels[0].z - 3.0).abs() < 1e-12);
+        assert!(t.gap(2.0) && !t.clear(2.0), "{t:?}");
+        assert!((max_z_threshold_at(5, 0.01) - 3.090232).abs() < 1e-5);
+        // At 1.6 each the level 3.2 is beyond both: clear.
+        assert!(GapTest::of(&[known(1.6, 0); 4], &groups(1)).clear(2.0));
+        // An RMS above τ is clear whatever the bounds.
+        assert!(GapTest::of(&[known(2.1, 0), known(-2.1, 0)], &groups(1)).clear(2.0));
     }
 
     #[test]
