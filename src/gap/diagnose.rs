@@ -991,15 +991,21 @@ pub fn diagnose(
         }
     }
     // An effect the check refutes at its fit leaves the catalogue, and the
-    // diagnosis runs again, until an answer passes the check (`check::refuted`).
+    // diagnosis runs again with as many effects at most, until an answer passes
+    // the check (`check::refuted`).
     let mut pool = candidates.to_vec();
+    // An alternative of the same size as the first answer: no more effects.
+    let same_size = Options {
+        max_effects: first.selected.len().max(1),
+        ..opts.clone()
+    };
     let mut refuted = Vec::new();
     let mut answer = None;
     let mut next = super::check::refuted(&first, &first_check, tau);
     while let Some(r) = next.take() {
         pool.retain(|c| c.effect.name() != r.effect);
         refuted.push(r);
-        let d = diagnose_fitted(&fit, sim, &pool, holdout, opts)?;
+        let d = diagnose_fitted(&fit, sim, &pool, holdout, &same_size)?;
         if !matches!(d.verdict, Verdict::Explained { .. }) {
             break;
         }
