@@ -312,7 +312,7 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
     }
     let list = |r: &[Refuted]| {
         r.iter()
-            .map(|r| format!("{} (RMS z_N {:.2})", r.effect, r.after.rms))
+            .map(|r| format!("{} ({})", r.effect, r.after.reason(tau)))
             .collect::<Vec<_>>()
             .join(", ")
     };
