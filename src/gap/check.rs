@@ -560,7 +560,7 @@ mod tests {
         assert!((d.selected[0].1[0].value - 1.0).abs() < 1e-3);
         assert!(
             d.verdict_line.contains(
-                "the check quantities (r) refuted bonds (RMS z_N 10.00) at the fit first"
+                "the check quantities (r) refuted bonds (RMS z_N 10.00 > τ = 2.0) at the fit first"
             ),
             "{}",
             d.verdict_line
