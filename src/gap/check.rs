@@ -398,10 +398,19 @@ mod tests {
     }
 
     fn run(set: &MeasuredSet, sim: &dyn Simulator) -> Diagnosis {
-        let cand = Candidate {
-            effect: by_name("moisture").unwrap(),
-            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
-        };
+        run_with(set, sim, &["moisture"])
+    }
+
+    /// The diagnosis of `set` with r checked, x = 3 held out, and the candidates
+    /// `names`, each with p ∈ [0, 2].
+    fn run_with(set: &MeasuredSet, sim: &dyn Simulator, names: &[&str]) -> Diagnosis {
+        let cands: Vec<Candidate> = names
+            .iter()
+            .map(|n| Candidate {
+                effect: by_name(n).unwrap(),
+                params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
+            })
+            .collect();
         let opts = Options {
             check_quantities: vec!["r".into()],
             ..Options::default()
@@ -410,7 +419,7 @@ mod tests {
             name: "x".into(),
             values: vec![3.0],
         };
-        diagnose(set, sim, &[cand], &holdout, &opts).unwrap()
+        diagnose(set, sim, &cands, &holdout, &opts).unwrap()
     }
 
     #[test]
@@ -531,26 +540,7 @@ mod tests {
         // (tied, ranked by name: bonds first); bonds then leaves r 1 too high
         // (z = 10 at every x) and leaves the catalogue; wall friction fits q and
         // leaves r as it was.
-        let cand = |n: &str| Candidate {
-            effect: by_name(n).unwrap(),
-            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
-        };
-        let opts = Options {
-            check_quantities: vec!["r".into()],
-            ..Options::default()
-        };
-        let holdout = Holdout::Condition {
-            name: "x".into(),
-            values: vec![3.0],
-        };
-        let d = diagnose(
-            &data(0.0),
-            &TwoEffects,
-            &[cand("bonds"), cand("wall_friction")],
-            &holdout,
-            &opts,
-        )
-        .unwrap();
+        let d = run_with(&data(0.0), &TwoEffects, &["bonds", "wall_friction"]);
         assert_eq!(d.verdict.answer(), "wall_friction", "{}", d.verdict_line);
         let c = d.check.as_ref().unwrap();
         assert_eq!(c.refuted.len(), 1);
@@ -567,7 +557,7 @@ mod tests {
         );
         // Without the candidate that passes, both checks fail: unexplained, with
         // bonds (the first answer) named.
-        let d = diagnose(&data(0.0), &TwoEffects, &[cand("bonds")], &holdout, &opts).unwrap();
+        let d = run_with(&data(0.0), &TwoEffects, &["bonds"]);
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(d.verdict_line.contains("bonds fits the other quantities"));
     }
@@ -603,19 +593,7 @@ mod tests {
             6
         );
         // An effect that lifts r alone (moisture here) explains it once r is fitted.
-        let cand = Candidate {
-            effect: by_name("moisture").unwrap(),
-            params: vec![ParamSpec::new("p", 0.0, 2.0, "1")],
-        };
-        let opts = Options {
-            check_quantities: vec!["r".into()],
-            ..Options::default()
-        };
-        let holdout = Holdout::Condition {
-            name: "x".into(),
-            values: vec![3.0],
-        };
-        let d = diagnose(&set, &TwoEffects, &[cand], &holdout, &opts).unwrap();
+        let d = run(&set, &TwoEffects);
         assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
         assert!((d.selected[0].1[0].value - 1.0).abs() < 1e-3);
         assert_eq!(d.residuals.len(), 6);
