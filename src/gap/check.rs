@@ -345,13 +345,28 @@ mod tests {
     use crate::gap::measured::{self, Replicate};
     use crate::gap::model::{Query, Simulated};
 
-    /// Model: q = 10 + x and r = 5 + x, no seed spread; the candidate adds p to q
-    /// and `r_gain`·p to r.
-    struct TwoQuantities {
-        r_gain: f64,
+    /// Model: q = 10 + x and r = 5 + x, no seed spread; each active effect adds
+    /// its p times the gains (on q, on r) the function gives its name.
+    struct Lifts(fn(&str) -> (f64, f64));
+
+    /// Every effect lifts q and r alike.
+    const ALIKE: Lifts = Lifts(alike);
+    /// `wall_friction` lifts q only, `moisture` r only, the others both alike.
+    const BY_NAME: Lifts = Lifts(by_effect);
+
+    fn alike(_: &str) -> (f64, f64) {
+        (1.0, 1.0)
     }
 
-    impl Simulator for TwoQuantities {
+    fn by_effect(name: &str) -> (f64, f64) {
+        match name {
+            "wall_friction" => (1.0, 0.0),
+            "moisture" => (0.0, 1.0),
+            _ => (1.0, 1.0),
+        }
+    }
+
+    impl Simulator for Lifts {
         fn describe(&self) -> String {
             "mock, two quantities".into()
         }
@@ -360,10 +375,15 @@ mod tests {
         }
         fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
             let x = q.condition.map_or(0.0, |c| c.value);
-            let p = effects.first().map_or(0.0, |a| a.params[0]);
+            let (mut dq, mut dr) = (0.0, 0.0);
+            for a in effects {
+                let (gq, gr) = (self.0)(a.effect.name());
+                dq += gq * a.params[0];
+                dr += gr * a.params[0];
+            }
             let v = match q.quantity {
-                "q" => 10.0 + x + p,
-                _ => 5.0 + x + self.r_gain * p,
+                "q" => 10.0 + x + dq,
+                _ => 5.0 + x + dr,
             };
             Ok(Simulated {
                 replicates: vec![Replicate::Scalar(v), Replicate::Scalar(v)],
@@ -451,7 +471,7 @@ mod tests {
         // Measured q is 1 above the model (10 u), r as the model. The candidate
         // lifts q and r alike: p = 1 fits q exactly and leaves r 1 too high, z = 10
         // at every x.
-        let d = run(&data(0.0), &TwoQuantities { r_gain: 1.0 });
+        let d = run(&data(0.0), &ALIKE);
         let c = d.check.as_ref().unwrap();
         assert_eq!(c.quantities, ["r"]);
         assert!(c.before.rms < 1e-9 && !c.before.gap(2.0));
@@ -472,7 +492,7 @@ mod tests {
     #[test]
     fn an_effect_that_predicts_r_stands() {
         // As above, with the measured r 1 above the model too: p = 1 fits both.
-        let d = run(&data(1.0), &TwoQuantities { r_gain: 1.0 });
+        let d = run(&data(1.0), &ALIKE);
         assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
         let c = d.check.as_ref().unwrap();
         assert!((c.before.rms - 10.0).abs() < 1e-9);
@@ -486,7 +506,7 @@ mod tests {
         // 2) the grid levels of p ∈ [0, 2] (steps of 0.25) leave: p = 0.75, q at
         // z = −1.25 and r at 1.25; p = 1, r at 2.5 and p = 0.5, q at −2.5, beyond
         // the bound 2.498 over four scores (Φ⁻¹(1 − 0.05/8)). Only p = 0.75 fits both.
-        let d = run(&data_u(0.5, 0.2), &TwoQuantities { r_gain: 1.0 });
+        let d = run(&data_u(0.5, 0.2), &ALIKE);
         let c = d.check.as_ref().unwrap();
         assert!((c.after.as_ref().unwrap().rms - 2.5).abs() < 1e-3);
         assert_eq!(c.consistent_level.as_deref(), Some("moisture.p = 0.75"));
@@ -500,47 +520,13 @@ mod tests {
         );
     }
 
-    /// Model as [`TwoQuantities`]; `bonds` lifts q and r alike by p, `wall_friction`
-    /// lifts q only, `moisture` r only.
-    struct TwoEffects;
-
-    impl Simulator for TwoEffects {
-        fn describe(&self) -> String {
-            "mock, two effects".into()
-        }
-        fn supports_effects(&self) -> bool {
-            true
-        }
-        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
-            let r_gain = |a: &Active| f64::from(u8::from(a.effect.name() != "wall_friction"));
-            let q_gain = |a: &Active| f64::from(u8::from(a.effect.name() != "moisture"));
-            let lift: f64 = effects.iter().map(|a| q_gain(a) * a.params[0]).sum();
-            let r_lift: f64 = effects.iter().map(|a| r_gain(a) * a.params[0]).sum();
-            let x = q.condition.map_or(0.0, |c| c.value);
-            let v = match q.quantity {
-                "q" => 10.0 + x + lift,
-                _ => 5.0 + x + r_lift,
-            };
-            Ok(Simulated {
-                replicates: vec![Replicate::Scalar(v), Replicate::Scalar(v)],
-                applied: vec![true; effects.len()],
-            })
-        }
-        fn runs(&self) -> u64 {
-            0
-        }
-        fn independent_conditions(&self) -> bool {
-            false
-        }
-    }
-
     #[test]
     fn an_effect_the_check_refutes_gives_way_to_the_next_that_passes() {
         // Measured q 1 above the model, r as the model. Both effects fit q at p = 1
         // (tied, ranked by name: bonds first); bonds then leaves r 1 too high
         // (z = 10 at every x) and leaves the catalogue; wall friction fits q and
         // leaves r as it was.
-        let d = run_with(&data(0.0), &TwoEffects, &["bonds", "wall_friction"]);
+        let d = run_with(&data(0.0), &BY_NAME, &["bonds", "wall_friction"]);
         assert_eq!(d.verdict.answer(), "wall_friction", "{}", d.verdict_line);
         let c = d.check.as_ref().unwrap();
         assert_eq!(c.refuted.len(), 1);
@@ -557,7 +543,7 @@ mod tests {
         );
         // Without the candidate that passes, both checks fail: unexplained, with
         // bonds (the first answer) named.
-        let d = run_with(&data(0.0), &TwoEffects, &["bonds"]);
+        let d = run_with(&data(0.0), &BY_NAME, &["bonds"]);
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(d.verdict_line.contains("bonds fits the other quantities"));
     }
@@ -575,7 +561,7 @@ mod tests {
         }
         // Fitted on q and r, the candidate (lifting both alike) settles at p = 0.5
         // and leaves both 0.5 off (z = ∓5): unexplained.
-        let d = run(&set, &TwoQuantities { r_gain: 1.0 });
+        let d = run(&set, &ALIKE);
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(
             d.verdict_line.starts_with(
@@ -593,7 +579,7 @@ mod tests {
             6
         );
         // An effect that lifts r alone (moisture here) explains it once r is fitted.
-        let d = run(&set, &TwoEffects);
+        let d = run(&set, &BY_NAME);
         assert_eq!(d.verdict.answer(), "moisture", "{}", d.verdict_line);
         assert!((d.selected[0].1[0].value - 1.0).abs() < 1e-3);
         assert_eq!(d.residuals.len(), 6);
