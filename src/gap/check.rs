@@ -34,7 +34,7 @@ use serde::Serialize;
 use super::diagnose::{
     Ctx, Diagnosis, Holdout, Verdict, grid_points, grid_to_params, selected_effects,
 };
-use super::effects::{Active, by_name};
+use super::effects::{Active, Candidate, by_name};
 use super::gap_test::{GapScore, GapTest};
 use super::measured::MeasuredSet;
 use super::model::Simulator;
@@ -131,6 +131,39 @@ pub fn fitted<'a>(set: &'a MeasuredSet, quantities: &[String]) -> Result<Cow<'a,
         Some([fit, _]) => Cow::Owned(fit),
         None => Cow::Borrowed(set),
     })
+}
+
+/// The first answer with its check, or, where the check refutes it, the first
+/// answer of the diagnoses without the refuted effects (`rediagnose` of the
+/// remaining candidates) that passes its check (`recheck`); the effects refuted
+/// on the way in [`Check::refuted`]. Without a passing answer the first stands.
+pub fn replace_refuted(
+    first: (Diagnosis, Check),
+    candidates: &[Candidate],
+    mut rediagnose: impl FnMut(&[Candidate]) -> Result<Diagnosis>,
+    mut recheck: impl FnMut(&Diagnosis) -> Result<Check>,
+    tau: f64,
+) -> Result<(Diagnosis, Check)> {
+    let mut pool = candidates.to_vec();
+    let mut refuted_effects = Vec::new();
+    let mut answer = None;
+    let mut next = refuted(&first.0, &first.1, tau);
+    while let Some(r) = next.take() {
+        pool.retain(|c| c.effect.name() != r.effect);
+        refuted_effects.push(r);
+        let d = rediagnose(&pool)?;
+        if !matches!(d.verdict, Verdict::Explained { .. }) {
+            break;
+        }
+        let c = recheck(&d)?;
+        next = refuted(&d, &c, tau);
+        if next.is_none() {
+            answer = Some((d, c));
+        }
+    }
+    let (d, mut check) = answer.unwrap_or(first);
+    check.refuted = refuted_effects;
+    Ok((d, check))
 }
 
 /// The observations whose residuals `d` holds: [`fitted`], or every one of

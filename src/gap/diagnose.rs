@@ -966,7 +966,8 @@ fn test_of(residuals: &[ObsResidual], groups: &Groups) -> GapTest {
 /// Runs the whole diagnosis: the fit, ranking and verdict on the observations
 /// of every quantity but the check quantities, then the check
 /// ([`super::check`]). The residuals' indices are those of the fitted
-/// observations ([`super::check::split`]).
+/// observations ([`super::check::split`]), or of every one where the check
+/// quantities alone show a gap ([`super::check::fitted_by`]).
 pub fn diagnose(
     set: &MeasuredSet,
     sim: &dyn Simulator,
@@ -981,43 +982,35 @@ pub fn diagnose(
     let tau = opts.threshold;
     let first = diagnose_fitted(&fit, sim, candidates, holdout, opts)?;
     let first_check = super::check::run(set, &checked, sim, &first, holdout, tau)?;
-    if first.verdict == Verdict::NoGap && first_check.before.gap(tau) {
-        let mut d = diagnose_fitted(set, sim, candidates, holdout, opts)?;
-        if d.verdict != Verdict::NoGap {
-            super::check::fit_too(&mut d, first_check, tau);
-            d.simulations = sim.runs() - runs0;
-            d.wall_time_s = t0.elapsed().as_secs_f64();
-            return Ok(d);
-        }
-    }
-    // An effect the check refutes at its fit leaves the catalogue, and the
-    // diagnosis runs again with as many effects at most, until an answer passes
-    // the check (`check::refuted`).
-    let mut pool = candidates.to_vec();
-    // An alternative of the same size as the first answer: no more effects.
-    let same_size = Options {
-        max_effects: first.selected.len().max(1),
-        ..opts.clone()
+    // A gap on the check quantities alone: diagnosed with them fitted.
+    let every_quantity = if first.verdict == Verdict::NoGap && first_check.before.gap(tau) {
+        Some(diagnose_fitted(set, sim, candidates, holdout, opts)?)
+            .filter(|d| d.verdict != Verdict::NoGap)
+    } else {
+        None
     };
-    let mut refuted = Vec::new();
-    let mut answer = None;
-    let mut next = super::check::refuted(&first, &first_check, tau);
-    while let Some(r) = next.take() {
-        pool.retain(|c| c.effect.name() != r.effect);
-        refuted.push(r);
-        let d = diagnose_fitted(&fit, sim, &pool, holdout, &same_size)?;
-        if !matches!(d.verdict, Verdict::Explained { .. }) {
-            break;
+    let mut d = match every_quantity {
+        Some(mut d) => {
+            super::check::fit_too(&mut d, first_check, tau);
+            d
         }
-        let c = super::check::run(set, &checked, sim, &d, holdout, tau)?;
-        next = super::check::refuted(&d, &c, tau);
-        if next.is_none() {
-            answer = Some((d, c));
+        None => {
+            // A replacement for a refuted answer has no more effects than it.
+            let same_size = Options {
+                max_effects: first.selected.len().max(1),
+                ..opts.clone()
+            };
+            let (mut d, check) = super::check::replace_refuted(
+                (first, first_check),
+                candidates,
+                |pool| diagnose_fitted(&fit, sim, pool, holdout, &same_size),
+                |d| super::check::run(set, &checked, sim, d, holdout, tau),
+                tau,
+            )?;
+            super::check::apply(&mut d, check, tau);
+            d
         }
-    }
-    let (mut d, mut check) = answer.unwrap_or((first, first_check));
-    check.refuted = refuted;
-    super::check::apply(&mut d, check, tau);
+    };
     d.simulations = sim.runs() - runs0;
     d.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(d)
