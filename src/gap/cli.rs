@@ -270,7 +270,8 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                 ..Options::default()
             };
             let d = diagnose::diagnose(&set, m.simulator.as_ref(), &candidates, &holdout, &opts)?;
-            // The residuals index the fitted observations.
+            // The residuals index the fitted observations (every one where the
+            // check quantities alone showed a gap and were fitted too).
             let fitted = super::check::fitted_by(&set, &d, &opts.check_quantities)?;
             let charts = report::charts(&d, &fitted, m.simulator.as_ref())?;
             report::write(&d, &charts, &a.out)?;
