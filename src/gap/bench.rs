@@ -278,6 +278,10 @@ pub struct BenchReport {
     pub confident_wrong: usize,
     /// Mean held-out shrink of the RMS z over the correctly diagnosed effect cases [%].
     pub mean_shrink_pct: f64,
+    /// Mean held-out discrepancy shrink over the correctly diagnosed effect cases
+    /// [%] (`Diagnosis::discrepancy_shrink_pct`: the shrink of the gap above noise,
+    /// which the RMS z cannot show below its floor of 1).
+    pub mean_discrepancy_shrink_pct: f64,
     /// Smallest held-out discrepancy shrink over the correctly diagnosed effect cases [%].
     pub min_discrepancy_shrink_pct: f64,
     /// Effect cases whose hidden effect an oracle model sees
@@ -587,11 +591,10 @@ pub fn summarise(
         .iter()
         .filter(|r| r.signal.is_some_and(|s| s.visible))
         .collect();
-    let good: Vec<f64> = effect_cases
-        .iter()
-        .filter(|r| r.correct)
-        .map(|r| r.shrink_pct)
-        .collect();
+    let good: Vec<&&BenchResult> = effect_cases.iter().filter(|r| r.correct).collect();
+    let mean = |f: fn(&BenchResult) -> f64| {
+        good.iter().map(|r| f(r)).sum::<f64>() / good.len().max(1) as f64
+    };
     BenchReport {
         seed,
         right_first: right as f64 / effect_cases.len().max(1) as f64,
@@ -604,10 +607,10 @@ pub fn summarise(
             .filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_)))
             .all(|r| r.correct),
         confident_wrong: results.iter().filter(|r| r.confidently_wrong()).count(),
-        mean_shrink_pct: good.iter().sum::<f64>() / good.len().max(1) as f64,
-        min_discrepancy_shrink_pct: effect_cases
+        mean_shrink_pct: mean(|r| r.shrink_pct),
+        mean_discrepancy_shrink_pct: mean(|r| r.discrepancy_shrink_pct),
+        min_discrepancy_shrink_pct: good
             .iter()
-            .filter(|r| r.correct)
             .map(|r| r.discrepancy_shrink_pct)
             .fold(f64::INFINITY, f64::min),
         visible_effect_cases: visible.len(),
@@ -670,7 +673,7 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range, not disputed by a check quantity, on a clear gap): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range, not disputed by a check quantity, on a clear gap): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), {:.1} % (discrepancy above noise), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
             if self.controls_ok { "yes" } else { "NO" },
@@ -678,6 +681,7 @@ impl BenchReport {
             self.confident_wrong,
             self.results.iter().filter(|r| !r.correct).count(),
             self.mean_shrink_pct,
+            self.mean_discrepancy_shrink_pct,
             self.min_discrepancy_shrink_pct,
             self.simulations,
             self.wall_time_s
@@ -776,6 +780,48 @@ mod tests {
         assert!(!result(false, Some(explained(1.0, &edge))).confidently_wrong());
         assert!(!explained(1.0, &edge).confident());
         assert!(explained(1.0, &[]).confident());
+    }
+
+    #[test]
+    fn an_answer_on_a_marginal_gap_is_not_confident() {
+        let marginal = Verdict::Explained {
+            effects: vec!["rolling_resistance".into()],
+            confidence: 0.99,
+            at_edge: Vec::new(),
+            check_level: None,
+            clear_gap: false,
+        };
+        assert!(!marginal.confident());
+        assert!(!result(false, Some(marginal)).confidently_wrong());
+    }
+
+    #[test]
+    fn the_shrinks_are_means_over_the_right_effect_cases() {
+        // Right: (RMS shrink 60, discrepancy 90) and (80, 70); the wrong one and the
+        // control do not count: means 70 and 80, smallest discrepancy 70.
+        let case = |truth: Truth, correct: bool, shrink: f64, disc: f64| BenchResult {
+            truth,
+            answer: "wall_friction".into(),
+            shrink_pct: shrink,
+            discrepancy_shrink_pct: disc,
+            ..result(correct, None)
+        };
+        let friction = || Truth::Effect("wall_friction".into());
+        let results = vec![
+            case(friction(), true, 60.0, 90.0),
+            case(friction(), true, 80.0, 70.0),
+            case(friction(), false, 5.0, 5.0),
+            case(Truth::Control, true, 0.0, 0.0),
+        ];
+        let catalogue = crate::gap::bench_bulk::catalogue();
+        let r = summarise(1, &catalogue, results, 0, Instant::now());
+        assert!((r.mean_shrink_pct - 70.0).abs() < 1e-12);
+        assert!((r.mean_discrepancy_shrink_pct - 80.0).abs() < 1e-12);
+        assert!((r.min_discrepancy_shrink_pct - 70.0).abs() < 1e-12);
+        assert!(
+            r.text()
+                .contains("70.0 % (RMS z), 80.0 % (discrepancy above noise)")
+        );
     }
 
     #[test]
