@@ -349,21 +349,22 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    match (&d.verdict, check.refuted.split_first()) {
-        (Verdict::Explained { effects, .. }, Some((r, rest)))
-            if effects[0] == r.effect && !rest.is_empty() =>
-        {
+    // A replacement names what it replaced; a first answer kept by its grid
+    // level names the others the check refuted.
+    if let (Verdict::Explained { effects, .. }, Some((first, rest))) =
+        (&d.verdict, check.refuted.split_first())
+    {
+        if effects[0] != first.effect {
+            d.verdict_line.push_str(&format!(
+                "; the check quantities ({names}) refuted {} at the fit first",
+                list(&check.refuted)
+            ));
+        } else if !rest.is_empty() {
             d.verdict_line.push_str(&format!(
                 "; without it, the check also refutes {} at their fits",
                 list(rest)
             ));
         }
-        (Verdict::Explained { effects, .. }, Some((r, _))) if effects[0] == r.effect => {}
-        (Verdict::Explained { .. }, Some(_)) => d.verdict_line.push_str(&format!(
-            "; the check quantities ({names}) refuted {} at the fit first",
-            list(&check.refuted)
-        )),
-        _ => {}
     }
     d.check = Some(check);
 }

@@ -164,7 +164,12 @@ impl GapTest {
     /// Whether the scores show a gap: RMS above τ, or the largest |z_N| or the
     /// largest |level| above the bound.
     pub fn gap(&self, tau: f64) -> bool {
-        self.n > 0 && (self.rms > tau || self.max > self.bound || self.max_level() > self.bound)
+        self.beyond(tau, self.bound)
+    }
+
+    /// RMS above τ, or the largest |z_N| or |level| above `bound`.
+    fn beyond(&self, tau: f64, bound: f64) -> bool {
+        self.n > 0 && (self.rms > tau || self.max > bound || self.max_level() > bound)
     }
 
     /// Whether the gap is clear: RMS above τ, or the largest |z_N| or |level|
@@ -173,8 +178,10 @@ impl GapTest {
     /// seed error makes in one draw of twenty: an effect named for it cannot be
     /// surer than the gap it explains.
     pub fn clear(&self, tau: f64) -> bool {
-        let bound = max_z_threshold_at(self.n + self.levels.len(), CLEAR_GAP_ALPHA);
-        self.n > 0 && (self.rms > tau || self.max > bound || self.max_level() > bound)
+        self.beyond(
+            tau,
+            max_z_threshold_at(self.n + self.levels.len(), CLEAR_GAP_ALPHA),
+        )
     }
 
     /// Why [`GapTest::gap`] holds (or, when it does not, the statistics).
