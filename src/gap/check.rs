@@ -350,21 +350,27 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
             .join(", ")
     };
     // A replacement names what it replaced; a first answer kept by its grid
-    // level names the others the check refuted.
-    if let (Verdict::Explained { effects, .. }, Some((first, rest))) =
-        (&d.verdict, check.refuted.split_first())
-    {
-        if effects[0] != first.effect {
+    // level, or refuted with no replacement, names the others the check refuted.
+    match (&d.verdict, check.refuted.split_first()) {
+        (Verdict::Explained { effects, .. }, Some((first, _))) if effects[0] != first.effect => {
             d.verdict_line.push_str(&format!(
                 "; the check quantities ({names}) refuted {} at the fit first",
                 list(&check.refuted)
             ));
-        } else if !rest.is_empty() {
+        }
+        (Verdict::Explained { .. }, Some((_, rest))) if !rest.is_empty() => {
             d.verdict_line.push_str(&format!(
                 "; without it, the check also refutes {} at their fits",
                 list(rest)
             ));
         }
+        (Verdict::Unexplained { .. }, Some((_, rest))) if !rest.is_empty() => {
+            d.verdict_line.push_str(&format!(
+                "; the check also refutes {} at their fits",
+                list(rest)
+            ));
+        }
+        _ => {}
     }
     d.check = Some(check);
 }
@@ -580,6 +586,19 @@ mod tests {
         let d = run_with(&data(0.0), &BY_NAME, &["bonds"]);
         assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
         assert!(d.verdict_line.contains("bonds fits the other quantities"));
+        // Both lift r (z = 10): unexplained, the first answer named and the other
+        // refuted effect listed.
+        let d = run_with(&data(0.0), &ALIKE, &["bonds", "wall_friction"]);
+        assert_eq!(d.verdict.answer(), "unexplained", "{}", d.verdict_line);
+        assert_eq!(d.check.as_ref().unwrap().refuted.len(), 2);
+        assert!(
+            d.verdict_line.contains("bonds fits the other quantities")
+                && d.verdict_line.ends_with(
+                    "; the check also refutes wall_friction (RMS z_N 10.00 > τ = 2.0) at their fits"
+                ),
+            "{}",
+            d.verdict_line
+        );
     }
 
     #[test]
