@@ -617,14 +617,18 @@ fn with(base: &[Active], c: &Candidate, p: Vec<f64>) -> Vec<Active> {
 
 /// The fit's grid levels on each of `k` parameters, in coordinates scaled to
 /// [0, 1]. One parameter: 9 levels (steps of 1/8 of the range; a bulk fit is the
-/// grid alone, and 5 levels put μw = 0.1 and 0.325 around a truth of 0.18). More
-/// parameters: 3 levels each. Grid runs are shared by every case of a bench.
+/// grid alone, and 5 levels put μw = 0.1 and 0.325 around a truth of 0.18). Two
+/// parameters: 5 levels each (25 points; 3 levels put a size-distribution truth
+/// of width 1.49 and fines 0.36 at the corner 1.5, 0.3 and lost it to coarse
+/// graining, docs/gap.md). More: 3 levels each. Grid runs are shared by every
+/// case of a bench.
 fn grid_levels(k: usize) -> Vec<f64> {
-    if k == 1 {
-        (0..=8).map(|i| i as f64 / 8.0).collect()
-    } else {
-        vec![0.0, 0.5, 1.0]
-    }
+    let n = match k {
+        1 => 9,
+        2 => 5,
+        _ => 3,
+    };
+    (0..n).map(|i| i as f64 / (n - 1) as f64).collect()
 }
 
 /// Parameters at the scaled coordinates `u` ∈ [0, 1]ᵏ of the search box
