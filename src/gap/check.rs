@@ -358,15 +358,13 @@ pub fn apply(d: &mut Diagnosis, check: Check, tau: f64) {
                 list(&check.refuted)
             ));
         }
-        (Verdict::Explained { .. }, Some((_, rest))) if !rest.is_empty() => {
+        (v @ (Verdict::Explained { .. } | Verdict::Unexplained { .. }), Some((_, rest)))
+            if !rest.is_empty() =>
+        {
+            let kept = matches!(v, Verdict::Explained { .. });
             d.verdict_line.push_str(&format!(
-                "; without it, the check also refutes {} at their fits",
-                list(rest)
-            ));
-        }
-        (Verdict::Unexplained { .. }, Some((_, rest))) if !rest.is_empty() => {
-            d.verdict_line.push_str(&format!(
-                "; the check also refutes {} at their fits",
+                "; {}the check also refutes {} at their fits",
+                if kept { "without it, " } else { "" },
                 list(rest)
             ));
         }
