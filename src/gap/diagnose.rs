@@ -1514,6 +1514,57 @@ mod tests {
         assert!(refined_rms < 1e-9, "{refined_rms}");
     }
 
+    /// Model 1 below the data (q = 10 + x − 1); `size_distribution` (a, b) makes
+    /// it 10 + x + (a − 0.75) + (x − 1.5)(b − 0.25), no seed spread.
+    struct TwoParams;
+
+    impl Simulator for TwoParams {
+        fn describe(&self) -> String {
+            "mock, a two-parameter effect".into()
+        }
+        fn supports_effects(&self) -> bool {
+            true
+        }
+        fn simulate(&self, q: &Query, effects: &[Active]) -> Result<Simulated> {
+            let x = q.condition.map_or(0.0, |c| c.value);
+            let v = match effects.first().map(|a| &a.params[..]) {
+                Some([a, b]) => 10.0 + x + (a - 0.75) + (x - 1.5) * (b - 0.25),
+                _ => 10.0 + x - 1.0,
+            };
+            Ok(Simulated {
+                replicates: vec![Replicate::Scalar(v), Replicate::Scalar(v)],
+                applied: vec![true; effects.len()],
+            })
+        }
+        fn runs(&self) -> u64 {
+            0
+        }
+    }
+
+    #[test]
+    fn a_two_parameter_fit_reaches_the_quarter_levels() {
+        // On the training split (x = 1, 2) only a = 0.75, b = 0.25 fits both points
+        // (1 and x − 1.5 are independent there). Both are grid levels of the 5 × 5
+        // grid on [0, 1]², none of a 3 × 3 one; the grid alone must find them.
+        let cand = Candidate {
+            effect: by_name("size_distribution").unwrap(),
+            params: vec![
+                ParamSpec::new("a", 0.0, 1.0, "1"),
+                ParamSpec::new("b", 0.0, 1.0, "1"),
+            ],
+        };
+        let opts = Options {
+            iterations: 0,
+            ..Options::default()
+        };
+        let d = diagnose(&measured_line(), &TwoParams, &[cand], &held_out_x3(), &opts).unwrap();
+        let c = &d.stages[0].ranking[0];
+        let p: Vec<f64> = c.folds[0].params.iter().map(|f| f.value).collect();
+        assert_eq!(p, [0.75, 0.25]);
+        // Held-out x = 3: z = −1/0.1 = −10 before, 0 after.
+        assert!((c.heldout_rms[0] - 10.0).abs() < 1e-9 && c.heldout_rms[1] < 1e-9);
+    }
+
     #[test]
     fn a_fit_at_the_edge_of_its_search_range_is_not_confident() {
         // The model is 1 below the data; the effect lifts it by p/2, p ∈ [0, 2]:
