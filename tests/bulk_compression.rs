@@ -235,3 +235,40 @@ fn an_unknown_seating_rule_is_an_error_naming_the_field() {
         "{e}"
     );
 }
+
+/// The specimen's sieve analysis (`compression::specimen_passing`): the mass
+/// passing 4 mm is the fines fraction of the fill, a sampling of the configured
+/// mass fractions; whole classes pass or stay by their width.
+#[test]
+fn the_specimen_sieve_passes_the_fines_by_mass() {
+    let cfg = config::load_compression(Path::new("fixtures/bulk/compression.toml")).unwrap();
+    // 3 mm (64.54 % by mass) passes 4 mm, 5 mm does not: the passing fraction is
+    // the fill's sampled fines fraction. At scale 0.5 (a 40 × 100 mm cell) seeds 1–4
+    // scatter about it by ≈ 0.02.
+    let mut seen = Vec::new();
+    for seed in 1..=4 {
+        let p = compression::specimen_passing(&cfg, seed, 0.5, 0.004).unwrap();
+        assert!((p - 0.6454).abs() < 0.06, "seed {seed}: passing {p}");
+        println!("seed {seed}: passing 4 mm {p}");
+        seen.push(p);
+    }
+    // Same seed, same fill; another seed, another sample.
+    assert_eq!(
+        compression::specimen_passing(&cfg, 1, 0.5, 0.004).unwrap(),
+        seen[0]
+    );
+    assert!(seen.iter().any(|&p| p != seen[0]));
+    // Every particle passes 6 mm, none 2 mm.
+    assert_eq!(compression::specimen_passing(&cfg, 1, 0.5, 0.006).unwrap(), 1.0);
+    assert_eq!(compression::specimen_passing(&cfg, 1, 0.5, 0.002).unwrap(), 0.0);
+    // A dimer passes by its member diameter: at α = 2 the 5 mm class is two
+    // spheres of 5 mm × (1/2)^(1/3) = 3.97 mm (equal volume), so all of it passes
+    // 4 mm; at α = 1.5 the member is 5 mm × (2/3.375)^(1/3) = 4.20 mm, and only the
+    // fines pass.
+    let mut dimers = cfg.clone();
+    dimers.common.shape = Some(dem_xcheck::bulk::clump::Dimer { aspect_ratio: 2.0 });
+    assert_eq!(compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap(), 1.0);
+    dimers.common.shape = Some(dem_xcheck::bulk::clump::Dimer { aspect_ratio: 1.5 });
+    let p = compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap();
+    assert!(p > 0.4 && p < 0.9, "α = 1.5: passing {p}");
+}

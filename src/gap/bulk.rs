@@ -11,8 +11,10 @@
 //! `axial_strain` [pct, 100 (h0 − h1)/h0, seed paper Eq. 1], `solid_fraction`
 //! [1], `load_transmission` [1, floor force less the weight over the platen force at
 //! the peak: what a load cell under the cell would read, Janssen's wall-friction loss],
-//! `peak_strain` [pct, at the turning point of the stroke] and `recovered_strain`
-//! [pct, peak less axial: the elastic spring-back on unloading]; tillage
+//! `peak_strain` [pct, at the turning point of the stroke], `recovered_strain`
+//! [pct, peak less axial: the elastic spring-back on unloading] and `passing_4mm`
+//! [1, the specimen's mass fraction passing a 4 mm sieve, read off the fill, so
+//! it costs no run and is not stored]; tillage
 //! `ditch_width` [m], `draught` [N], `disturbed_width` [m].
 //! A protocol at scale s shrinks the apparatus and keeps the stresses
 //! (`protocol` module: target forces ∝ s²), so lengths are returned at full
@@ -137,20 +139,33 @@ fn store_build_id() -> Result<&'static str> {
 }
 
 /// The compression quantities the simulator returns, with their units in the data
-/// file (docs/gap.md, "Model file").
-pub const COMPRESSION_QUANTITIES: [(&str, &str); 5] = [
+/// file (docs/gap.md, "Model file"): five read off the run, then the specimen's
+/// sieve analysis ([`SIEVE_APERTURE_M`]), which is read off the fill.
+pub const COMPRESSION_QUANTITIES: [(&str, &str); 6] = [
     ("axial_strain", "pct"),
     ("solid_fraction", "1"),
     ("load_transmission", "1"),
     ("peak_strain", "pct"),
     ("recovered_strain", "pct"),
+    ("passing_4mm", "1"),
 ];
 
 /// The names of [`COMPRESSION_QUANTITIES`].
-const COMPRESSION_NAMES: [&str; 5] = {
+const COMPRESSION_NAMES: [&str; 6] = {
     let q = COMPRESSION_QUANTITIES;
-    [q[0].0, q[1].0, q[2].0, q[3].0, q[4].0]
+    [q[0].0, q[1].0, q[2].0, q[3].0, q[4].0, q[5].0]
 };
+
+/// The compression quantities of a run (kept in the run store); the rest come
+/// from the fill.
+const COMPRESSION_RUN_NAMES: [&str; 5] = {
+    let q = COMPRESSION_NAMES;
+    [q[0], q[1], q[2], q[3], q[4]]
+};
+
+/// Aperture of `passing_4mm` [m]: the ISO 3310-1 4 mm test sieve, between the seed
+/// paper's 3 and 5 mm sieve classes, so that it passes the fines by mass.
+pub const SIEVE_APERTURE_M: f64 = 0.004;
 
 impl Protocol {
     fn name(&self) -> &'static str {
@@ -179,8 +194,16 @@ impl Protocol {
 
     fn quantities(&self) -> &'static [&'static str] {
         match self {
-            Protocol::Repose(_) => &["aor", "heap_height"],
             Protocol::Compression(_) => &COMPRESSION_NAMES,
+            p => p.run_quantities(),
+        }
+    }
+
+    /// The quantities one run gives (what the run store keeps).
+    fn run_quantities(&self) -> &'static [&'static str] {
+        match self {
+            Protocol::Repose(_) => &["aor", "heap_height"],
+            Protocol::Compression(_) => &COMPRESSION_RUN_NAMES,
             Protocol::Tillage(_) => &["ditch_width", "draught", "disturbed_width"],
         }
     }
@@ -353,7 +376,7 @@ impl BulkSimulator {
     fn load_stored(file: &Path, protocol: &Protocol) -> Option<Outputs> {
         let text = std::fs::read_to_string(file).ok()?;
         let map: BTreeMap<String, f64> = serde_json::from_str(&text).ok()?;
-        let names = protocol.quantities();
+        let names = protocol.run_quantities();
         let out: Outputs = names
             .iter()
             .filter_map(|n| map.get(*n).map(|v| (*n, *v)))
@@ -361,8 +384,24 @@ impl BulkSimulator {
         (out.len() == names.len()).then_some(out)
     }
 
-    /// One run, from the store when it holds it; a new run is stored.
+    /// One run, from the store when it holds it; a new run is stored. The
+    /// quantities of the fill are added after (not stored).
     fn run_or_load(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
+        let mut out = self.run_or_load_run(b, q, seed)?;
+        if let Protocol::Compression(cfg) = &b.test.protocol {
+            let scale = b.test.scale;
+            let p = crate::protocol::compression::specimen_passing(
+                cfg,
+                seed,
+                scale,
+                SIEVE_APERTURE_M,
+            )?;
+            out.insert(COMPRESSION_NAMES[5], p);
+        }
+        Ok(out)
+    }
+
+    fn run_or_load_run(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
         let file = self.store_file(b, q, seed)?;
         if let Some(f) = &file
             && let Some(out) = Self::load_stored(f, &b.test.protocol)

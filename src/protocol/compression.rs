@@ -139,6 +139,41 @@ pub(crate) fn filled_cylinder(
     Ok(Filled { sys, platen, n })
 }
 
+/// Mass fraction of the specimen passing a square-mesh sieve of aperture
+/// `aperture_m` [m] (a dry sieve analysis of the fill, ISO 3310-1 test sieves):
+/// a body passes by its width, 2r for a sphere and the member diameter for a
+/// dimer (its intermediate dimension). The fill is the one [`run`] inserts at
+/// this seed and scale (the sealed cell keeps every particle), so the value
+/// costs an insertion, not a run.
+pub fn specimen_passing(
+    cfg: &CompressionConfig,
+    seed: u64,
+    scale: f64,
+    aperture_m: f64,
+) -> Result<f64, Error> {
+    let Filled { sys, .. } = filled_cylinder(cfg, seed, scale)?;
+    let p = &sys.particles;
+    let (mut passing, mut total) = (0.0, 0.0);
+    for i in 0..p.len() {
+        // Clump members share the clump's volume; mass = ρ V.
+        let rho = sys.setup.species[p.species[i] as usize]
+            .material
+            .density_kg_m3;
+        let m = rho * clump::particle_volume_m3(&sys, i);
+        total += m;
+        if 2.0 * p.radius[i] < aperture_m {
+            passing += m;
+        }
+    }
+    if !(total > 0.0) {
+        return Err(Error::Invalid(format!(
+            "{}: the compression fill is empty, no sieve analysis",
+            cfg.common.name
+        )));
+    }
+    Ok(passing / total)
+}
+
 /// Runs the test. `vtk`: a series written during the run (settled state and every
 /// curve sample ×10).
 pub fn run(cfg: &CompressionConfig, seed: u64, scale: f64) -> Result<CompressionResult, Error> {
