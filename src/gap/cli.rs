@@ -193,7 +193,7 @@ pub struct BenchArgs {
     pub cases: Option<Vec<String>>,
     /// With --bulk: the compression quantities observed at every rate
     /// (comma-separated; default axial_strain,solid_fraction,load_transmission;
-    /// also peak_strain, recovered_strain).
+    /// also peak_strain, recovered_strain, passing_4mm).
     #[arg(
         long,
         requires = "bulk",
