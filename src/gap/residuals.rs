@@ -303,10 +303,16 @@ pub fn standardise(
             None => (0.0, known),
         };
         let sigma = (um * um + us * us).sqrt();
-        if sigma.is_nan() || sigma <= 0.0 {
+        if sigma.is_nan() {
             return Err(no_sigma());
         }
-        let z = (ys - ym) / sigma;
+        // No spread on either side (every specimen passes a sieve, say): equal
+        // means agree exactly (z = 0), unequal ones are an infinite residual.
+        let z = match sigma > 0.0 {
+            true => (ys - ym) / sigma,
+            false if ys == ym => 0.0,
+            false => (ys - ym).signum() * f64::INFINITY,
+        };
         let dof = Some(crate::compare_bulk::welch_satterthwaite_df(&[
             (um * um, dof_m),
             (us * us, dof_s),
@@ -757,5 +763,26 @@ mod tests {
         };
         let r = standardise(0, &set.observations[0], &sim, None).unwrap();
         assert_eq!((r.z, r.dof, r.z_normal), (4.0, None, 4.0));
+    }
+
+    #[test]
+    fn sides_without_spread_agree_exactly_or_not_at_all() {
+        // Every specimen passes the sieve (1, 1, 1) on both sides: z = 0. Against a
+        // simulation where none passes (0, 0), no spread can explain it: z = −∞.
+        let csv = "test,condition_name,condition_value,quantity,value,unit,seed
+                   t,x,1,q,1,1,1
+t,x,1,q,1,1,2
+t,x,1,q,1,1,3
+";
+        let set = measured::parse(csv, Path::new("m.csv")).unwrap();
+        let sim = |v: f64| Simulated {
+            replicates: vec![Replicate::Scalar(v); 2],
+            applied: Vec::new(),
+        };
+        let r = standardise(0, &set.observations[0], &sim(1.0), None).unwrap();
+        assert_eq!((r.z, r.z2, r.ln_var_ratio), (0.0, 0.0, 0.0));
+        let r = standardise(0, &set.observations[0], &sim(0.0), None).unwrap();
+        assert_eq!(r.z, f64::NEG_INFINITY);
+        assert_eq!(r.z2, f64::INFINITY);
     }
 }
