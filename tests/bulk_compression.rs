@@ -259,15 +259,24 @@ fn the_specimen_sieve_passes_the_fines_by_mass() {
     );
     assert!(seen.iter().any(|&p| p != seen[0]));
     // Every particle passes 6 mm, none 2 mm.
-    assert_eq!(compression::specimen_passing(&cfg, 1, 0.5, 0.006).unwrap(), 1.0);
-    assert_eq!(compression::specimen_passing(&cfg, 1, 0.5, 0.002).unwrap(), 0.0);
+    assert_eq!(
+        compression::specimen_passing(&cfg, 1, 0.5, 0.006).unwrap(),
+        1.0
+    );
+    assert_eq!(
+        compression::specimen_passing(&cfg, 1, 0.5, 0.002).unwrap(),
+        0.0
+    );
     // A dimer passes by its member diameter: at α = 2 the 5 mm class is two
     // spheres of 5 mm × (1/2)^(1/3) = 3.97 mm (equal volume), so all of it passes
     // 4 mm; at α = 1.5 the member is 5 mm × (2/3.375)^(1/3) = 4.20 mm, and only the
     // fines pass.
     let mut dimers = cfg.clone();
     dimers.common.shape = Some(dem_xcheck::bulk::clump::Dimer { aspect_ratio: 2.0 });
-    assert_eq!(compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap(), 1.0);
+    assert_eq!(
+        compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap(),
+        1.0
+    );
     dimers.common.shape = Some(dem_xcheck::bulk::clump::Dimer { aspect_ratio: 1.5 });
     let p = compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap();
     assert!(p > 0.4 && p < 0.9, "α = 1.5: passing {p}");

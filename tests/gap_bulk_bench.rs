@@ -279,6 +279,32 @@ fn a_run_store_gives_back_the_same_bits_without_running_again() {
     let b = second.simulate(&q, &rolling).unwrap();
     assert_eq!((second.runs(), second.stored_runs()), (0, 1));
     assert_eq!(a, b);
+    // The sieve analysis is read off the fill, not kept in the store: a run read
+    // back gives it too, the same as the fill's own at the run's seed (1) and scale.
+    let passing = Query {
+        quantity: "passing_4mm",
+        ..q
+    };
+    let p = second.simulate(&passing, &[]).unwrap();
+    let dem_xcheck::gap::bulk::Protocol::Compression(cfg) = &second.tests["compression"].protocol
+    else {
+        unreachable!("the bench test is a compression")
+    };
+    let scale = second.tests["compression"].scale;
+    let direct = dem_xcheck::protocol::compression::specimen_passing(cfg, 1, scale, 0.004).unwrap();
+    assert_eq!(
+        p.replicates,
+        vec![dem_xcheck::gap::measured::Replicate::Scalar(direct)]
+    );
+    assert!(direct > 0.0 && direct < 1.0, "passing {direct}");
+    for f in std::fs::read_dir(dir.path()).unwrap() {
+        let text = std::fs::read_to_string(f.unwrap().path()).unwrap();
+        assert!(
+            text.contains("axial_strain") && !text.contains("passing"),
+            "{text}"
+        );
+    }
+    assert_eq!(second.runs(), 1, "another effect (here none) is a new run");
     // Another quantity of the same run is in the same file; another effect is a new run.
     let solid = Query {
         quantity: "solid_fraction",
@@ -287,7 +313,7 @@ fn a_run_store_gives_back_the_same_bits_without_running_again() {
     second.simulate(&solid, &rolling).unwrap();
     assert_eq!(second.stored_runs(), 1, "memory cache first");
     second.simulate(&q, &[]).unwrap();
-    assert_eq!(second.runs(), 1);
+    assert_eq!(second.runs(), 1, "memory cache");
     // A damaged file is run again, not trusted.
     for f in std::fs::read_dir(dir.path()).unwrap() {
         std::fs::write(f.unwrap().path(), "{").unwrap();

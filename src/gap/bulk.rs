@@ -390,12 +390,8 @@ impl BulkSimulator {
         let mut out = self.run_or_load_run(b, q, seed)?;
         if let Protocol::Compression(cfg) = &b.test.protocol {
             let scale = b.test.scale;
-            let p = crate::protocol::compression::specimen_passing(
-                cfg,
-                seed,
-                scale,
-                SIEVE_APERTURE_M,
-            )?;
+            let p =
+                crate::protocol::compression::specimen_passing(cfg, seed, scale, SIEVE_APERTURE_M)?;
             out.insert(COMPRESSION_NAMES[5], p);
         }
         Ok(out)
