@@ -158,6 +158,14 @@ const CI_QUANTITIES: [(&str, &str); 3] = [
     COMPRESSION_QUANTITIES[2],
 ];
 
+/// The quantities of the full bench: the CI bench's and the specimen's sieve analysis.
+const FULL_QUANTITIES: [(&str, &str); 4] = [
+    CI_QUANTITIES[0],
+    CI_QUANTITIES[1],
+    CI_QUANTITIES[2],
+    COMPRESSION_QUANTITIES[5],
+];
+
 /// Compression quantities by name (the values of the option `flag`), with their
 /// units; an unknown name is an error that lists the known ones.
 pub fn quantities_named(names: &[String], flag: &str) -> Result<Vec<(&'static str, &'static str)>> {
@@ -266,8 +274,10 @@ impl Design {
             // replicates (docs/gap.md, "Two draws of the model's seeds").
             out_of_catalogue: Some((0.2, 0.3)),
             // Adding the peak and recovered strain (same runs) made it worse: 5 of 14
-            // right against 7 (docs/gap.md).
-            quantities: CI_QUANTITIES.to_vec(),
+            // right against 7 (docs/gap.md). The specimen's sieve analysis (no run)
+            // tells the size distribution from coarse graining, which mimic each other
+            // on the other three (docs/gap.md, "A sieve analysis of the specimen").
+            quantities: FULL_QUANTITIES.to_vec(),
             // The spring-back on unloading, which λp sets, checks every explanation
             // (same runs): the λp shift that moisture mimics on the three quantities
             // reads "unexplained" on all six draws (docs/gap.md, "Check quantities").

@@ -192,8 +192,8 @@ pub struct BenchArgs {
     )]
     pub cases: Option<Vec<String>>,
     /// With --bulk: the compression quantities observed at every rate
-    /// (comma-separated; default axial_strain,solid_fraction,load_transmission;
-    /// also peak_strain, recovered_strain, passing_4mm).
+    /// (comma-separated; default axial_strain,solid_fraction,load_transmission,
+    /// with --full also passing_4mm; also peak_strain, recovered_strain).
     #[arg(
         long,
         requires = "bulk",

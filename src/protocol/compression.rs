@@ -165,7 +165,7 @@ pub fn specimen_passing(
             passing += m;
         }
     }
-    if !(total > 0.0) {
+    if total <= 0.0 || !total.is_finite() {
         return Err(Error::Invalid(format!(
             "{}: the compression fill is empty, no sieve analysis",
             cfg.common.name
