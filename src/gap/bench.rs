@@ -271,6 +271,10 @@ pub struct BenchReport {
     pub right_first: f64,
     /// Whether every control answered "no gap".
     pub controls_ok: bool,
+    /// Controls answered "no gap", of all controls.
+    pub controls_no_gap: [usize; 2],
+    /// Confident wrong answers on controls (the goal allows none).
+    pub controls_confident_wrong: usize,
     /// Whether every out-of-catalogue case answered "unexplained".
     pub out_of_catalogue_ok: bool,
     /// Wrong answers naming an effect with an Akaike weight of at least
@@ -595,13 +599,19 @@ pub fn summarise(
     let mean = |f: fn(&BenchResult) -> f64| {
         good.iter().map(|r| f(r)).sum::<f64>() / good.len().max(1) as f64
     };
+    let controls: Vec<&BenchResult> = results
+        .iter()
+        .filter(|r| r.truth == Truth::Control)
+        .collect();
     BenchReport {
         seed,
         right_first: right as f64 / effect_cases.len().max(1) as f64,
-        controls_ok: results
-            .iter()
-            .filter(|r| r.truth == Truth::Control)
-            .all(|r| r.correct),
+        controls_ok: controls.iter().all(|r| r.correct),
+        controls_no_gap: [
+            controls.iter().filter(|r| r.correct).count(),
+            controls.len(),
+        ],
+        controls_confident_wrong: controls.iter().filter(|r| r.confidently_wrong()).count(),
         out_of_catalogue_ok: results
             .iter()
             .filter(|r| matches!(r.truth, Truth::OutOfCatalogue(_)))
@@ -673,10 +683,12 @@ impl BenchReport {
             ));
         }
         s.push_str(&format!(
-            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {}; out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range, not disputed by a check quantity, on a clear gap): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), {:.1} % (discrepancy above noise), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
+            "\nright effect first: {:.0} % ({} effect cases); controls → no gap: {} of {} ({} confident wrong); out-of-catalogue → unexplained: {}; confident wrong answers (Akaike weight ≥ {CONFIDENT_WEIGHT}, no fit at the edge of its range, not disputed by a check quantity, on a clear gap): {} of {}; mean held-out shrink (right answers): {:.1} % (RMS z), {:.1} % (discrepancy above noise), smallest discrepancy shrink {:.1} %\nsimulations: {}; wall time: {:.2} s\n",
             100.0 * self.right_first,
             self.results.iter().filter(|r| matches!(r.truth, Truth::Effect(_))).count(),
-            if self.controls_ok { "yes" } else { "NO" },
+            self.controls_no_gap[0],
+            self.controls_no_gap[1],
+            self.controls_confident_wrong,
             if self.out_of_catalogue_ok { "yes" } else { "NO" },
             self.confident_wrong,
             self.results.iter().filter(|r| !r.correct).count(),
@@ -694,6 +706,17 @@ impl BenchReport {
         }
         s.push_str(&self.replicate_lines());
         s
+    }
+
+    /// The goal of issue 8: the right effect first in at least 90 % of the effect
+    /// cases, no confident wrong answer on a control, every out-of-catalogue case
+    /// "unexplained", and a mean held-out shrink of the gap above noise of at
+    /// least 70 % where the right effect is found.
+    pub fn goal_met(&self) -> bool {
+        self.right_first >= 0.9
+            && self.controls_confident_wrong == 0
+            && self.out_of_catalogue_ok
+            && self.mean_discrepancy_shrink_pct >= 70.0
     }
 
     /// Per draw of a replicated bench (the `@m…@t…` tail of the case ids): effect
@@ -822,6 +845,55 @@ mod tests {
             r.text()
                 .contains("70.0 % (RMS z), 80.0 % (discrepancy above noise)")
         );
+    }
+
+    #[test]
+    fn the_goal_allows_an_unconfident_false_alarm_on_a_control_but_not_a_confident_one() {
+        // Nine of ten effect cases right (90 %, discrepancy shrink 80 %), one
+        // out-of-catalogue case "unexplained", two controls: one "no gap", one answered
+        // with an effect at a weight `w`.
+        let report = |w: f64, disc: f64| {
+            let effect = |correct: bool| BenchResult {
+                truth: Truth::Effect("wall_friction".into()),
+                answer: "wall_friction".into(),
+                discrepancy_shrink_pct: disc,
+                ..result(correct, None)
+            };
+            let mut results: Vec<BenchResult> = (0..10).map(|i| effect(i < 9)).collect();
+            results.push(BenchResult {
+                truth: Truth::OutOfCatalogue("plasticity_shift".into()),
+                answer: "unexplained".into(),
+                ..result(true, None)
+            });
+            results.push(BenchResult {
+                answer: "no gap".into(),
+                ..result(true, None)
+            });
+            results.push(BenchResult {
+                answer: "wall_friction".into(),
+                ..result(false, Some(explained(w, &[])))
+            });
+            summarise(
+                1,
+                &crate::gap::bench_bulk::catalogue(),
+                results,
+                0,
+                Instant::now(),
+            )
+        };
+        let unsure = report(0.3, 80.0);
+        assert_eq!(unsure.controls_no_gap, [1, 2]);
+        assert_eq!(unsure.controls_confident_wrong, 0);
+        assert!(!unsure.controls_ok && unsure.goal_met());
+        assert!(
+            unsure
+                .text()
+                .contains("controls → no gap: 1 of 2 (0 confident wrong)"),
+            "{}",
+            unsure.text()
+        );
+        assert!(!report(0.8, 80.0).goal_met());
+        assert!(!report(0.3, 69.0).goal_met());
     }
 
     #[test]

@@ -17,7 +17,8 @@ pub enum GapCommand {
     /// DIR/diagnosis.md and plots; prints a one-line verdict. Exit 0 no gap or explained, 1 otherwise.
     Diagnose(DiagnoseArgs),
     /// Twin experiments with withheld effects: confusion matrix and held-out shrink.
-    /// Exit 0 when the goals are met (right first ≥ 90 %, controls and out-of-catalogue right).
+    /// Exit 0 when the goal is met (right first ≥ 90 %, no confident wrong answer on a
+    /// control, out-of-catalogue cases "unexplained", mean discrepancy shrink ≥ 70 %).
     Bench(BenchArgs),
     /// Records the engine truth of the contact bench: LIGGGHTS 3.8.0 runs of the bench
     /// tests' twins at every peak overlap, into reference/liggghts-3.8.0/gap/ (needs LIGGGHTS);
@@ -367,13 +368,7 @@ pub fn run(cmd: &GapCommand) -> Result<i32> {
                 .map_err(|e| crate::error::Error::Invalid(e.to_string()))?;
             crate::io::write_atomic(&a.out.join("bench.json"), json.as_bytes())?;
             crate::io::write_atomic(&a.out.join("bench.txt"), text.as_bytes())?;
-            Ok(
-                if r.right_first >= 0.9 && r.controls_ok && r.out_of_catalogue_ok {
-                    0
-                } else {
-                    1
-                },
-            )
+            Ok(if r.goal_met() { 0 } else { 1 })
         }
     }
 }
