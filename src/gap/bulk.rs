@@ -384,10 +384,10 @@ impl BulkSimulator {
         (out.len() == names.len()).then_some(out)
     }
 
-    /// One run, from the store when it holds it; a new run is stored. The
-    /// quantities of the fill are added after (not stored).
-    fn run_or_load(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
-        let mut out = self.run_or_load_run(b, q, seed)?;
+    /// Every quantity of one run: the run's own ([`Self::run_or_load`]) and those
+    /// of the fill (not stored).
+    fn outputs(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
+        let mut out = self.run_or_load(b, q, seed)?;
         if let Protocol::Compression(cfg) = &b.test.protocol {
             let scale = b.test.scale;
             let p =
@@ -397,7 +397,8 @@ impl BulkSimulator {
         Ok(out)
     }
 
-    fn run_or_load_run(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
+    /// One run, from the store when it holds it; a new run is stored.
+    fn run_or_load(&self, b: &Built, q: &Query, seed: u64) -> Result<Outputs> {
         let file = self.store_file(b, q, seed)?;
         if let Some(f) = &file
             && let Some(out) = Self::load_stored(f, &b.test.protocol)
@@ -578,7 +579,7 @@ impl Simulator for BulkSimulator {
                 let r: Vec<Outputs> = self
                     .seeds
                     .par_iter()
-                    .map(|&s| self.run_or_load(&b, q, self.run_seed(s, q.condition)))
+                    .map(|&s| self.outputs(&b, q, self.run_seed(s, q.condition)))
                     .collect::<Result<_>>()?;
                 let r = Arc::new(r);
                 self.cache.lock().expect("run cache").insert(key, r.clone());
