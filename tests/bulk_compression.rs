@@ -280,4 +280,13 @@ fn the_specimen_sieve_passes_the_fines_by_mass() {
     dimers.common.shape = Some(dem_xcheck::bulk::clump::Dimer { aspect_ratio: 1.5 });
     let p = compression::specimen_passing(&dimers, 1, 0.3, 0.004).unwrap();
     assert!(p > 0.4 && p < 0.9, "α = 1.5: passing {p}");
+    // The classes' member diameters, 3 and 5 mm × 0.8399 = 2.520 and 4.200 mm: each
+    // class passes just above its width and stays just below it.
+    let at = |aperture_mm: f64| {
+        compression::specimen_passing(&dimers, 1, 0.3, 1e-3 * aperture_mm).unwrap()
+    };
+    assert_eq!(at(2.51), 0.0);
+    assert_eq!(at(2.53), p);
+    assert_eq!(at(4.19), p);
+    assert_eq!(at(4.21), 1.0);
 }

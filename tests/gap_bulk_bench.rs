@@ -291,7 +291,13 @@ fn a_run_store_gives_back_the_same_bits_without_running_again() {
         unreachable!("the bench test is a compression")
     };
     let scale = second.tests["compression"].scale;
-    let direct = dem_xcheck::protocol::compression::specimen_passing(cfg, 1, scale, 0.004).unwrap();
+    let direct = dem_xcheck::protocol::compression::specimen_passing(
+        cfg,
+        1,
+        scale,
+        dem_xcheck::gap::bulk::SIEVE_APERTURE_M,
+    )
+    .unwrap();
     assert_eq!(
         p.replicates,
         vec![dem_xcheck::gap::measured::Replicate::Scalar(direct)]

@@ -147,8 +147,11 @@ pub const COMPRESSION_QUANTITIES: [(&str, &str); 6] = [
     ("load_transmission", "1"),
     ("peak_strain", "pct"),
     ("recovered_strain", "pct"),
-    ("passing_4mm", "1"),
+    (PASSING_4MM, "1"),
 ];
+
+/// The sieve quantity of [`COMPRESSION_QUANTITIES`] (read off the fill).
+const PASSING_4MM: &str = "passing_4mm";
 
 /// The names of [`COMPRESSION_QUANTITIES`].
 const COMPRESSION_NAMES: [&str; 6] = {
@@ -392,7 +395,7 @@ impl BulkSimulator {
             let scale = b.test.scale;
             let p =
                 crate::protocol::compression::specimen_passing(cfg, seed, scale, SIEVE_APERTURE_M)?;
-            out.insert(COMPRESSION_NAMES[5], p);
+            out.insert(PASSING_4MM, p);
         }
         Ok(out)
     }
